@@ -1,0 +1,1 @@
+"""The match file: MCAP schema, writer and reader. Imports nothing from the engine."""

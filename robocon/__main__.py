@@ -1,0 +1,3 @@
+from robocon.cli import main
+
+main()
