@@ -1,0 +1,274 @@
+"""MatchWriter: records one match into an MCAP file, crash-safe (NAME.partial, renamed when whole).
+
+All times are simulated time in integer nanoseconds (log_time = publish_time); nothing here reads the
+wall clock, so identical calls give identical bytes.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+from mcap.writer import CompressionType, IndexType, Writer
+
+from . import schema as S
+
+# Chunks end only where flush() (every simulated second) or finish() ends them.
+_CHUNK_SIZE = 1 << 40
+# No per-message indexes: they are stored uncompressed and would be about a fifth of the file; readers
+# (ours, Foxglove) read whole one-second chunks, located by the chunk index.
+_INDEXES = IndexType.CHUNK | IndexType.ATTACHMENT | IndexType.METADATA
+
+
+def _stamp(t_ns: int) -> dict:
+    sec, nsec = divmod(int(t_ns), 1_000_000_000)
+    return {"sec": sec, "nsec": nsec}
+
+
+def _rgba(rgb: tuple[float, float, float], a: float = 1.0) -> dict:
+    return {"r": rgb[0], "g": rgb[1], "b": rgb[2], "a": a}
+
+
+def _pose(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> dict:
+    return {"position": {"x": x, "y": y, "z": z}, "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}
+
+
+def _cube(size: tuple[float, float, float], rgb, a: float = 1.0, at=(0.0, 0.0, 0.0)) -> dict:
+    return {"pose": _pose(*at), "size": {"x": size[0], "y": size[1], "z": size[2]}, "color": _rgba(rgb, a)}
+
+
+def _entity(frame: str, ident: str, cubes: list, texts: list = (), locked: bool = False) -> dict:
+    out = {name: [] for name in S._ENTITY_ARRAYS}
+    out.update(timestamp=_stamp(0), frame_id=frame, id=ident, lifetime={"sec": 0, "nsec": 0},
+               frame_locked=locked, metadata=[], cubes=list(cubes), texts=list(texts))
+    return out
+
+
+def body_colour(kind: str, ident: int) -> tuple[float, float, float]:
+    """Display colour of a body: robots in team colours, ore grey, gold gold."""
+    if kind == "robot":
+        return S.ZONE_COLOURS.get(int(ident), (0.5, 0.5, 0.5))
+    return S.GOLD_COLOUR if int(ident) >= S.FIRST_GOLD_CODE else S.ORE_COLOUR
+
+
+def foxglove_scene(scene: Mapping[str, Any]) -> dict:
+    """foxglove.SceneUpdate for a /robocon/scene dict: a cube per body in its own frame, and the
+    floor, walls and zones in the arena frame."""
+    arena = scene.get("arena") or {}
+    size = float(arena.get("size", 6.0))
+    zw = float(arena.get("zone_width", 2.0))
+    zd = float(arena.get("zone_depth", 0.5))
+    half = size / 2
+    wall_t, wall_h = 0.05, 0.3
+    cubes = [_cube((size, size, 0.01), (0.35, 0.35, 0.38), at=(0.0, 0.0, -0.005))]
+    for x, y, sx, sy in ((-half - wall_t / 2, 0, wall_t, size + 2 * wall_t),
+                         (half + wall_t / 2, 0, wall_t, size + 2 * wall_t),
+                         (0, half + wall_t / 2, size, wall_t), (0, -half - wall_t / 2, size, wall_t)):
+        cubes.append(_cube((sx, sy, wall_h), (0.8, 0.8, 0.8), at=(x, y, wall_h / 2)))
+    zone_boxes = {0: (-half + zd / 2, 0.0, zd, zw), 1: (0.0, half - zd / 2, zw, zd),
+                  2: (half - zd / 2, 0.0, zd, zw), 3: (0.0, -half + zd / 2, zw, zd)}
+    for zone in range(4):
+        x, y, sx, sy = zone_boxes[zone]
+        cubes.append(_cube((sx, sy, 0.002), S.ZONE_COLOURS[zone], 0.8, at=(x, y, 0.001)))
+    entities = [_entity(S.ARENA_FRAME, "arena", cubes)]
+    for body in scene.get("bodies", []):
+        frame = S.body_frame(body["kind"], body["ident"])
+        dims = (float(body["length"]), float(body["width"]), float(body["height"]))
+        label = {"pose": _pose(0.0, 0.0, dims[2] / 2 + 0.05), "billboard": True, "font_size": 14.0,
+                 "scale_invariant": True, "color": _rgba((1.0, 1.0, 1.0)),
+                 "text": str(body["ident"]) if body["kind"] == "token" else frame}
+        entities.append(_entity(frame, frame, [_cube(dims, body_colour(body["kind"], body["ident"]))],
+                                [label], locked=True))
+    return {"deletions": [], "entities": entities}
+
+
+class MatchWriter:
+    """Writes one match into NAME.partial beside NAME; finish() renames it to NAME."""
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        self.partial_path = self.path.with_name(self.path.name + ".partial")
+        self._file = open(self.partial_path, "wb")
+        self._writer = Writer(self._file, chunk_size=_CHUNK_SIZE, compression=CompressionType.ZSTD,
+                             index_types=_INDEXES)
+        self._writer.start(profile=S.PROFILE, library=S.LIBRARY)
+        self._channels: dict[str, int] = {}
+        for spec in S.CHANNELS:
+            sid = self._writer.register_schema(spec.schema_name, spec.schema_encoding, spec.schema_data)
+            self._channels[spec.topic] = self._writer.register_channel(spec.topic, spec.message_encoding, sid)
+        self._add = self._writer.add_message
+        self._poses_id = self._channels[S.POSES]
+        self._tf_id = self._channels[S.FOX_TF]
+        self._n = -1  # bodies, known once scene() is written
+        self._closed = False
+
+    # -- generic -----------------------------------------------------------------------------
+
+    def write_json(self, topic: str, t_ns: int, obj: Any) -> None:
+        """Write obj as canonical JSON on one of schema.CHANNELS' JSON topics."""
+        self._check_open()
+        self._add(self._channels[topic], t_ns, S.dumps(obj), t_ns)
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise ValueError(f"{self.partial_path.name}: writer already closed")
+
+    # -- records -----------------------------------------------------------------------------
+
+    def inputs(self, data: dict) -> None:
+        """The match inputs (version, seed, resolved config, config files), at t=0."""
+        self.write_json(S.INPUTS, 0, data)
+
+    def source(self, t_ns: int, zone: int, path: str, text: str) -> None:
+        """A program or helper module's source, written as soon as it is loaded."""
+        self.write_json(S.SOURCE, t_ns, {"zone": zone, "path": path, "text": text})
+
+    def scene(self, data: dict) -> None:
+        """The static scene (t=0), plus its foxglove.SceneUpdate on /scene; fixes the body list."""
+        if self._n >= 0:
+            raise ValueError("scene() may be written only once")
+        bodies = data["bodies"]
+        self.write_json(S.SCENE, 0, data)
+        self.write_json(S.FOX_SCENE, 0, foxglove_scene(data))
+        n = self._n = len(bodies)
+        # Poses are held as (n, 4) float32 (4th column unused) so that a row comparison is one
+        # uint32 per body: cheap change detection without per-body Python work.
+        self._cur = np.zeros((n, 4), np.float32)
+        self._last = np.zeros((n, 4), np.float32)  # last written pose of every body
+        self._neq = np.zeros((n, 4), np.bool_)
+        self._neq_rows = self._neq.view(np.uint32).reshape(n)
+        self._rec = np.zeros(n, S.POSE_RECORD)
+        self._rec["i"] = np.arange(n)
+        self._rec_p = self._rec["p"]
+        self._tf_last = np.zeros((n, 4), np.float32)  # pose of every body at its last /tf transform
+        self._started = False
+        self._tf_started = False
+        self._tf_parts = []
+        for body in bodies:
+            z = json.dumps(float(body["height"]) / 2)
+            frame = S.body_frame(body["kind"], body["ident"])
+            # Keys in sorted order, as schema.dumps would write them.
+            self._tf_parts.append(
+                '{"child_frame_id":"%s","parent_frame_id":"%s","rotation":{"w":%%.6f,"x":0.0,"y":0.0,'
+                '"z":%%.6f},"timestamp":%%s,"translation":{"x":%%.6f,"y":%%.6f,"z":%s}}'
+                % (frame, S.ARENA_FRAME, z))
+
+    def poses(self, t_ns: int, step: int, poses: np.ndarray) -> None:
+        """Pose (x, y, theta) of every body at one physics step; writes a keyframe or the changed
+        bodies, and /tf every TF_STEPS steps."""
+        if self._n < 0 or self._closed:
+            self._check_open()
+            raise ValueError("scene() must be written before poses()")
+        cur = self._cur
+        if poses.shape != self._rec_p.shape:
+            raise ValueError(f"poses has shape {poses.shape}, expected {self._rec_p.shape}")
+        np.copyto(cur[:, :3], poses, casting="same_kind")
+        np.copyto(self._rec_p, cur[:, :3])
+        if step % S.KEYFRAME_STEPS == 0 or not self._started:
+            self._started = True
+            payload = S.POSE_HEADER.pack(step, S.FLAG_KEYFRAME, self._n) + self._rec.tobytes()
+        else:
+            np.not_equal(cur, self._last, out=self._neq)
+            idx = self._neq_rows.nonzero()[0]
+            payload = S.POSE_HEADER.pack(step, 0, len(idx)) + self._rec.take(idx).tobytes()
+        # Every body's last written pose now equals its current one (unchanged ones were equal).
+        self._cur, self._last = self._last, cur
+        self._add(self._poses_id, t_ns, payload, t_ns)
+        if step % S.TF_STEPS == 0:
+            self._write_tf(t_ns, step, cur)
+
+    def _write_tf(self, t_ns: int, step: int, cur: np.ndarray) -> None:
+        tf_last = self._tf_last
+        if step % S.TF_FULL_STEPS == 0 or not self._tf_started:
+            self._tf_started = True
+            idx = range(self._n)
+            tf_last[...] = cur
+            rows = cur.tolist()
+        else:
+            np.not_equal(cur, tf_last, out=self._neq)
+            moved = self._neq_rows.nonzero()[0]
+            if not len(moved):
+                return
+            idx = moved.tolist()
+            sel = cur[moved]
+            tf_last[moved] = sel
+            rows = sel.tolist()
+        sec, nsec = divmod(int(t_ns), 1_000_000_000)
+        stamp = '{"nsec":%d,"sec":%d}' % (nsec, sec)
+        parts = self._tf_parts
+        cos, sin = math.cos, math.sin
+        text = ",".join([parts[i] % (cos(r[2] * 0.5), sin(r[2] * 0.5), stamp, r[0], r[1])
+                         for i, r in zip(idx, rows)])
+        self._add(self._tf_id, t_ns, ('{"transforms":[' + text + "]}").encode(), t_ns)
+
+    def log(self, t_ns: int, zone: int, stream: str, text: str, file: str | None, line: int | None) -> None:
+        """One printed line as foxglove.Log; stream is "stdout", "stderr" or "traceback"."""
+        level = S.LOG_LEVELS.get(stream)
+        if level is None:
+            raise ValueError(f"unknown log stream {stream!r}; expected one of {sorted(S.LOG_LEVELS)}")
+        self.write_json(S.FOX_LOG, t_ns, {
+            "timestamp": _stamp(t_ns), "level": level, "message": text, "name": f"robot{int(zone)}",
+            "file": file or "", "line": int(line) if line else 0})
+
+    def event(self, t_ns: int, zone: int | None, kind: str, **fields) -> None:
+        """A robot event (started, finished, crashed, motor, servo, gpio_*, warning, dropped...)."""
+        self.write_json(S.EVENTS, t_ns, {**fields, "zone": zone, "kind": kind})
+
+    def score(self, t_ns: int, scores: Mapping[int, int]) -> None:
+        """A live score sample: team -> points."""
+        self.write_json(S.SCORE, t_ns, {"scores": {str(int(k)): int(v) for k, v in scores.items()}})
+
+    def state_hash(self, t_ns: int, second: int, digest: str) -> None:
+        """The state hash of one simulated second."""
+        self.write_json(S.HASH, t_ns, {"second": int(second), "sha256": digest})
+
+    def result(self, t_ns: int, data: dict) -> None:
+        """The final result (status, recorded_until, scores, breakdown, robots, abort)."""
+        self.write_json(S.RESULT, t_ns, data)
+
+    # -- file life cycle ---------------------------------------------------------------------
+
+    def flush(self) -> None:
+        """End the current chunk and hand everything to the OS (the file then opens up to here)."""
+        self._check_open()
+        self._writer.flush()
+        self._file.flush()
+
+    def finish(self) -> Path:
+        """Write the summary and footer, fsync, and rename NAME.partial to NAME."""
+        self._check_open()
+        self._writer.finish()
+        self._close_file()
+        os.replace(self.partial_path, self.path)
+        try:
+            fd = os.open(self.path.parent, os.O_RDONLY)
+        except OSError:
+            return self.path
+        try:
+            os.fsync(fd)
+        except OSError:
+            pass
+        finally:
+            os.close(fd)
+        return self.path
+
+    def close_partial(self) -> None:
+        """Flush and close without footer or rename (crash path); NAME.partial stays readable."""
+        if self._closed:
+            return
+        try:
+            self._writer.flush()
+        finally:
+            self._close_file()
+
+    def _close_file(self) -> None:
+        self._closed = True
+        try:
+            self._file.flush()
+            os.fsync(self._file.fileno())
+        finally:
+            self._file.close()
