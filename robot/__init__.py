@@ -206,8 +206,8 @@ class Robot:
         self.arena = "A"
         self.usbkey = None
         if init:
-            self.init()
-            self.wait_start()
+            self._init()
+            self._wait_start()
 
     @classmethod
     def setup(cls, quiet=False, config_logging=True, use_usb_camera=False):
@@ -217,6 +217,9 @@ class Robot:
     def init(self):
         """Initialise the boards: motors, servos and GPIO become available."""
         self._ctx.api()
+        self._init()
+
+    def _init(self):
         if self._initialised:
             return
         self.motors = MotorList(self._ctx)
@@ -227,6 +230,9 @@ class Robot:
     def wait_start(self):
         """Wait for the start signal. Robot programs start with the match, so this returns at once."""
         self._ctx.api()
+        self._wait_start()
+
+    def _wait_start(self):
         if not self._initialised:
             raise RuntimeError("call R.init() before R.wait_start()")
         if not self._started:

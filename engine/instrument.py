@@ -1,0 +1,78 @@
+"""Rewrites a robot program's syntax tree so that running it costs simulated time.
+
+Every loop iteration and every call of a function defined in the program charges the loop cost
+(SPEC 5) through `__robocon_tick__()`, inserted as the first statement of each loop body and
+each function body, and around each comprehension's iterable. Every `except` handler first calls
+`__robocon_check__()`, so that a program cannot swallow the end of the match with a bare
+`except:`. Line numbers are kept, so tracebacks point at the student's own lines.
+"""
+
+import ast
+
+TICK = "__robocon_tick__"
+ITER = "__robocon_iter__"
+CHECK = "__robocon_check__"
+
+
+def _call(name, node):
+    call = ast.Expr(ast.Call(ast.Name(name, ast.Load()), [], []))
+    return ast.copy_location(call, node)
+
+
+def _has_docstring(body):
+    return (
+        body
+        and isinstance(body[0], ast.Expr)
+        and isinstance(body[0].value, ast.Constant)
+        and isinstance(body[0].value.value, str)
+    )
+
+
+class _Instrumenter(ast.NodeTransformer):
+    def _function(self, node):
+        self.generic_visit(node)
+        at = 1 if _has_docstring(node.body) else 0
+        node.body.insert(at, _call(TICK, node.body[0]))
+        return node
+
+    visit_FunctionDef = _function
+    visit_AsyncFunctionDef = _function
+
+    def _loop(self, node):
+        self.generic_visit(node)
+        node.body.insert(0, _call(TICK, node.body[0]))
+        return node
+
+    visit_For = _loop
+    visit_AsyncFor = _loop
+    visit_While = _loop
+
+    def visit_ExceptHandler(self, node):
+        self.generic_visit(node)
+        node.body.insert(0, _call(CHECK, node.body[0]))
+        return node
+
+    def visit_Lambda(self, node):
+        self.generic_visit(node)
+        tick = ast.Call(ast.Name(TICK, ast.Load()), [], [])
+        pair = ast.Tuple([tick, node.body], ast.Load())
+        node.body = ast.copy_location(ast.Subscript(pair, ast.Constant(1), ast.Load()), node.body)
+        return node
+
+    def visit_comprehension(self, node):
+        self.generic_visit(node)
+        if not node.is_async:
+            node.iter = ast.copy_location(ast.Call(ast.Name(ITER, ast.Load()), [node.iter], []), node.iter)
+        return node
+
+
+def instrument(tree: ast.Module) -> ast.Module:
+    """Return `tree` with the time-charging calls inserted (the tree is modified in place)."""
+    tree = _Instrumenter().visit(tree)
+    return ast.fix_missing_locations(tree)
+
+
+def compile_program(source: str, filename: str):
+    """Parse, instrument and compile a program's source; SyntaxError propagates as Python raises it."""
+    tree = ast.parse(source, filename=filename)
+    return compile(instrument(tree), filename, "exec", dont_inherit=True)

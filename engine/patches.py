@@ -1,0 +1,239 @@
+"""Simulated time, seeded randomness and captured output for robot code only.
+
+While a match runs, `patched()` replaces functions of the `time`, `random` and `os` modules and
+`sys.stdout`/`sys.stderr` with versions that look up the running robot through the current
+greenlet (the one sanctioned lookup). Inside a robot they use its simulated clock, its own
+random stream and its log; anywhere else (the engine, the CLI) they call the originals.
+"""
+
+from __future__ import annotations
+
+import calendar
+import contextlib
+import datetime as _datetime
+import os
+import random
+import sys
+import time
+import types
+
+from greenlet import getcurrent
+
+NS = 1_000_000_000
+# time.time() in a match: 2019-03-16 10:00:00 UTC (the Gold Rush competition) plus match time.
+EPOCH_NS = 1_552_730_400 * NS
+
+_RANDOM_FUNCS = (
+    "seed random uniform triangular randint choice randrange sample shuffle choices normalvariate "
+    "lognormvariate expovariate vonmisesvariate gammavariate gauss betavariate paretovariate "
+    "weibullvariate getstate setstate getrandbits randbytes binomialvariate"
+).split()
+
+
+def _ctx():
+    return getattr(getcurrent(), "robocon_context", None)
+
+
+def _make_time_functions(orig):
+    """The replacements for the `time` module, given its original functions."""
+
+    def clock_ns(ctx):
+        return ctx.read_clock()
+
+    def f_time():
+        ctx = _ctx()
+        return orig["time"]() if ctx is None else (EPOCH_NS + clock_ns(ctx)) / NS
+
+    def f_time_ns():
+        ctx = _ctx()
+        return orig["time_ns"]() if ctx is None else EPOCH_NS + clock_ns(ctx)
+
+    def monotonic_like(name):
+        def f():
+            ctx = _ctx()
+            return orig[name]() if ctx is None else clock_ns(ctx) / NS
+
+        def f_ns():
+            ctx = _ctx()
+            return orig[name + "_ns"]() if ctx is None else clock_ns(ctx)
+
+        f.__name__, f_ns.__name__ = name, name + "_ns"
+        return f, f_ns
+
+    def f_sleep(seconds):
+        ctx = _ctx()
+        if ctx is None:
+            return orig["sleep"](seconds)
+        ctx.sleep(seconds)
+
+    def f_gmtime(secs=None):
+        ctx = _ctx()
+        if ctx is not None and secs is None:
+            secs = (EPOCH_NS + clock_ns(ctx)) / NS
+        return orig["gmtime"](secs)
+
+    def f_localtime(secs=None):
+        # A robot's local time zone is UTC, so results never depend on the machine's TZ.
+        ctx = _ctx()
+        if ctx is None:
+            return orig["localtime"](secs)
+        return f_gmtime(secs)
+
+    def f_mktime(t):
+        ctx = _ctx()
+        return orig["mktime"](t) if ctx is None else float(calendar.timegm(t))
+
+    def f_strftime(fmt, t=None):
+        ctx = _ctx()
+        if ctx is None:
+            return orig["strftime"](fmt) if t is None else orig["strftime"](fmt, t)
+        return orig["strftime"](fmt, f_localtime() if t is None else t)
+
+    def f_asctime(t=None):
+        ctx = _ctx()
+        if ctx is None:
+            return orig["asctime"]() if t is None else orig["asctime"](t)
+        return orig["asctime"](f_localtime() if t is None else t)
+
+    def f_ctime(secs=None):
+        ctx = _ctx()
+        if ctx is None:
+            return orig["ctime"](secs)
+        return orig["asctime"](f_localtime(secs))
+
+    funcs = {
+        "time": f_time, "time_ns": f_time_ns, "sleep": f_sleep, "gmtime": f_gmtime,
+        "localtime": f_localtime, "mktime": f_mktime, "strftime": f_strftime,
+        "asctime": f_asctime, "ctime": f_ctime,
+    }
+    for name in ("monotonic", "perf_counter", "process_time", "thread_time"):
+        funcs[name], funcs[name + "_ns"] = monotonic_like(name)
+    return funcs
+
+
+def _make_random_functions(inst):
+    def dispatch(name):
+        default = getattr(inst, name)
+
+        def f(*args, **kwargs):
+            ctx = _ctx()
+            return default(*args, **kwargs) if ctx is None else getattr(ctx.random, name)(*args, **kwargs)
+
+        f.__name__ = name
+        f.__doc__ = default.__doc__
+        return f
+
+    return {name: dispatch(name) for name in _RANDOM_FUNCS if hasattr(inst, name)}
+
+
+class _SeededRandom(random.Random):
+    """`random.Random()` without a seed draws its seed from the robot's own stream."""
+
+    def seed(self, a=None, version=2):
+        ctx = _ctx()
+        if a is None and ctx is not None:
+            a = ctx.random.getrandbits(128)
+        super().seed(a, version)
+
+
+class _RobotStream:
+    """sys.stdout / sys.stderr: a robot's writes go to its log, everything else passes through."""
+
+    def __init__(self, name, real):
+        self._name = name
+        self._real = real
+
+    def write(self, text):
+        ctx = _ctx()
+        if ctx is None:
+            return self._real.write(text)
+        if not isinstance(text, str):
+            raise TypeError(f"write() argument must be str, not {type(text).__name__}")
+        ctx.write(self._name, text)
+        return len(text)
+
+    def flush(self):
+        if _ctx() is None:
+            self._real.flush()
+
+    def isatty(self):
+        return False if _ctx() is not None else self._real.isatty()
+
+    def fileno(self):
+        return self._real.fileno()
+
+    @property
+    def encoding(self):
+        return "utf-8"
+
+    def writable(self):
+        return True
+
+    def __getattr__(self, name):
+        return getattr(self._real, name)
+
+
+def make_datetime_module():
+    """A `datetime` module for robot code, whose now() and today() read simulated time."""
+
+    class datetime(_datetime.datetime):
+        @classmethod
+        def now(cls, tz=None):
+            ctx = _ctx()
+            if ctx is None:
+                return _datetime.datetime.now(tz)
+            t = (EPOCH_NS + ctx.read_clock()) / NS
+            if tz is None:
+                return cls.fromtimestamp(t, _datetime.timezone.utc).replace(tzinfo=None)
+            return cls.fromtimestamp(t, tz)
+
+        @classmethod
+        def today(cls):
+            return cls.now()
+
+        @classmethod
+        def utcnow(cls):
+            return cls.now()
+
+    class date(_datetime.date):
+        @classmethod
+        def today(cls):
+            d = datetime.now()
+            return cls(d.year, d.month, d.day)
+
+    module = types.ModuleType("datetime", _datetime.__doc__)
+    module.__dict__.update({k: v for k, v in vars(_datetime).items() if not k.startswith("__")})
+    module.datetime = datetime
+    module.date = date
+    return module
+
+
+@contextlib.contextmanager
+def patched():
+    """Install the robot-aware replacements for the duration of a match, then restore."""
+    saved = []
+
+    def replace(obj, name, value):
+        saved.append((obj, name, getattr(obj, name)))
+        setattr(obj, name, value)
+
+    time_orig = {name: getattr(time, name) for name in dir(time) if not name.startswith("_")}
+    for name, func in _make_time_functions(time_orig).items():
+        replace(time, name, func)
+    for name, func in _make_random_functions(random._inst).items():
+        replace(random, name, func)
+    replace(random, "Random", _SeededRandom)
+    urandom = os.urandom
+
+    def f_urandom(n):
+        ctx = _ctx()
+        return urandom(n) if ctx is None else ctx.random.randbytes(n)
+
+    replace(os, "urandom", f_urandom)
+    replace(sys, "stdout", _RobotStream("stdout", sys.stdout))
+    replace(sys, "stderr", _RobotStream("stderr", sys.stderr))
+    try:
+        yield
+    finally:
+        for obj, name, value in reversed(saved):
+            setattr(obj, name, value)

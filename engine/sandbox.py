@@ -1,0 +1,272 @@
+"""Loading and running one robot's program, with its own copies of its helper modules.
+
+Each robot gets its own builtins, whose `__import__` serves the program's own modules (from the
+program's folder) as fresh per-robot copies, hands out the simulator's `robot` module whatever
+sits beside the program, and gives a `datetime` that reads simulated time. Every source read is
+reported, so the match file can carry all of them. Only this robot's files are instrumented and
+appear in its tracebacks, by paths relative to the match's base folder.
+"""
+
+from __future__ import annotations
+
+import builtins
+import importlib.util
+import os
+import sys
+import traceback
+import types
+from pathlib import Path, PurePosixPath
+
+from greenlet import GreenletExit
+
+from robocon.engine.instrument import CHECK, ITER, TICK, compile_program
+from robocon.engine.patches import make_datetime_module
+
+_real_import = builtins.__import__
+_real_print = builtins.print
+_NEVER_LOCAL = frozenset({"robot"}) | frozenset(sys.builtin_module_names)
+
+
+def _no_input(prompt=""):
+    raise EOFError("EOF when reading a line (a robot has no keyboard)")
+
+
+def _no_breakpoint(*args, **kwargs):
+    return None
+
+
+class Program:
+    """One robot's program: its builtins, import hook and private module table."""
+
+    def __init__(self, ctx, base_dir: Path, main: str, robot_module):
+        """`main`: the program's path relative to `base_dir`, in POSIX form (as logged)."""
+        self.ctx = ctx
+        self.base_dir = Path(base_dir)
+        self.main = main
+        self.folder = str(PurePosixPath(main).parent)
+        self.robot_module = robot_module
+        self.modules: dict[str, types.ModuleType] = {}
+        self.sources: dict[str, str] = {}
+        self._local: dict[str, tuple[str, bool] | None] = {}
+        self._datetime = make_datetime_module()
+        b = dict(vars(builtins))
+        b.update(__import__=self._import, print=self._print, input=_no_input, breakpoint=_no_breakpoint)
+        self.builtins = b
+        self._iter = _make_tick_iter(ctx)
+
+    # -- sources --------------------------------------------------------------------------
+    def _rel(self, *parts) -> str:
+        return os.path.normpath(os.path.join(self.folder, *parts)).replace(os.sep, "/")
+
+    def _read(self, rel: str) -> str:
+        data = (self.base_dir / rel).read_bytes()
+        text = importlib.util.decode_source(data)
+        self.sources[rel] = text
+        self.ctx.files.add(rel)
+        self.ctx.sink.source(self.ctx.clock, self.ctx.zone, rel, text)
+        return text
+
+    def _find(self, dotted: str):
+        """(relative path, is_package) of a module of the program's own, or None."""
+        if dotted in self._local:
+            return self._local[dotted]
+        parts = dotted.split(".")
+        found = None
+        if parts[0] not in _NEVER_LOCAL:
+            pkg = self._rel(*parts, "__init__.py")
+            mod = self._rel(*parts[:-1], parts[-1] + ".py")
+            if (self.base_dir / pkg).is_file():
+                found = (pkg, True)
+            elif (self.base_dir / mod).is_file():
+                found = (mod, False)
+        self._local[dotted] = found
+        return found
+
+    def _globals(self, name, rel, package):
+        return {
+            "__name__": name,
+            "__file__": rel,
+            "__package__": package,
+            "__builtins__": self.builtins,
+            "__spec__": None,
+            "__loader__": None,
+            TICK: self.ctx.tick,
+            ITER: self._iter,
+            CHECK: self.ctx.check,
+        }
+
+    def _load(self, dotted: str) -> types.ModuleType:
+        """This robot's copy of its own module `dotted`, loading parents first."""
+        if dotted in self.modules:
+            return self.modules[dotted]
+        parent, _, child = dotted.rpartition(".")
+        if parent:
+            self._load(parent)
+        found = self._find(dotted)
+        if found is None:
+            raise ModuleNotFoundError(f"No module named {dotted!r}", name=dotted)
+        rel, is_package = found
+        code = compile_program(self._read(rel), rel)
+        module = types.ModuleType(dotted)
+        package = dotted if is_package else parent
+        module.__dict__.update(self._globals(dotted, rel, package))
+        if is_package:
+            module.__path__ = [str(PurePosixPath(rel).parent)]
+        self.modules[dotted] = module
+        try:
+            exec(code, module.__dict__)
+        except BaseException:
+            del self.modules[dotted]
+            raise
+        if parent:
+            setattr(self.modules[parent], child, module)
+        return module
+
+    # -- builtins ---------------------------------------------------------------------------
+    def _import(self, name, globals=None, locals=None, fromlist=(), level=0):
+        if level:
+            package = (globals or {}).get("__package__")
+            if not package or package.partition(".")[0] not in self.modules:
+                return _real_import(name, globals, locals, fromlist, level)
+            name = importlib.util.resolve_name("." * level + name, package)
+            if not fromlist:
+                self._load(name)
+                return self.modules[name.partition(".")[0]]
+        top = name.partition(".")[0]
+        if top == "robot":
+            module = self.robot_module
+            if name == "robot.vision" and fromlist:
+                return module.vision
+            return module
+        if top == "datetime":
+            return self._datetime
+        if self._find(top) is None:
+            return _real_import(name, globals, locals, fromlist, level)
+        module = self._load(name)
+        if not fromlist:
+            return self.modules[top]
+        if hasattr(module, "__path__"):
+            for item in fromlist:
+                if item != "*" and not hasattr(module, item) and self._find(f"{name}.{item}"):
+                    self._load(f"{name}.{item}")
+        return module
+
+    def _print(self, *args, **kwargs):
+        ctx = self.ctx
+        ctx.in_print = True
+        try:
+            _real_print(*args, **kwargs)
+        finally:
+            ctx.in_print = False
+        ctx.charge(ctx.costs.print)
+
+    # -- running ------------------------------------------------------------------------------
+    def run(self):
+        """The robot's whole life: load and run the program, then record how it ended."""
+        ctx = self.ctx
+        ctx.event("started", program=ctx.program)
+        try:
+            code = compile_program(self._read(self.main), self.main)
+            module = types.ModuleType("__main__")
+            module.__dict__.update(self._globals("__main__", self.main, None))
+            self.modules["__main__"] = module
+            exec(code, module.__dict__)
+            self._finished(0)
+        except SystemExit as exc:
+            code = exc.code
+            if code is None:
+                code = 0
+            elif not isinstance(code, int) or isinstance(code, bool):
+                ctx.write("stderr", f"{code}\n")
+                code = 1
+            self._finished(code)
+        except GreenletExit:
+            if not ctx.killed:
+                self._crashed(RuntimeError("the program was stopped from outside"))
+        except BaseException as exc:
+            self._crashed(exc)
+        finally:
+            ctx.flush_output()
+
+    def _finished(self, code):
+        ctx = self.ctx
+        ctx.status, ctx.exit_code = "finished", code
+        self._stop_motors()
+        ctx.event("finished", exit_code=code)
+
+    def _crashed(self, exc):
+        ctx = self.ctx
+        ctx.status = "crashed"
+        ctx.error = describe_error(exc, self.sources)
+        for line in ctx.error["traceback"].rstrip("\n").split("\n"):
+            ctx.sink.log(ctx.clock, ctx.zone, "traceback", line, ctx.error["file"], ctx.error["line"])
+        self._stop_motors()
+        ctx.event("crashed", error=ctx.error)
+
+    def _stop_motors(self):
+        # As on the real robot when its program's process ends: the motor board stops.
+        ctx = self.ctx
+        ctx.set_motor(1, 0.0)
+        ctx.set_motor(2, 0.0)
+
+
+def _make_tick_iter(ctx):
+    tick = ctx.tick
+
+    class TickIter:
+        """Wraps a comprehension's iterable: each item charges one loop iteration."""
+
+        __slots__ = ("_it",)
+
+        def __init__(self, iterable):
+            self._it = iter(iterable)
+
+        def __iter__(self):
+            return self
+
+        def __next__(self):
+            item = next(self._it)
+            tick()
+            return item
+
+    return TickIter
+
+
+def describe_error(exc: BaseException, sources: dict[str, str]) -> dict:
+    """The error record of SPEC 8: type, message, file, line and a traceback of the robot's own
+    frames only (paths relative to the base folder; never the simulator's or absolute paths)."""
+    lines_of = {path: text.splitlines() for path, text in sources.items()}
+    frames = [
+        (f.f_code.co_filename, lineno, f.f_code.co_name)
+        for f, lineno in traceback.walk_tb(exc.__traceback__)
+        if f.f_code.co_filename in sources
+    ]
+    out = ["Traceback (most recent call last):\n"] if frames else []
+    previous, repeats = None, 0
+    for frame in frames:
+        if frame == previous:
+            repeats += 1
+            if repeats >= 3:
+                continue
+        else:
+            if repeats >= 3:
+                out.append(f"  [Previous line repeated {repeats - 2} more times]\n")
+            previous, repeats = frame, 0
+        path, lineno, name = frame
+        out.append(f'  File "{path}", line {lineno}, in {name}\n')
+        src = lines_of[path]
+        if 0 < lineno <= len(src) and src[lineno - 1].strip():
+            out.append(f"    {src[lineno - 1].strip()}\n")
+    if repeats >= 3:
+        out.append(f"  [Previous line repeated {repeats - 2} more times]\n")
+    out.extend(traceback.format_exception_only(type(exc), exc))
+    file, line = (frames[-1][0], frames[-1][1]) if frames else (None, None)
+    if isinstance(exc, SyntaxError) and exc.filename in sources:
+        file, line = exc.filename, exc.lineno
+    return {
+        "type": type(exc).__name__,
+        "message": str(exc),
+        "file": file,
+        "line": line,
+        "traceback": "".join(out),
+    }

@@ -1,0 +1,231 @@
+"""Robot programs as greenlets, scheduled in simulated time.
+
+Each robot has its own clock in integer nanoseconds. The engine advances the world in physics
+steps; before each step it gives every live robot, in zone order, a turn that lasts until the
+robot's clock reaches the end of that step (its "deadline"). Running code charges the clock
+(the CPU costs of SPEC 5), so a robot's clock never runs more than one step ahead of the world,
+busy-waits end, and `while True: pass` only burns its own robot's time.
+"""
+
+from __future__ import annotations
+
+import random
+import sys
+import time
+from dataclasses import dataclass
+
+from greenlet import GreenletExit, getcurrent, greenlet
+
+_wall = time.perf_counter  # bound before any patching: the backstop measures real time
+
+NS = 1_000_000_000
+
+
+class RobotGreenlet(greenlet):
+    """A greenlet that carries its robot's context; `robot` and the patched `time` look it up."""
+
+    robocon_context = None
+
+
+@dataclass(frozen=True)
+class Costs:
+    """CPU costs in integer simulated nanoseconds (the config gives microseconds)."""
+
+    loop: int
+    clock: int
+    print: int
+    api: int
+    sleep: int
+
+    @classmethod
+    def from_microseconds(cls, loop, clock, print, api, sleep):
+        return cls(*(round(v * 1000) for v in (loop, clock, print, api, sleep)))
+
+
+class Backstop(Exception):
+    """A robot's turn ran longer than the wall-clock limit; the recording must end here."""
+
+    def __init__(self, zone, file, line, seconds):
+        self.zone, self.file, self.line, self.seconds = zone, file, line, seconds
+        where = f" at {file}:{line}" if file else ""
+        super().__init__(f"robot {zone}'s turn ran {seconds:.1f} s of real time{where} without yielding")
+
+
+class RobotContext:
+    """Everything one robot's program can reach: its clock, actuators, streams and output."""
+
+    def __init__(self, zone, program, config, mode, costs: Costs, rng: random.Random, noise, sink,
+                 line_cap=1_000_000, byte_cap=50_000_000):
+        self.zone = zone
+        self.program = program
+        self.config = config
+        self.mode = mode
+        self.costs = costs
+        self.random = rng
+        self.noise = noise
+        self.sink = sink
+        self.clock = 0
+        self.deadline = 0
+        self.killed = False
+        self.done = False
+        self.has_robot = False
+        self.motors = [0.0, 0.0]
+        self.servos = [0.0, 0.0, 0.0, 0.0]
+        self.status = "running"
+        self.exit_code = None
+        self.error = None
+        self.files = set()
+        self.in_print = False
+        self._partial = {"stdout": "", "stderr": ""}
+        self.line_cap, self.byte_cap = line_cap, byte_cap
+        self.lines_kept = self.bytes_kept = self.lines_dropped = 0
+        self.parent = None
+        self.greenlet = None
+
+    # -- time ------------------------------------------------------------------------------
+    def charge(self, ns):
+        """Spend `ns` of this robot's time; hand over to the scheduler when its turn is up."""
+        self.clock += ns
+        if self.clock >= self.deadline:
+            self.pause()
+
+    def tick(self):
+        self.clock += self.costs.loop
+        if self.clock >= self.deadline:
+            self.pause()
+
+    def pause(self):
+        """Return to the scheduler until the world catches up with this robot's clock."""
+        if not self.killed:
+            self.parent.switch()
+        if self.killed:
+            raise GreenletExit
+
+    def check(self):
+        """Raised into `except` handlers: a program may not swallow the end of the match."""
+        if self.killed:
+            raise GreenletExit
+
+    def read_clock(self):
+        """The time now (ns), then charge the cost of reading a clock."""
+        now = self.clock
+        self.charge(self.costs.clock)
+        return now
+
+    def sleep(self, seconds):
+        if seconds < 0:
+            raise ValueError("sleep length must be non-negative")
+        self.charge(max(round(seconds * NS), self.costs.sleep))
+
+    def api(self):
+        self.charge(self.costs.api)
+
+    # -- actuators and events --------------------------------------------------------------
+    def claim_robot(self):
+        if self.has_robot:
+            raise RuntimeError("Robot() was already created: a program creates one Robot and keeps it")
+        self.has_robot = True
+
+    def set_motor(self, index, value):
+        if self.motors[index - 1] != value:
+            self.motors[index - 1] = value
+            self.sink.event(self.clock, self.zone, "motor", index=index, value=value)
+
+    def set_servo(self, index, value):
+        if self.servos[index - 1] != value:
+            self.servos[index - 1] = value
+            self.sink.event(self.clock, self.zone, "servo", index=index, value=value)
+
+    def event(self, kind, **fields):
+        self.sink.event(self.clock, self.zone, kind, **fields)
+
+    # -- output ------------------------------------------------------------------------------
+    def write(self, stream, text):
+        """Text the program wrote to stdout or stderr; complete lines go to the log."""
+        if not self.in_print:
+            self.charge(self.costs.print)
+        buffered = self._partial[stream] + text
+        if "\n" not in buffered:
+            self._partial[stream] = buffered
+            return
+        *lines, rest = buffered.split("\n")
+        self._partial[stream] = rest
+        file, line = self.where()
+        for text_line in lines:
+            self._emit(stream, text_line, file, line)
+
+    def _emit(self, stream, text, file, line):
+        size = len(text.encode("utf-8", "replace"))
+        if self.lines_kept >= self.line_cap or self.bytes_kept + size > self.byte_cap:
+            self.lines_dropped += 1
+            return
+        self.lines_kept += 1
+        self.bytes_kept += size
+        self.sink.log(self.clock, self.zone, stream, text, file, line)
+
+    def where(self, frame=None):
+        """The innermost frame of this robot's own code: (file, line), or (None, None)."""
+        frame = frame or sys._getframe(1)
+        while frame is not None:
+            if frame.f_code.co_filename in self.files:
+                return frame.f_code.co_filename, frame.f_lineno
+            frame = frame.f_back
+        return None, None
+
+    def flush_output(self):
+        for stream in ("stdout", "stderr"):
+            if self._partial[stream]:
+                text, self._partial[stream] = self._partial[stream], ""
+                self._emit(stream, text, None, None)
+        if self.lines_dropped:
+            self.sink.event(self.clock, self.zone, "dropped", lines=self.lines_dropped)
+            self.sink.log(self.clock, self.zone, "stderr",
+                          f"[robocon] {self.lines_dropped} more lines were printed and not kept "
+                          f"(the log keeps {self.line_cap} lines or {self.byte_cap} bytes per robot)",
+                          None, None)
+            self.lines_dropped = 0
+
+
+class Scheduler:
+    """Gives each live robot its turn, in zone order, up to a simulated-time horizon."""
+
+    def __init__(self, contexts, wall_limit=10.0):
+        self.contexts = list(contexts)
+        self.wall_limit = wall_limit
+        self.main = getcurrent()
+
+    def start(self, ctx, run):
+        """Create the robot's greenlet; `run()` is its whole life (load and run the program)."""
+        g = RobotGreenlet(run, parent=self.main)
+        g.robocon_context = ctx
+        ctx.parent = self.main
+        ctx.greenlet = g
+
+    def run_until(self, horizon):
+        """Run every robot whose clock is before `horizon` (ns) until it reaches it or ends."""
+        for ctx in self.contexts:
+            if ctx.done or ctx.clock >= horizon:
+                continue
+            ctx.deadline = horizon
+            started = _wall()
+            ctx.greenlet.switch()
+            if ctx.greenlet.dead:
+                ctx.done = True
+            elapsed = _wall() - started
+            if elapsed > self.wall_limit:
+                frame = ctx.greenlet.gr_frame
+                file, line = ctx.where(frame) if frame is not None else (None, None)
+                raise Backstop(ctx.zone, file, line, elapsed)
+
+    def stop_all(self):
+        """End every program still running (the match is over): it unwinds, then its robot stops."""
+        for ctx in self.contexts:
+            ctx.killed = True
+            ctx.deadline = -1
+            g = ctx.greenlet
+            if g is not None and not g.dead and g:
+                g.throw(GreenletExit)
+            elif g is not None and not g.dead:
+                # never started: nothing ran, nothing to unwind
+                pass
+            ctx.done = True

@@ -1,0 +1,48 @@
+"""Shared helpers: write robot programs and a match file into a temporary folder, run it."""
+
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from robocon.engine.config import load_match
+from robocon.engine.match import run_match
+from robocon.formats.reader import read_match
+
+
+def write_match(folder: Path, programs: dict, *, files=None, duration=5, seed=0, extra="", robots=None):
+    """Write `programs` ({"name.py": source}) and a match.toml giving one robot to each program
+    in zone order (or the [[robots]] TOML in `robots`); return the match file's path."""
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, source in {**programs, **(files or {})}.items():
+        path = folder / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(textwrap.dedent(source))
+    if robots is None:
+        robots = "".join(f'[[robots]]\nprogram = "{name}"\n\n' for name in programs)
+    text = f"seed = {seed}\nduration = {duration}\n{textwrap.dedent(extra)}\n{textwrap.dedent(robots)}"
+    (folder / "match.toml").write_text(text)
+    return folder / "match.toml"
+
+
+@pytest.fixture
+def simulate(tmp_path):
+    """simulate({"a.py": src, ...}, duration=..) -> (MatchLog, MatchOutcome)."""
+    counter = iter(range(1000))
+
+    def run(programs, **kwargs):
+        folder = tmp_path / f"m{next(counter)}"
+        match_path = write_match(folder, programs, **kwargs)
+        outcome = run_match(load_match(match_path), folder / "match.mcap")
+        return read_match(outcome.path), outcome
+
+    return run
+
+
+def prints(log, zone):
+    """The text of every line robot `zone` printed to stdout."""
+    return [line.text for line in log.logs if line.zone == zone and line.stream == "stdout"]
+
+
+def events(log, kind, zone=None):
+    return [e for e in log.events if e.kind == kind and (zone is None or e.zone == zone)]

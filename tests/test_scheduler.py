@@ -1,0 +1,179 @@
+"""Simulated time and the CPU-cost charging of SPEC 5/6, worked out by hand."""
+
+from conftest import events, prints
+
+EPOCH = 1_552_730_400  # time.time() at match start: 2019-03-16 10:00:00 UTC
+
+
+def test_busy_wait_iterations_and_end_time(simulate):
+    # Each iteration reads the clock (10 us) and runs the loop body (2 us): 12 us.
+    # t0 = time.time() reads c0 and costs 10 us, so the k-th condition reads c0 + 10 + 12k and is
+    # true while 10 + 12k < 1_000_000: k = 0 .. 83332, that is 83333 iterations. The read that
+    # ends the loop happens at c0 + 10 + 12 * 83333 = c0 + 1_000_006 us: within one clock read
+    # (10 us) of t0 + 1 s.
+    log, _ = simulate({"busy.py": """
+        import time
+        import robot
+        R = robot.Robot()
+        t0 = time.time()
+        n = 0
+        while time.time() < t0 + 1:
+            n += 1
+        end = time.time_ns()
+        print(n, end)
+        start = time.time_ns()
+        print(start)
+    """}, duration=3)
+    n, end_ns = map(int, prints(log, 0)[0].split())
+    assert n == 83333
+    # Robot() costs one API call (20 us): t0 is read at 20 us. The ending read is at 1_000_026 us;
+    # the time_ns() after it reads 1_000_036 us.
+    assert end_ns == EPOCH * 10**9 + 1_000_036_000
+
+
+def test_print_line_time_and_location(simulate):
+    log, _ = simulate({"main.py": """
+        import time
+        import robot
+        R = robot.Robot()
+        time.sleep(0.5)
+        print("hello")
+        time.sleep(0)
+        print("again")
+    """}, duration=2)
+    hello, again = [line for line in log.logs if line.stream == "stdout"]
+    # Robot() 20 us, sleep 0.5 s: "hello" is written at 0.500020 s, then the print costs 50 us;
+    # sleep(0) is the shortest sleep, 1 ms: "again" at 0.501070 s.
+    assert (hello.text, hello.t_ns, hello.file, hello.line) == ("hello", 500_020_000, "main.py", 6)
+    assert (again.text, again.t_ns, again.line) == ("again", 501_070_000, 8)
+
+
+def test_endless_loop_only_burns_its_own_time(simulate):
+    good = """
+        import time
+        import robot
+        R = robot.Robot()
+        for i in range(4):
+            time.sleep(0.5)
+            print(i, time.monotonic())
+    """
+    alone, _ = simulate({"good.py": good}, duration=3)
+    both, _ = simulate({"good.py": good, "spin.py": "import robot\nR = robot.Robot()\nwhile True:\n    pass\n"},
+                       duration=3)
+    assert prints(both, 0) == prints(alone, 0)
+    assert [l.t_ns for l in both.logs if l.zone == 0] == [l.t_ns for l in alone.logs if l.zone == 0]
+    spinner = [r for r in both.result["robots"] if r["zone"] == 1][0]
+    assert spinner["status"] == "running"
+
+
+def test_function_calls_cost_time(simulate):
+    # 1000 calls of a function of the program's own: each call 2 us, each loop iteration 2 us,
+    # plus the two clock reads around them (the first read's 10 us counts): 4010 us.
+    log, _ = simulate({"calls.py": """
+        import time
+        import robot
+        R = robot.Robot()
+        def f():
+            return 1
+        a = time.perf_counter_ns()
+        for i in range(1000):
+            f()
+        b = time.perf_counter_ns()
+        print(b - a)
+    """}, duration=1)
+    assert prints(log, 0) == ["4010000"]
+
+
+def test_comprehension_items_cost_time(simulate):
+    log, _ = simulate({"comp.py": """
+        import time
+        import robot
+        R = robot.Robot()
+        a = time.monotonic_ns()
+        xs = [i * i for i in range(500)]
+        b = time.monotonic_ns()
+        print(b - a)
+    """}, duration=1)
+    assert prints(log, 0) == [str(10_000 + 500 * 2_000)]
+
+
+def test_print_costs(simulate):
+    log, _ = simulate({"p.py": """
+        import time
+        import robot
+        R = robot.Robot()
+        while True:
+            print(time.monotonic_ns())
+    """}, duration=0.5)
+    values = [int(v) for v in prints(log, 0)]
+    # Each line: the loop iteration 2 us, the clock read 10 us, the print 50 us: 62 us.
+    assert {b - a for a, b in zip(values, values[1:])} == {62_000}
+    # Robot() 20 us, then the first iteration 2 us: the first read is at 22 us.
+    assert values[0] == 22_000
+
+
+class _Sink:
+    def log(self, *a): pass
+    def event(self, *a, **k): pass
+    def source(self, *a): pass
+
+
+def test_clock_never_more_than_a_step_ahead():
+    import random
+
+    from robocon.engine.scheduler import Costs, RobotContext, Scheduler
+
+    costs = Costs.from_microseconds(2, 10, 50, 20, 1000)
+    ctx = RobotContext(0, "p.py", None, "dev", costs, random.Random(0), None, _Sink())
+    scheduler = Scheduler([ctx])
+
+    def program():
+        while True:
+            ctx.charge(7_000_000)      # 7 ms of work at a time
+            ctx.tick()
+
+    scheduler.start(ctx, program)
+    step = 15_625_000
+    for k in range(1, 200):
+        scheduler.run_until(k * step)
+        # It ran up to the end of the step and stopped at the first charge past it.
+        assert k * step <= ctx.clock < k * step + 7_000_000 + 2_000
+    scheduler.stop_all()
+    assert ctx.greenlet.dead
+
+
+def test_time_functions_agree(simulate):
+    log, _ = simulate({"t.py": """
+        import time, datetime
+        import robot
+        R = robot.Robot()
+        time.sleep(2)
+        print(time.strftime("%Y-%m-%d %H:%M:%S"))
+        print(datetime.datetime.now().isoformat(timespec="seconds"))
+        print(time.localtime().tm_hour, time.gmtime().tm_min)
+        print(datetime.date.today())
+    """}, duration=3)
+    assert prints(log, 0) == ["2019-03-16 10:00:02", "2019-03-16T10:00:02", "10 0", "2019-03-16"]
+
+
+def test_seeded_random_per_robot(simulate):
+    program = """
+        import random, os
+        import robot
+        R = robot.Robot()
+        print(random.random(), random.randint(1, 1000), os.urandom(4).hex(), random.Random().random())
+    """
+    one, _ = simulate({"a.py": program}, duration=1, seed=7)
+    again, _ = simulate({"a.py": program}, duration=1, seed=7)
+    other_seed, _ = simulate({"a.py": program}, duration=1, seed=8)
+    # Adding robots must not change robot 0's stream; each robot has its own.
+    four, _ = simulate({"a.py": program, "b.py": program, "c.py": program, "d.py": program}, duration=1, seed=7)
+    assert prints(one, 0) == prints(again, 0) == prints(four, 0)
+    assert prints(one, 0) != prints(other_seed, 0)
+    assert len({prints(four, z)[0] for z in range(4)}) == 4
+
+
+def test_sleep_rejects_negative(simulate):
+    log, _ = simulate({"s.py": "import time\nimport robot\nR = robot.Robot()\ntime.sleep(-1)\n"}, duration=1)
+    (crash,) = events(log, "crashed")
+    assert crash.data["error"]["type"] == "ValueError"
