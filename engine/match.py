@@ -1,0 +1,319 @@
+"""One whole match: configs in, a match file out (SPEC 6 and 7).
+
+`run_match()` builds the world and the robots, runs the programs and the physics step by step in
+simulated time, scores, and writes everything to the match file. It is a function of its inputs:
+the same MatchConfig and programs give a byte-identical file.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import os
+import random
+import struct
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+import robocon
+import robocon.robot
+import robocon.robot.vision
+from robocon.engine import arena as arena_geometry
+from robocon.engine import scoring
+from robocon.engine.config import MatchConfig, to_dict
+from robocon.engine.patches import patched
+from robocon.engine.physics import World
+from robocon.engine.sandbox import Program
+from robocon.engine.scheduler import NS, Backstop, Costs, RobotContext, Scheduler
+from robocon.formats.writer import MatchWriter
+
+STEP_NS = NS // 64                 # 1/64 s exactly: 15,625,000 ns
+STEPS_PER_SECOND = 64
+SCORE_EVERY = 16                   # steps: the live score every 0.25 s
+TEAM_COLOURS = {0: "yellow", 1: "green", 2: "red", 3: "blue"}
+
+
+@dataclass
+class MatchOutcome:
+    """What the caller needs after a match: where the file is and how the recording ended."""
+
+    path: Path
+    status: str                    # "complete" | "interrupted" | "aborted"
+    recorded_until: float          # seconds
+    scores: dict[int, int]
+    abort: dict | None = None
+    robots: list[dict] = field(default_factory=list)
+
+
+class _Recorder:
+    """The sink robots write to: everything goes to the match file; printed lines are also
+    queued for `on_print`, which the engine calls between turns, outside any robot."""
+
+    def __init__(self, writer: MatchWriter, on_print):
+        self.writer = writer
+        self.on_print = on_print
+        self.pending = []
+
+    def log(self, t, zone, stream, text, file, line):
+        self.writer.log(t, zone, stream, text, file, line)
+        if self.on_print is not None:
+            self.pending.append((t, zone, stream, text))
+
+    def deliver(self):
+        pending, self.pending = self.pending, []
+        for item in pending:
+            self.on_print(*item)
+
+    def event(self, t, zone, kind, **fields):
+        self.writer.event(t, zone, kind, **fields)
+
+    def source(self, t, zone, path, text):
+        self.writer.source(t, zone, path, text)
+
+
+def source_name(match: MatchConfig, program_path: Path) -> str:
+    """A program's path relative to the match's base folder, in POSIX form: what the log shows."""
+    return os.path.relpath(program_path, match.base_dir).replace(os.sep, "/")
+
+
+def robot_streams(seed: int, zone: int):
+    """A robot's two independent seeded streams: its program's `random`, and the simulator's
+    noise (motor offsets, pixel noise). Derived from the seed and zone only, so adding a robot
+    never changes another's."""
+    program = random.Random(f"robocon:{seed}:zone{zone}:program")
+    noise = np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed % 2**64, zone, 0x5EED])))
+    return program, noise
+
+
+@contextlib.contextmanager
+def _robot_module_installed():
+    """Programs get our module as `robot` through sys.modules, whatever sits beside them."""
+    names = ("robot", "robot.vision")
+    saved = {name: sys.modules.get(name) for name in names}
+    sys.modules["robot"] = robocon.robot
+    sys.modules["robot.vision"] = robocon.robot.vision
+    try:
+        yield
+    finally:
+        for name, module in saved.items():
+            if module is None:
+                sys.modules.pop(name, None)
+            else:
+                sys.modules[name] = module
+
+
+def scene_description(match: MatchConfig, world: World) -> dict:
+    """The static scene and the list of moving bodies, for the viewer (which never simulates)."""
+    a = match.arena
+    return {
+        "arena": {
+            "size": a.size,
+            "zones": [
+                {"zone": z, "rect": list(arena_geometry.zone_rect(a, z)), "colour": TEAM_COLOURS[z]}
+                for z in range(4)
+            ],
+            "wall_markers": [
+                {"code": m.code, "centre": list(m.centre), "normal": list(m.normal), "size": m.size}
+                for m in arena_geometry.wall_markers(a)
+            ],
+            "token_marker": a.token_marker,
+        },
+        "bodies": [
+            {"kind": b.kind, "ident": b.ident, "length": b.length, "width": b.width, "height": b.height}
+            for b in world.bodies
+        ],
+        "robots": [
+            {
+                "zone": r.zone,
+                "program": r.program,
+                "camera": {
+                    "height": r.config.camera.height,
+                    "forward": r.config.camera.forward,
+                    "pitch": r.config.camera.pitch,
+                },
+            }
+            for r in match.robots
+        ],
+    }
+
+
+def _state_hash(world: World, contexts) -> str:
+    h = hashlib.sha256()
+    h.update(np.ascontiguousarray(world.poses()).tobytes())
+    h.update(np.ascontiguousarray(world.velocities()).tobytes())
+    for ctx in contexts:
+        h.update(struct.pack("<qdd", ctx.clock, *ctx.motors))
+    return h.hexdigest()
+
+
+def run_match(
+    match: MatchConfig,
+    output: str | Path,
+    *,
+    on_print: Callable[[int, int, str, str], None] | None = None,
+    on_progress: Callable[[float, float], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
+    wall_limit: float = 10.0,
+) -> MatchOutcome:
+    """Simulate `match` and write its file to `output` (through `output.partial`).
+
+    on_print(t_ns, zone, stream, text) sees every kept line as it is printed; on_progress(done,
+    total) is called every simulated second; should_stop() is polled every step (Ctrl-C).
+    """
+    writer = MatchWriter(output)
+    try:
+        return _run(match, writer, on_print, on_progress, should_stop, wall_limit)
+    except BaseException:
+        writer.close_partial()
+        raise
+
+
+def _run(match, writer, on_print, on_progress, should_stop, wall_limit):
+    c = match.cpu
+    costs = Costs.from_microseconds(c.loop, c.clock, c.print, c.api, c.sleep)
+    recorder = _Recorder(writer, on_print)
+    writer.inputs({
+        "version": robocon.__version__,
+        "seed": match.seed,
+        "config": to_dict(match),
+        "files": dict(match.files),
+    })
+    world = World(match.arena, [(r.zone, r.config) for r in match.robots])
+    writer.scene(scene_description(match, world))
+    for note in match.warnings:
+        writer.event(0, None, "warning", message=note)
+
+    contexts, offsets = [], []
+    for entry in match.robots:
+        program_rng, noise = robot_streams(match.seed, entry.zone)
+        noise_level = entry.config.drive.motor_noise
+        offsets.append(tuple(noise.uniform(-noise_level, noise_level, size=2)) if noise_level else (0.0, 0.0))
+        ctx = RobotContext(entry.zone, entry.program, entry.config, match.mode, costs, program_rng, noise, recorder)
+        contexts.append(ctx)
+    scheduler = Scheduler(contexts, wall_limit=wall_limit)
+    for entry, ctx in zip(match.robots, contexts):
+        program = Program(ctx, match.base_dir, source_name(match, entry.program_path), robocon.robot)
+        scheduler.start(ctx, program.run)
+
+    a = match.arena
+    zone_rects = [arena_geometry.zone_rect(a, z) for z in range(4)]
+    token_zone_rects = [_through_the_wall(rect, z) for z, rect in enumerate(zone_rects)]
+    robot_sizes = [(r.config.body.length, r.config.body.width) for r in match.robots]
+    n_robots = len(contexts)
+    left_zone: set[int] = set()
+    total_steps = max(1, round(match.duration * STEPS_PER_SECOND))
+    status, abort, t = "complete", None, 0
+
+    def sample_scores():
+        return _score(world, match, token_zone_rects, left_zone)
+
+    writer.poses(0, 0, world.poses())
+    with patched(), _robot_module_installed():
+        try:
+            for step in range(1, total_steps + 1):
+                if should_stop is not None and should_stop():
+                    status = "interrupted"
+                    break
+                t = step * STEP_NS
+                scheduler.run_until(t)
+                if recorder.pending:
+                    recorder.deliver()
+                for i, (ctx, (off_l, off_r)) in enumerate(zip(contexts, offsets)):
+                    base = ctx.config.drive.base_speed / 100.0
+                    world.set_wheels(i, base * ctx.motors[0] * (1 + off_l), base * ctx.motors[1] * (1 + off_r))
+                world.step()
+                poses = world.poses()
+                writer.poses(t, step, poses)
+                if len(left_zone) < n_robots:
+                    _check_left_zone(poses, contexts, robot_sizes, zone_rects, left_zone)
+                if step % SCORE_EVERY == 0:
+                    writer.score(t, sample_scores().scores)
+                if step % STEPS_PER_SECOND == 0:
+                    writer.state_hash(t, step // STEPS_PER_SECOND, _state_hash(world, contexts))
+                    writer.flush()
+                    if on_progress is not None:
+                        on_progress(step / STEPS_PER_SECOND, total_steps / STEPS_PER_SECOND)
+            else:
+                t = total_steps * STEP_NS
+        except Backstop as exc:
+            status = "aborted"
+            abort = {"zone": exc.zone, "file": exc.file, "line": exc.line, "message": str(exc)}
+            writer.event(t, exc.zone, "aborted", **abort)
+        finally:
+            scheduler.stop_all()
+        for ctx in contexts:
+            ctx.flush_output()
+        if recorder.pending:
+            recorder.deliver()
+
+    result = sample_scores()
+    robots = [
+        {
+            "zone": ctx.zone,
+            "program": ctx.program,
+            "status": ctx.status,
+            "exit_code": ctx.exit_code,
+            "error": ctx.error,
+        }
+        for ctx in contexts
+    ]
+    recorded_until = t / NS
+    writer.result(t, {
+        "status": status,
+        "recorded_until": recorded_until,
+        "duration": float(match.duration),
+        "seed": match.seed,
+        "scores": {str(k): v for k, v in result.scores.items()},
+        "breakdown": result.breakdown,
+        "robots": robots,
+        "abort": abort,
+    })
+    path = writer.finish()
+    return MatchOutcome(path, status, recorded_until, result.scores, abort, robots)
+
+
+def _check_left_zone(poses, contexts, robot_sizes, zone_rects, left_zone):
+    """A team earns its point once its robot has been entirely outside its own zone."""
+    for i, ctx in enumerate(contexts):
+        if ctx.zone in left_zone:
+            continue
+        x, y, theta = poses[i]
+        length, width = robot_sizes[i]
+        corners = arena_geometry.rect_corners(x, y, theta, length, width)
+        if scoring.outside_zone(corners, zone_rects[ctx.zone]):
+            left_zone.add(ctx.zone)
+
+
+# A token pushed hard against a wall sinks a few millimetres into it for a moment (the solver
+# resolves the squeeze over a few steps); it is still in the zone, so the zone rectangle used
+# for tokens reaches past its wall. Nothing can really be beyond the wall.
+WALL_ALLOWANCE = 0.05
+
+
+def _through_the_wall(rect, zone):
+    xmin, ymin, xmax, ymax = rect
+    if zone == 0:
+        xmin -= WALL_ALLOWANCE
+    elif zone == 1:
+        ymax += WALL_ALLOWANCE
+    elif zone == 2:
+        xmax += WALL_ALLOWANCE
+    else:
+        ymin -= WALL_ALLOWANCE
+    return (xmin, ymin, xmax, ymax)
+
+
+def _score(world, match, zone_rects, left_zone):
+    poses = world.poses()
+    size = match.arena.token_size
+    tokens = [
+        scoring.TokenState(b.ident, arena_geometry.rect_corners(*poses[i], size, size))
+        for i, b in enumerate(world.bodies)
+        if b.kind == "token"
+    ]
+    touching = [(world.bodies[r].ident, world.bodies[k].ident) for r, k in world.touching()]
+    return scoring.score(tokens, zone_rects, touching, left_zone)

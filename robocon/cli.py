@@ -1,0 +1,223 @@
+"""The `robocon` command line (SPEC 8).
+
+Exit status: 0 success, 1 failure (e.g. the wall-clock backstop), 2 bad usage or bad input
+(one line, no traceback), 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sys
+from pathlib import Path
+
+import click
+
+import robocon
+
+TEAM_COLOURS = {0: "yellow", 1: "green", 2: "red", 3: "blue"}
+HASH_SEED_COMMANDS = {"record"}
+
+
+class BadInput(click.ClickException):
+    """Bad input: one line on stderr and exit status 2."""
+
+    exit_code = 2
+
+    def show(self, file=None):
+        click.echo(f"robocon: error: {self.format_message()}", err=True)
+
+
+def _demo_match() -> Path:
+    from robocon import examples
+
+    return examples.path("demo.toml")
+
+
+class _Progress:
+    """A one-line progress display on a terminal's stderr, kept below streamed prints."""
+
+    def __init__(self, enabled: bool):
+        self.enabled = enabled
+        self.shown = False
+        self.text = ""
+
+    def update(self, done: float, total: float):
+        if not self.enabled:
+            return
+        width = 30
+        filled = int(width * done / total) if total else width
+        self.text = f"[{'#' * filled}{'.' * (width - filled)}] {done:5.0f}/{total:.0f} s"
+        self._draw()
+
+    def _draw(self):
+        sys.stderr.write("\r\033[K" + self.text)
+        sys.stderr.flush()
+        self.shown = True
+
+    def clear(self):
+        if self.enabled and self.shown:
+            sys.stderr.write("\r\033[K")
+            sys.stderr.flush()
+            self.shown = False
+
+    def around_print(self, write):
+        self.clear()
+        write()
+        if self.enabled and self.text:
+            self._draw()
+
+
+def _print_line(to_stderr: bool, colour: bool):
+    def on_print(t_ns, zone, stream, text):
+        prefix = f"[{zone} {t_ns / 1e9:7.3f}]"
+        if colour:
+            prefix = click.style(prefix, fg=TEAM_COLOURS[zone], bold=True)
+            if stream == "traceback":
+                text = click.style(text, fg="red")
+        click.echo(f"{prefix} {text}", err=to_stderr)
+
+    return on_print
+
+
+def _score_table(summary: dict) -> str:
+    rows = [f"{'team':<8}{'score':>6}  robot"]
+    robots = {r["zone"]: r for r in summary["robots"]}
+    for team in range(4):
+        robot = robots.get(team)
+        if robot is None:
+            who = "-"
+        else:
+            status = robot["status"]
+            if status == "finished":
+                status += f" (exit code {robot.get('exit_code')})"
+            elif status == "crashed" and robot.get("error"):
+                err = robot["error"]
+                status += f": {err['type']} at {err['file']}:{err['line']}"
+            who = f"{robot['program']}  {status}"
+        rows.append(f"{team} {TEAM_COLOURS[team]:<6}{summary['scores'][str(team)]:>6}  {who}")
+    return "\n".join(rows)
+
+
+def _headline(summary: dict, path) -> str:
+    if summary.get("complete", True):
+        state = "complete"
+    else:
+        state = f"{summary.get('status', 'incomplete')} at {summary.get('recorded_until', 0):.2f} s"
+    return f"{path}: {summary['duration']:g} s match, seed {summary['seed']}, {state}"
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(robocon.__version__, prog_name="robocon")
+def cli():
+    """robocon: simulate Hills Road RoboCon 2019 "Gold Rush" matches.
+
+    \b
+    robocon record my_robot.py      simulate a 180 s match, write match.mcap
+    robocon info match.mcap         what happened in a match file
+    """
+
+
+@cli.command()
+@click.argument("programs", nargs=-1, type=click.Path(dir_okay=False))
+@click.option("--match", "match_file", type=click.Path(dir_okay=False), help="A match file (TOML).")
+@click.option("--seed", type=int, help="The match seed (overrides the match file).")
+@click.option("--duration", type=click.FloatRange(min=0, min_open=True), help="Match length in seconds.")
+@click.option("-o", "--output", default="match.mcap", show_default=True, type=click.Path(dir_okay=False),
+              help="Where to write the match file.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON summary on stdout, nothing else.")
+@click.option("-q", "--quiet", is_flag=True, help="Do not stream the robots' prints.")
+def record(programs, match_file, seed, duration, output, as_json, quiet):
+    """Simulate a match headless, as fast as possible, and write its file.
+
+    PROGRAMS take zones 0, 1, ... with the default robot config. With neither programs nor
+    --match, records the bundled demo: four example robots.
+    """
+    from robocon.engine.config import ConfigError, load_match, match_from_programs, with_overrides
+    from robocon.engine.match import run_match
+
+    if programs and match_file:
+        raise BadInput("give robot programs or --match, not both")
+    try:
+        if programs:
+            match = match_from_programs(list(programs), Path.cwd())
+        else:
+            match = load_match(match_file if match_file else _demo_match())
+        match = with_overrides(match, seed=seed, duration=duration)
+    except ConfigError as exc:
+        raise BadInput(str(exc)) from None
+
+    for note in match.warnings:
+        click.echo(f"robocon: warning: {note}", err=True)
+    on_print = None if quiet else _print_line(to_stderr=as_json, colour=sys.stderr.isatty() if as_json else sys.stdout.isatty())
+    progress = _Progress(enabled=sys.stderr.isatty() and not as_json)
+    if on_print is not None and progress.enabled:
+        printer = on_print
+        on_print = lambda *args: progress.around_print(lambda: printer(*args))  # noqa: E731
+
+    interrupted = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: interrupted.append(True))
+    try:
+        outcome = run_match(match, output, on_print=on_print, on_progress=progress.update,
+                            should_stop=lambda: bool(interrupted))
+    except OSError as exc:
+        raise BadInput(f"{output}: cannot write the match file: {exc.strerror or exc}") from None
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        progress.clear()
+
+    from robocon.formats.reader import read_match
+    from robocon.formats.summary import summarize
+
+    summary = summarize(read_match(outcome.path))
+    if as_json:
+        click.echo(json.dumps(summary))
+    else:
+        click.echo(_headline(summary, outcome.path))
+        click.echo(_score_table(summary))
+    if outcome.status == "interrupted":
+        click.echo(f"robocon: interrupted at {outcome.recorded_until:.2f} s; {outcome.path} holds the match up to then", err=True)
+        sys.exit(130)
+    if outcome.status == "aborted":
+        click.echo(f"robocon: aborted: {outcome.abort['message']}; {outcome.path} holds the match up to then", err=True)
+        sys.exit(1)
+
+
+@cli.command()
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
+def info(file, as_json):
+    """Summarise a match file: scores, breakdown and how each robot ended."""
+    from robocon.formats.reader import MatchFileError, read_match
+    from robocon.formats.summary import summarize
+
+    try:
+        log = read_match(file)
+    except MatchFileError as exc:
+        raise BadInput(str(exc)) from None
+    summary = summarize(log)
+    if as_json:
+        click.echo(json.dumps(summary))
+        return
+    click.echo(_headline(summary, file))
+    for note in log.notes:
+        click.echo(f"note: {note}")
+    click.echo(_score_table(summary))
+    if summary["breakdown"]:
+        click.echo("breakdown:")
+        for item in summary["breakdown"]:
+            what = f"token {item['code']}" if item["code"] is not None else "robot"
+            team = "nobody" if item["team"] is None else f"team {item['team']}"
+            click.echo(f"  {what:<10} {item['points']:+d} to {team} ({item['for']})")
+
+
+def main():
+    """Console-script entry point."""
+    # Hash randomisation would make printed sets and dict-of-set orders differ between runs:
+    # a match is simulated under a fixed hash seed, so the same inputs give the same file.
+    argv = sys.argv[1:]
+    if argv and argv[0] in HASH_SEED_COMMANDS and os.environ.get("PYTHONHASHSEED") != "0":
+        env = dict(os.environ, PYTHONHASHSEED="0")
+        os.execve(sys.executable, [sys.executable, "-P", "-m", "robocon", *argv], env)
+    cli(prog_name="robocon")

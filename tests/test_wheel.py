@@ -1,0 +1,58 @@
+"""The user's path: build a wheel, install it in a fresh venv, use it from another folder."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(scope="module")
+def venv(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("wheel")
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp / "dist"), str(ROOT)],
+                   check=True, timeout=600)
+    (wheel,) = (tmp / "dist").glob("robocon-*.whl")
+    subprocess.run([sys.executable, "-m", "venv", str(tmp / "venv")], check=True, timeout=600)
+    python = tmp / "venv" / "bin" / "python"
+    subprocess.run([str(python), "-m", "pip", "install", "-q", str(wheel)], check=True, timeout=900)
+    return tmp, wheel, tmp / "venv" / "bin"
+
+
+def test_wheel_contents(venv):
+    import zipfile
+
+    _, wheel, _ = venv
+    names = zipfile.ZipFile(wheel).namelist()
+    assert "robocon/configs/goldrush.toml" in names and "robocon/configs/minibot.toml" in names
+    assert "robocon/examples/demo.toml" in names and "robocon/examples/sprinter.py" in names
+    assert "robocon/robot/__init__.py" in names and "robocon/engine/match.py" in names
+    tops = {name.split("/")[0] for name in names}
+    assert tops <= {"robocon"} | {n for n in tops if n.endswith(".dist-info")}
+
+
+def test_installed_cli_from_another_folder(venv, tmp_path):
+    _, _, bin_dir = venv
+    # A student's folder full of names that must not shadow the simulator.
+    for name in ("robot.py", "engine.py", "formats.py", "viewer.py", "robocon.py"):
+        (tmp_path / name).write_text("raise SystemExit('shadowed: ' + __name__)\n")
+    (tmp_path / "bot.py").write_text("import robot\nR = robot.Robot()\nR.motors[1] = R.motors[2] = 80\nprint('ok')\n")
+    robocon = str(bin_dir / "robocon")
+    done = subprocess.run([robocon, "record", "bot.py", "--duration", "5", "--json"], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    summary = json.loads(done.stdout)
+    assert summary["robots"][0]["status"] == "finished"
+    assert "[0   0.000] ok" in done.stderr
+    info = subprocess.run([robocon, "info", "match.mcap", "--json"], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=300)
+    assert json.loads(info.stdout) == summary
+    demo = subprocess.run([robocon, "record", "-q", "--duration", "10", "-o", "demo.mcap"], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=300)
+    assert demo.returncode == 0, demo.stderr
+    # No top-level `robot` package is installed (Robot Framework owns that name).
+    probe = subprocess.run([str(bin_dir / "python"), "-c", "import robot"], cwd="/", capture_output=True, text=True)
+    assert "ModuleNotFoundError" in probe.stderr
