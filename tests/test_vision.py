@@ -1,0 +1,509 @@
+"""The camera model (SPEC 4): visibility, rejection reasons and libkoki's numbers, worked by hand.
+
+Unless a test says otherwise the viewer is robot 0 (0.40 x 0.30 x 0.30) at the origin facing +x
+(east), its camera on its front face (0.2 m ahead). Facing east, the camera's right is world -y.
+Bodies are numbered robots first, then tokens, as in the engine.
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from robocon.engine.arena import wall_markers
+from robocon.engine.config import ArenaConfig, Camera
+from robocon.engine.vision import (
+    TOKEN_FACES,
+    build_scene,
+    camera_intrinsics,
+    capture,
+    capture_latency,
+    stats_times,
+)
+from robocon.robot.vision import Marker, MarkerInfo, marker_sizes, picamera_focal_lengths
+
+ARENA = ArenaConfig(
+    size=6.0, token_size=0.11, token_mass=0.05, token_marker=0.10, wall_marker=0.25,
+    wall_marker_bottom=0.05, zone_width=2.0, zone_depth=0.5, tokens=(),
+)
+ROBOT = (0.4, 0.3, 0.3)  # length, width, height
+BLACK_TOKEN = 0.1 * (10 / 12)  # the black body's side, as the 2019 library computed it
+BLACK_WALL = 0.25 * (10 / 12)
+N_WALLS = 24
+
+
+def camera(**kw):
+    values = dict(height=0.2, forward=0.2, pitch=0.0, fov=None, min_pixels=40.0, pixel_noise=0.0,
+                  motion_blur=True, latency=0.64)
+    values.update(kw)
+    return Camera(**values)
+
+
+def shoot(robots=((0.0, 0.0, 0.0),), tokens=(), viewer=0, cam=None, res=(1920, 1440), zone=0,
+          velocities=None, seed=0, timestamp=12.5):
+    """Capture with robots at poses ``robots`` and tokens ``(code, x, y, theta)``."""
+    scene = build_scene(ARENA, wall_markers(ARENA), [ROBOT] * len(robots), [t[0] for t in tokens])
+    poses = np.array([tuple(r) for r in robots] + [tuple(t[1:]) for t in tokens], dtype=float)
+    if velocities is None:
+        velocities = np.zeros_like(poses)
+    rng = np.random.default_rng(seed)
+    return capture(scene, poses, np.asarray(velocities, dtype=float), viewer, cam or camera(), res,
+                   zone, timestamp, rng, picamera_focal_lengths)
+
+
+def seen(cap, code, face=None):
+    """The markers with ``code`` seen (and, if given, with that face in the log record)."""
+    out = []
+    for marker, rec in zip(cap.markers, cap.record["seen"]):
+        assert marker.info.code == rec["code"]
+        if marker.info.code == code and (face is None or rec["face"] == face):
+            out.append(marker)
+    return out
+
+
+def rejected(cap, code, face):
+    hits = [r for r in cap.record["rejected"] if r["code"] == code and r["face"] == face]
+    assert len(hits) <= 1
+    return hits[0] if hits else None
+
+
+def listed(cap, code):
+    return [r for r in cap.record["seen"] + cap.record["rejected"] if r["code"] == code]
+
+
+# ------------------------------------------------------------------------------------------------
+# SPEC 4's worked example
+
+
+def test_worked_example_to_the_pixel():
+    # Camera 0.055 m up (the token's centre height) at x = 0.2; the token's -x face at x = 1.2.
+    cap = shoot(tokens=[(33, 1.255, 0.0, 0.0)], cam=camera(height=0.055))
+    (m,) = seen(cap, 33)
+    assert m.dist == pytest.approx(1.0, abs=1e-12)
+    assert m.rot_y == pytest.approx(0.0, abs=1e-9)
+    assert tuple(m.orientation) == pytest.approx((0.0, 0.0, 0.0), abs=1e-9)
+    assert tuple(m.centre.image) == pytest.approx((960.0, 720.0), abs=1e-9)
+    assert tuple(m.centre.world) == pytest.approx((0.0, 0.0, 1.0), abs=1e-12)
+    h = BLACK_TOKEN / 2
+    du, dv = 1393 * h, 1395 * h  # 58.04 and 58.13 px
+    expected = [(960 - du, 720 - dv), (960 + du, 720 - dv), (960 + du, 720 + dv), (960 - du, 720 + dv)]
+    for vertex, (u, v) in zip(m.vertices, expected):
+        assert tuple(vertex.image) == pytest.approx((u, v), abs=1e-9)
+        assert tuple(vertex.polar) == (0, 0, 0)
+    # Top-left first, then clockwise: top-right, bottom-right, bottom-left; in metres x right, y up.
+    for vertex, xyz in zip(m.vertices, [(-h, h, 1.0), (h, h, 1.0), (h, -h, 1.0), (-h, -h, 1.0)]):
+        assert tuple(vertex.world) == pytest.approx(xyz, abs=1e-12)
+    assert m.vertices[1].image.x - m.vertices[0].image.x == pytest.approx(1393 * 0.08333, abs=0.01)
+    assert round(m.vertices[1].image.x - m.vertices[0].image.x) == 116
+    assert m.info == MarkerInfo(33, "token", "ore", 1, marker_sizes["token"])
+    assert m.timestamp == 12.5 and m.res == (1920, 1440)
+    assert isinstance(m, Marker) and m.dist == m.centre.polar.length
+    # Only its -x face is seen: the top is above the camera, the sides are edge-on.
+    assert [r["face"] for r in listed(cap, 33)] == ["-x"]
+    (rec,) = [r for r in cap.record["seen"] if r["code"] == 33]
+    assert rec["body"] == 1 and rec["dist"] == m.dist and rec["rot_y"] == m.rot_y
+    assert rec["corners_px"] == [list(v.image) for v in m.vertices]
+
+
+# ------------------------------------------------------------------------------------------------
+# Not seen, and why
+
+
+def test_token_behind_the_robot_is_not_listed():
+    cap = shoot(tokens=[(33, -1.0, 0.0, 0.0)], cam=camera(height=0.055))
+    assert listed(cap, 33) == []
+
+
+def test_token_outside_the_field_of_view_is_not_listed():
+    # 56 degrees to the left; the half field of view at 640 px is atan(320/463) = 34.6 degrees.
+    cap = shoot(tokens=[(33, 1.2, 1.5, 0.0)], res=(640, 480))
+    assert listed(cap, 33) == []
+
+
+def test_token_partly_outside_the_image():
+    # Face centre 1 m ahead and 0.6911 m right: u = 320 + 463 * 0.6911 = 640.0, the image's edge.
+    cam = camera(height=0.055, min_pixels=10.0)
+    cap = shoot(tokens=[(33, 1.255, -320 / 463, 0.0)], cam=cam, res=(640, 480))
+    assert seen(cap, 33, "-x") == []
+    assert rejected(cap, 33, "-x")["reason"] == "outside image"
+    # Moved 0.1 m left it is wholly inside (its right border edge at u = 640 - 463 * 0.05 = 616.9).
+    cap = shoot(tokens=[(33, 1.255, -320 / 463 + 0.1, 0.0)], cam=cam, res=(640, 480))
+    assert len(seen(cap, 33, "-x")) == 1
+
+
+def test_token_behind_another_from_a_low_camera():
+    tokens = [(33, 1.255, 0.0, 0.0), (34, 1.555, 0.0, 0.0)]
+    cap = shoot(tokens=tokens, cam=camera(height=0.055))
+    assert len(seen(cap, 33)) == 1
+    assert seen(cap, 34) == []
+    assert rejected(cap, 34, "-x") == {"code": 34, "body": 2, "face": "-x", "reason": "occluded", "by": 1}
+    # Moved 0.2 m to the side (out of the first token's shadow) it is seen.
+    cap = shoot(tokens=[(33, 1.255, 0.0, 0.0), (34, 1.555, 0.2, 0.0)], cam=camera(height=0.055))
+    assert len(seen(cap, 34, "-x")) == 1
+
+
+def test_too_small_for_min_pixels():
+    # Squarely facing at depth z the black body spans 463 * (0.1 * 10/12) / z pixels at 640 x 480.
+    z = 1.5
+    cap = shoot(tokens=[(33, 0.2 + z + 0.055, 0.0, 0.0)], cam=camera(height=0.055), res=(640, 480))
+    r = rejected(cap, 33, "-x")
+    assert r["reason"] == "too small"
+    assert r["pixels"] == pytest.approx(463 * BLACK_TOKEN / z, rel=1e-12)  # 25.72 px
+    z = 0.9  # 42.87 px
+    cap = shoot(tokens=[(33, 0.2 + z + 0.055, 0.0, 0.0)], cam=camera(height=0.055), res=(640, 480))
+    assert len(seen(cap, 33, "-x")) == 1
+
+
+def test_pixel_noise_is_drawn_per_face_in_face_order():
+    # Exactly 40 px wide: seen exactly when the threshold 40 + noise is at most 40 (up to rounding).
+    z = 463 * BLACK_TOKEN / 40.0
+    tokens = [(33, 0.2 + z + 0.055, 0.0, 0.0)]
+    n_faces = N_WALLS + len(TOKEN_FACES)
+    face = N_WALLS + TOKEN_FACES.index("-x")
+    outcomes = []
+    for seed in range(40):
+        noise = np.random.default_rng(seed).uniform(-2.5, 2.5, size=n_faces)[face]
+        cap = shoot(tokens=tokens, cam=camera(height=0.055, pixel_noise=5.0), res=(640, 480), seed=seed)
+        got = len(seen(cap, 33)) == 1
+        if abs(noise) > 1e-6:
+            assert got == (noise < 0), seed
+        outcomes.append(got)
+    assert 5 < sum(outcomes) < 35
+
+
+def test_hidden_by_another_robot():
+    # Robot 1 turned north (0.3 wide along x: x 0.65..0.95, 0.3 high) between the camera and the token.
+    robots = [(0.0, 0.0, 0.0), (0.8, 0.0, math.pi / 2)]
+    cap = shoot(robots=robots, tokens=[(33, 1.5, 0.0, 0.0)])
+    assert seen(cap, 33) == []
+    assert rejected(cap, 33, "-x") == {"code": 33, "body": 2, "face": "-x", "reason": "occluded", "by": 1}
+    # The east wall's marker 15 (centred at y = -0.5, 12.6 degrees right) is hidden by it too.
+    assert rejected(cap, 15, "wall")["by"] == 1
+
+
+def test_the_viewers_own_body_never_hides_anything():
+    # Camera 0.1 m behind the front face, inside the viewer's own box: still sees.
+    cap = shoot(tokens=[(33, 1.255, 0.0, 0.0)], cam=camera(height=0.055, forward=0.1))
+    (m,) = seen(cap, 33)
+    assert m.dist == pytest.approx(1.1)
+
+
+def test_high_camera_sees_over_a_token():
+    # Camera 0.3 m up, pitched 28 degrees down. Token A (-x face at 0.545) hides the bottom of token
+    # B's -x face (0.745) but a ray to B's top face (0.75..0.85 at z 0.11) passes over A: at A's far
+    # edge x = 0.655 it is at z = 0.3 - 0.19 * 0.455 / 0.55 = 0.143 > 0.11.
+    tokens = [(33, 0.6, 0.0, 0.0), (34, 0.8, 0.0, 0.0)]
+    cap = shoot(tokens=tokens, cam=camera(height=0.3, pitch=-28.0, min_pixels=10.0))
+    assert sorted(r["face"] for r in cap.record["seen"] if r["code"] == 33) == ["-x", "top"]
+    assert [r["face"] for r in cap.record["seen"] if r["code"] == 34] == ["top"]
+    assert rejected(cap, 34, "-x") == {"code": 34, "body": 2, "face": "-x", "reason": "occluded", "by": 1}
+    # From a camera at token height neither top is seen: they face away (the camera is below them).
+    cap = shoot(tokens=tokens, cam=camera(height=0.055, min_pixels=10.0))
+    assert [r["face"] for r in listed(cap, 33)] == ["-x"]
+    assert [r["face"] for r in listed(cap, 34)] == ["-x"]
+
+
+# ------------------------------------------------------------------------------------------------
+# Motion blur
+
+
+def test_motion_blur_moving_viewer():
+    tokens = [(33, 1.255, 0.0, 0.0)]
+    cam = camera(height=0.055)
+    moving = np.array([[0.1, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    cap = shoot(tokens=tokens, cam=cam, velocities=moving)
+    assert cap.markers == []
+    assert rejected(cap, 33, "-x")["reason"] == "blurred"
+    assert rejected(cap, 15, "wall")["reason"] == "blurred"  # wall markers blur too
+    turning = np.array([[0.0, 0.0, 0.05], [0.0, 0.0, 0.0]])  # the 0.05 rad/s threshold
+    assert seen(shoot(tokens=tokens, cam=cam, velocities=turning), 33) == []
+    slow = np.array([[0.012, 0.015, 0.049], [0.0, 0.0, 0.0]])  # 0.0192 m/s, under 0.02
+    assert len(seen(shoot(tokens=tokens, cam=cam, velocities=slow), 33)) == 1
+    off = camera(height=0.055, motion_blur=False)
+    assert len(seen(shoot(tokens=tokens, cam=off, velocities=moving), 33)) == 1
+
+
+def test_motion_blur_moving_token_still_occludes():
+    tokens = [(33, 1.255, 0.0, 0.0), (34, 1.555, 0.0, 0.0), (35, 1.255, 0.3, 0.0)]
+    vel = np.zeros((4, 3))
+    vel[1] = (0.0, 0.03, 0.0)  # token 33 sliding sideways
+    cap = shoot(tokens=tokens, cam=camera(height=0.055), velocities=vel)
+    assert rejected(cap, 33, "-x")["reason"] == "blurred"
+    assert rejected(cap, 34, "-x") == {"code": 34, "body": 2, "face": "-x", "reason": "occluded", "by": 1}
+    assert len(seen(cap, 35, "-x")) == 1  # a still token next to it is sharp
+    off = shoot(tokens=tokens, cam=camera(height=0.055, motion_blur=False), velocities=vel)
+    assert len(seen(off, 33, "-x")) == 1
+
+
+# ------------------------------------------------------------------------------------------------
+# Wall markers and marker info
+
+
+def test_wall_marker_geometry():
+    # Facing west from the origin: camera at (-0.2, 0, 0.2), its right is north (+y). Marker 3 is
+    # centred at (-3, 0.5, 0.175): x = 0.5, y = -0.025, z = 2.8 in the camera frame.
+    cap = shoot(robots=[(0.0, 0.0, math.pi)])
+    (m,) = seen(cap, 3)
+    assert m.info == MarkerInfo(3, "arena", "none", 3, marker_sizes["arena"])
+    assert tuple(m.centre.world) == pytest.approx((0.5, -0.025, 2.8), abs=1e-12)
+    dist = math.sqrt(0.5**2 + 0.025**2 + 2.8**2)  # 2.8445
+    assert m.dist == pytest.approx(dist, rel=1e-12)
+    assert m.rot_y == pytest.approx(math.degrees(math.atan2(0.5, 2.8)), rel=1e-12)  # 10.125
+    assert m.centre.polar.rot_x == pytest.approx(math.degrees(math.asin(-0.025 / dist)), rel=1e-9)
+    assert m.centre.polar.rot_x < 0  # below the camera
+    assert tuple(m.orientation) == pytest.approx((0.0, 0.0, 0.0), abs=1e-9)  # parallel to the image
+    h = BLACK_WALL / 2
+    assert tuple(m.vertices[0].world) == pytest.approx((0.5 - h, -0.025 + h, 2.8), abs=1e-12)
+    assert tuple(m.vertices[2].world) == pytest.approx((0.5 + h, -0.025 - h, 2.8), abs=1e-12)
+    assert tuple(m.centre.image) == pytest.approx((960 + 1393 * 0.5 / 2.8, 720 + 1395 * 0.025 / 2.8))
+    # Markers 0-5 read left to right along the west wall; 2 is left of 3.
+    (m2,) = seen(cap, 2)
+    assert m2.centre.image.x < m.centre.image.x and m2.rot_y < 0
+    # A camera 0.1 m up is below the marker centre (0.175): y > 0 and rot_x > 0.
+    (low,) = seen(shoot(robots=[(0.0, 0.0, math.pi)], cam=camera(height=0.1)), 3)
+    assert low.centre.world.y == pytest.approx(0.075) and low.centre.polar.rot_x > 0
+    assert low.centre.polar.rot_x == pytest.approx(math.degrees(math.asin(0.075 / math.sqrt(0.25 + 0.075**2 + 7.84))))
+
+
+def test_pitch_up_reads_as_leaning_away():
+    # Pitched up 10 degrees, the upright wall marker's top is further away: rot_x = +10, rot_y = 0.
+    # Height 0.175 puts the camera level with the marker centre (at 2.8 * tan 10 = 0.49 below the axis).
+    cap = shoot(robots=[(0.0, -0.5, math.pi)], cam=camera(height=0.175, pitch=10.0))
+    (m,) = seen(cap, 2)  # centred at (-3, -0.5, 0.175), dead ahead
+    assert tuple(m.orientation) == pytest.approx((10.0, 0.0, 0.0), abs=1e-9)
+    assert m.centre.polar.rot_x == pytest.approx(-10.0)
+
+
+def test_token_type_is_relative_to_the_zone():
+    tokens = [(42, 1.255, 0.0, 0.0)]  # team 0's gold
+    cam = camera(height=0.055)
+    for zone, kind in ((0, "gold"), (1, "fools-gold"), (2, "fools-gold"), (3, "fools-gold")):
+        (m,) = seen(shoot(tokens=tokens, cam=cam, zone=zone), 42)
+        assert m.info == MarkerInfo(42, "token", kind, 10, marker_sizes["token"])
+    (m,) = seen(shoot(tokens=[(49, 1.255, 0.0, 0.0)], cam=cam, zone=2), 49)  # team 2's
+    assert m.info.token_type == "gold"
+    (m,) = seen(shoot(tokens=[(40, 1.255, 0.0, 0.0)], cam=cam, zone=3), 40)
+    assert (m.info.token_type, m.info.offset) == ("ore", 8)
+
+
+# ------------------------------------------------------------------------------------------------
+# Orientation (libkoki's rotation.c)
+
+
+def test_marker_turned_clockwise_from_above_has_positive_rot_y():
+    # Token 1 m ahead turned 20 degrees clockwise seen from above (heading -20 degrees): its -x face
+    # normal is (-cos 20, sin 20), i.e. (-sin 20, 0, -cos 20) in the camera frame.
+    for angle in (20.0, -35.0):
+        cap = shoot(tokens=[(33, 1.255, 0.0, math.radians(-angle))], cam=camera(height=0.055))
+        (m,) = seen(cap, 33, "-x")
+        assert tuple(m.orientation) == pytest.approx((0.0, angle, 0.0), abs=1e-9)
+        # Its centre is 0.055 m along that normal from the token centre.
+        a = math.radians(angle)
+        assert tuple(m.centre.world) == pytest.approx((-0.055 * math.sin(a), 0.0, 1.055 - 0.055 * math.cos(a)))
+
+
+def _koki_by_hand(corners, image):
+    """rotation.c, by the libkoki route: corners (x, y, z) in the camera frame listed from the
+    principal corner clockwise; ``image`` their pixels. Reorders them as libkoki finds them (from
+    the corner that is top-left in the image) and adds back the rotation offset."""
+    k = min(range(4), key=lambda i: (image[i][0] + image[i][1], i))  # the image's top-left corner
+    pts = corners[k:] + corners[:k]
+    offset = (4 - k) % 4 * 90.0  # quarter turns (clockwise in the image) from there to the principal
+    c = [sum(p[i] for p in pts) / 4 for i in range(3)]
+    a = [pts[0][i] - c[i] for i in range(3)]
+    b = [pts[1][i] - c[i] for i in range(3)]
+    n = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    ln = math.sqrt(sum(v * v for v in n))
+    n = [v / ln for v in n]
+    rx = math.asin(n[1])
+    ry = math.pi - math.atan2(n[0], n[2])
+    if ry >= math.pi:
+        ry -= 2 * math.pi
+    ry = -ry
+    sx, sy, cx, cy = math.sin(-rx), math.sin(-ry), math.cos(-rx), math.cos(-ry)
+    m = [(a[i] + b[i]) / 2 for i in range(3)]
+    bx = cy * m[0] + sy * m[2]
+    by = (-sx * -sy) * m[0] + cx * m[1] + (-sx * cy) * m[2]
+    rz = math.degrees(math.atan2(bx, by)) + offset
+    if rz >= 360:
+        rz -= 360
+    if rz > 180:
+        rz -= 360
+    return math.degrees(rx), math.degrees(ry), -rz
+
+
+def _to_camera(p, cam, theta, pitch):
+    """World point -> camera frame (x right, y up, z forward) for a camera heading theta, pitch."""
+    d = [p[i] - cam[i] for i in range(3)]
+    c, s, cp, sp = math.cos(theta), math.sin(theta), math.cos(pitch), math.sin(pitch)
+    return (d[0] * s - d[1] * c,
+            -d[0] * c * sp - d[1] * s * sp + d[2] * cp,
+            d[0] * c * cp + d[1] * s * cp + d[2] * sp)
+
+
+def test_off_axis_marker_against_libkoki_by_hand():
+    # Token at (1.5, -0.4) turned 25 degrees anticlockwise; camera 0.2 up pitched 10 degrees down.
+    x, y, t = 1.5, -0.4, math.radians(25)
+    cap = shoot(tokens=[(33, x, y, t)], cam=camera(pitch=-10.0, min_pixels=10.0))
+    (m,) = seen(cap, 33, "-x")
+    h = BLACK_TOKEN / 2
+    # Its -x face: centre 0.055 behind the token centre; seen from outside, right is local -y.
+    fx, fy = x - 0.055 * math.cos(t), y - 0.055 * math.sin(t)
+    rx_, ry_ = math.sin(t), -math.cos(t)  # local -y in the world
+    world = [(fx - h * rx_, fy - h * ry_, 0.055 + h), (fx + h * rx_, fy + h * ry_, 0.055 + h),
+             (fx + h * rx_, fy + h * ry_, 0.055 - h), (fx - h * rx_, fy - h * ry_, 0.055 - h)]
+    corners = [_to_camera(p, (0.2, 0.0, 0.2), 0.0, math.radians(-10)) for p in world]
+    image = [(960 + 1393 * p[0] / p[2], 720 - 1395 * p[1] / p[2]) for p in corners]
+    for vertex, p, uv in zip(m.vertices, corners, image):
+        assert tuple(vertex.world) == pytest.approx(p, abs=1e-12)
+        assert tuple(vertex.image) == pytest.approx(uv, abs=1e-9)
+    expected = _koki_by_hand(corners, image)
+    assert tuple(m.orientation) == pytest.approx(expected, abs=1e-9)
+    # All three are non-trivial here: looking down, the upright face leans towards the camera
+    # (rot_x < 0); turned anticlockwise from above, rot_y < 0.
+    assert expected[0] < -1 and expected[1] < -10 and abs(expected[2]) > 0.1
+    centre = [sum(p[i] for p in corners) / 4 for i in range(3)]
+    length = math.sqrt(sum(v * v for v in centre))
+    assert m.dist == pytest.approx(length, rel=1e-12)
+    assert m.rot_y == pytest.approx(math.degrees(math.atan2(centre[0], centre[2])), rel=1e-12)
+    assert m.centre.polar.rot_x == pytest.approx(math.degrees(math.asin(centre[1] / length)), rel=1e-12)
+    assert tuple(m.centre.image) == pytest.approx(
+        (sum(u for u, _ in image) / 4, sum(v for _, v in image) / 4), abs=1e-9)
+
+
+def test_top_face_orientation_and_vertex_order():
+    # Camera 0.5 up pitched 45 degrees down: its axis meets the token tops (z 0.11) at x = 0.59.
+    cap = shoot(tokens=[(33, 0.59, 0.0, 0.0)], cam=camera(height=0.5, pitch=-45.0, min_pixels=10.0))
+    (m,) = seen(cap, 33, "top")
+    assert m.dist == pytest.approx(0.39 * math.sqrt(2), rel=1e-12)
+    assert tuple(m.centre.world) == pytest.approx((0.0, 0.0, 0.39 * math.sqrt(2)), abs=1e-12)
+    # The centre's image point is the mean of the vertices' (not the projected centre, 960, 720).
+    assert tuple(m.centre.image) == pytest.approx(
+        (sum(v.image.x for v in m.vertices) / 4, sum(v.image.y for v in m.vertices) / 4), abs=1e-9)
+    assert m.centre.image.y > 720  # the near half of the face looks bigger
+    # The principal corner is the token's local (-x, +y) corner: near (bottom of the image) and left.
+    # Clockwise from there: (+x, +y) far left, (+x, -y) far right, (-x, -y) near right.
+    (u0, v0), (u1, v1), (u2, v2), (u3, v3) = [tuple(v.image) for v in m.vertices]
+    assert u0 < 960 and v0 > 720 and u1 < 960 and v1 < 720
+    assert u2 > 960 and v2 < 720 and u3 > 960 and v3 > 720
+    # Its normal (world up) is (0, cos 45, -sin 45) in the camera frame: leaning away by 45 degrees,
+    # and its principal edge runs up the left of the image: turned 90 degrees anticlockwise.
+    assert tuple(m.orientation) == pytest.approx((45.0, 0.0, 90.0), abs=1e-9)
+    # Turning the token anticlockwise (seen from above, and so from this camera) turns its top
+    # marker the same way: +45 degrees reads 135, -90 reads 0 (upright).
+    for heading, rot_z in ((math.pi / 4, 135.0), (-math.pi / 2, 0.0)):
+        cap = shoot(tokens=[(33, 0.59, 0.0, heading)], cam=camera(height=0.5, pitch=-45.0, min_pixels=10.0))
+        (m,) = seen(cap, 33, "top")
+        assert tuple(m.orientation) == pytest.approx((45.0, 0.0, rot_z), abs=1e-9)
+    # And against the libkoki route worked by hand, for an awkward pose.
+    cap = shoot(tokens=[(33, 0.7, 0.15, 0.4)], cam=camera(height=0.5, pitch=-40.0, min_pixels=10.0))
+    (m,) = seen(cap, 33, "top")
+    corners = [tuple(v.world) for v in m.vertices]
+    image = [tuple(v.image) for v in m.vertices]
+    assert tuple(m.orientation) == pytest.approx(_koki_by_hand(corners, image), abs=1e-9)
+
+
+def test_seen_markers_are_sorted_by_distance_then_code():
+    tokens = [(36, 1.755, 0.0, 0.0), (35, 1.255, -0.3, 0.0), (33, 1.255, 0.3, 0.0)]
+    cap = shoot(tokens=tokens, cam=camera(height=0.055, min_pixels=10.0))
+    dists = [m.dist for m in cap.markers]
+    assert dists == sorted(dists)
+    fronts = [(m.info.code, m.dist) for m, r in zip(cap.markers, cap.record["seen"]) if r["face"] == "-x"]
+    assert [code for code, _ in fronts] == [33, 35, 36]
+    assert fronts[0][1] == fronts[1][1]  # mirror images, equally far: the lower code first
+
+
+# ------------------------------------------------------------------------------------------------
+# Intrinsics, latency, the record
+
+
+@pytest.mark.parametrize("res,expected", [
+    ((640, 480), (463, 463)), ((1296, 736), (962, 962)), ((1296, 976), (955, 955)),
+    ((1920, 1088), (2431, 2431)), ((1920, 1440), (1393, 1395)),
+])
+def test_intrinsics_per_resolution(res, expected):
+    assert camera_intrinsics(camera(), res, picamera_focal_lengths) == expected
+
+
+def test_fov_override():
+    assert camera_intrinsics(camera(fov=90.0), (1296, 976), picamera_focal_lengths) == pytest.approx((648, 648))
+    f = 320 / math.tan(math.radians(31.1))  # 62.2 degrees at 640 px: 530.2
+    assert camera_intrinsics(camera(fov=62.2), (640, 480), picamera_focal_lengths) == pytest.approx((f, f))
+    # With fov 90 at 1920 px, a marker 1 m ahead spans 960 * 0.0833 px.
+    cap = shoot(tokens=[(33, 1.255, 0.0, 0.0)], cam=camera(height=0.055, fov=90.0))
+    (m,) = seen(cap, 33)
+    assert m.vertices[1].image.x - m.vertices[0].image.x == pytest.approx(960 * BLACK_TOKEN)
+    assert cap.record["camera"]["fx"] == pytest.approx(960.0)
+
+
+def test_capture_asserts_a_known_resolution():
+    with pytest.raises(AssertionError):
+        shoot(res=(800, 600))
+
+
+def test_latency_and_stats_times():
+    cam = camera(latency=0.64)
+    assert capture_latency(cam, (640, 480)) == pytest.approx(0.64)
+    assert capture_latency(cam, (1920, 1440)) == pytest.approx(1.92)
+    assert capture_latency(camera(latency=0.5), (1296, 736)) == pytest.approx(0.5 * 1296 / 640)
+    times = stats_times(cam, (1296, 976))
+    assert set(times) == {"cam", "manipulation", "find_markers"}
+    assert sum(times.values()) == pytest.approx(0.64 * 1296 / 640)
+    assert all(v > 0 for v in times.values())
+
+
+def test_record_is_json_and_deterministic():
+    tokens = [(33, 1.255, 0.0, 0.0), (34, 1.555, 0.0, 0.0), (42, 0.9, 0.5, 0.3)]
+    a = shoot(tokens=tokens, cam=camera(pixel_noise=5.0), seed=7)
+    b = shoot(tokens=tokens, cam=camera(pixel_noise=5.0), seed=7)
+    text = json.dumps(a.record, sort_keys=True, allow_nan=False)
+    assert text == json.dumps(b.record, sort_keys=True, allow_nan=False)
+    assert a.markers == b.markers
+    cam = a.record["camera"]
+    assert cam == {"position": [0.2, 0.0, 0.2], "heading": 0.0, "pitch": 0.0, "fx": 1393.0,
+                   "fy": 1395.0, "width": 1920, "height": 1440}
+    for r in a.record["rejected"]:
+        assert r["reason"] in ("outside image", "occluded", "too small", "blurred")
+        assert ("by" in r) == (r["reason"] == "occluded")
+        assert ("pixels" in r) == (r["reason"] == "too small")
+    for r in a.record["seen"] + a.record["rejected"]:
+        assert (r["body"] is None) == (r["face"] == "wall")
+
+
+def test_camera_record_follows_the_viewer():
+    robots = [(0.0, 0.0, 0.0), (1.0, -1.0, math.pi / 2)]
+    cap = shoot(robots=robots, viewer=1, cam=camera(pitch=5.0), zone=1)
+    assert cap.record["camera"]["position"] == pytest.approx([1.0, -0.8, 0.2])
+    assert cap.record["camera"]["heading"] == pytest.approx(math.pi / 2)
+    assert cap.record["camera"]["pitch"] == 5.0
+    # Facing north from (1, -0.8, 0.2), pitched up 5 degrees: marker 8, centred at (-0.5, 3, 0.175),
+    # is 1.5 m left, and 3.8 m ahead and 0.025 m down in the world.
+    (m,) = seen(cap, 8)
+    p = math.radians(5)
+    expected = (-1.5, -3.8 * math.sin(p) - 0.025 * math.cos(p), 3.8 * math.cos(p) - 0.025 * math.sin(p))
+    assert tuple(m.centre.world) == pytest.approx(expected, abs=1e-12)
+    assert m.info.token_type == "none"
+
+
+def test_one_reason_in_spec_order():
+    # At 640 px a token 2.3 m away is 16.8 px wide: too small. Behind another it is occluded
+    # (occluded comes first); too small also beats blurred, and outside image beats everything.
+    cam = camera(height=0.055, motion_blur=True)
+    moving = np.zeros((3, 3))
+    moving[0] = (0.5, 0.0, 0.0)
+    far = [(33, 2.555, 0.0, 0.0), (34, 2.555, 0.4, 0.0)]
+    cap = shoot(tokens=far, cam=cam, res=(640, 480), velocities=moving)
+    assert rejected(cap, 33, "-x")["reason"] == "too small"
+    assert rejected(cap, 33, "-x")["pixels"] == pytest.approx(463 * BLACK_TOKEN / 2.3)
+    both = [(33, 2.555, 0.0, 0.0), (34, 1.555, 0.0, 0.0)]
+    cap = shoot(tokens=both, cam=cam, res=(640, 480), velocities=moving)
+    assert rejected(cap, 33, "-x") == {"code": 33, "body": 1, "face": "-x", "reason": "occluded", "by": 2}
+    assert rejected(cap, 34, "-x")["reason"] == "too small"  # 463 * 0.0833 / 1.3 = 29.7 px
+    # Big enough (1920 px: 89 px) but moving: blurred. Half out of the image: outside image.
+    cap = shoot(tokens=both, cam=cam, velocities=moving)
+    assert rejected(cap, 34, "-x")["reason"] == "blurred"
+    edge = [(33, 2.555, -2.3 * 960 / 1393, 0.0), (34, 1.555, 0.0, 0.0)]
+    cap = shoot(tokens=edge, cam=camera(height=0.055, min_pixels=200.0), velocities=moving)
+    assert rejected(cap, 33, "-x")["reason"] == "outside image"
+    assert rejected(cap, 34, "-x")["reason"] == "too small"
