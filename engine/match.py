@@ -13,6 +13,7 @@ import os
 import random
 import struct
 import sys
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -31,6 +32,7 @@ from robocon.engine.sandbox import Program
 from robocon.engine.scheduler import NS, Backstop, Costs, RobotContext, Scheduler
 from robocon.formats.writer import MatchWriter
 
+_wall, _sleep = time.perf_counter, time.sleep   # real time, for pacing only: bound before patching
 STEP_NS = NS // 64                 # 1/64 s exactly: 15,625,000 ns
 STEPS_PER_SECOND = 64
 SCORE_EVERY = 16                   # steps: the live score every 0.25 s
@@ -65,8 +67,7 @@ class _Recorder:
 
     def deliver(self):
         pending, self.pending = self.pending, []
-        for item in pending:
-            self.on_print(*item)
+        self.on_print(pending)
 
     def event(self, t, zone, kind, **fields):
         self.writer.event(t, zone, kind, **fields)
@@ -154,25 +155,29 @@ def run_match(
     match: MatchConfig,
     output: str | Path,
     *,
-    on_print: Callable[[int, int, str, str], None] | None = None,
+    on_print: Callable[[list[tuple[int, int, str, str]]], None] | None = None,
     on_progress: Callable[[float, float], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
     wall_limit: float = 10.0,
+    heartbeat=None,
+    pace: float | None = None,
 ) -> MatchOutcome:
     """Simulate `match` and write its file to `output` (through `output.partial`).
 
-    on_print(t_ns, zone, stream, text) sees every kept line as it is printed; on_progress(done,
-    total) is called every simulated second; should_stop() is polled every step (Ctrl-C).
+    on_print(lines) gets the lines printed during each step, as (t_ns, zone, stream, text),
+    between turns; on_progress(done, total) is called every simulated second; should_stop() is
+    polled every step (Ctrl-C). heartbeat: see Scheduler. pace: run at this many times real
+    time instead of as fast as possible (the live viewer); it never changes the file.
     """
     writer = MatchWriter(output)
     try:
-        return _run(match, writer, on_print, on_progress, should_stop, wall_limit)
+        return _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbeat, pace)
     except BaseException:
         writer.close_partial()
         raise
 
 
-def _run(match, writer, on_print, on_progress, should_stop, wall_limit):
+def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbeat, pace):
     c = match.cpu
     costs = Costs.from_microseconds(c.loop, c.clock, c.print, c.api, c.sleep)
     recorder = _Recorder(writer, on_print)
@@ -194,7 +199,7 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit):
         offsets.append(tuple(noise.uniform(-noise_level, noise_level, size=2)) if noise_level else (0.0, 0.0))
         ctx = RobotContext(entry.zone, entry.program, entry.config, match.mode, costs, program_rng, noise, recorder)
         contexts.append(ctx)
-    scheduler = Scheduler(contexts, wall_limit=wall_limit)
+    scheduler = Scheduler(contexts, wall_limit=wall_limit, heartbeat=heartbeat)
     for entry, ctx in zip(match.robots, contexts):
         program = Program(ctx, match.base_dir, source_name(match, entry.program_path), robocon.robot)
         scheduler.start(ctx, program.run)
@@ -212,6 +217,7 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit):
         return _score(world, match, token_zone_rects, left_zone)
 
     writer.poses(0, 0, world.poses())
+    wall_start = _wall()
     with patched(), _robot_module_installed():
         try:
             for step in range(1, total_steps + 1):
@@ -232,6 +238,10 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit):
                     _check_left_zone(poses, contexts, robot_sizes, zone_rects, left_zone)
                 if step % SCORE_EVERY == 0:
                     writer.score(t, sample_scores().scores)
+                if pace is not None:
+                    ahead = wall_start + t / NS / pace - _wall()
+                    if ahead > 0:
+                        _sleep(ahead)
                 if step % STEPS_PER_SECOND == 0:
                     writer.state_hash(t, step // STEPS_PER_SECOND, _state_hash(world, contexts))
                     writer.flush()

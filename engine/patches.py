@@ -19,6 +19,8 @@ import types
 
 from greenlet import getcurrent
 
+from robocon.engine.scheduler import ProgramExit
+
 NS = 1_000_000_000
 # time.time() in a match: 2019-03-16 10:00:00 UTC (the Gold Rush competition) plus match time.
 EPOCH_NS = 1_552_730_400 * NS
@@ -230,6 +232,16 @@ def patched():
         return urandom(n) if ctx is None else ctx.random.randbytes(n)
 
     replace(os, "urandom", f_urandom)
+    real_exit = os._exit
+
+    def f_exit(code):
+        ctx = _ctx()
+        if ctx is None:
+            real_exit(code)
+        ctx.exiting = int(code)
+        raise ProgramExit(ctx.exiting)
+
+    replace(os, "_exit", f_exit)
     replace(sys, "stdout", _RobotStream("stdout", sys.stdout))
     replace(sys, "stderr", _RobotStream("stderr", sys.stderr))
     try:

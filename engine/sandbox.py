@@ -21,6 +21,7 @@ from greenlet import GreenletExit
 
 from robocon.engine.instrument import CHECK, ITER, TICK, compile_program
 from robocon.engine.patches import make_datetime_module
+from robocon.engine.scheduler import ProgramExit
 
 _real_import = builtins.__import__
 _real_print = builtins.print
@@ -172,6 +173,8 @@ class Program:
             self.modules["__main__"] = module
             exec(code, module.__dict__)
             self._finished(0)
+        except ProgramExit as exc:
+            self._finished(exc.code)
         except SystemExit as exc:
             code = exc.code
             if code is None:

@@ -42,6 +42,14 @@ class Costs:
         return cls(*(round(v * 1000) for v in (loop, clock, print, api, sleep)))
 
 
+class ProgramExit(BaseException):
+    """os._exit() in a robot program: that program ends at once (its process would), nothing else."""
+
+    def __init__(self, code):
+        super().__init__(code)
+        self.code = code
+
+
 class Backstop(Exception):
     """A robot's turn ran longer than the wall-clock limit; the recording must end here."""
 
@@ -67,6 +75,7 @@ class RobotContext:
         self.clock = 0
         self.deadline = 0
         self.killed = False
+        self.exiting = None          # exit code once the program called os._exit()
         self.done = False
         self.has_robot = False
         self.motors = [0.0, 0.0]
@@ -102,9 +111,12 @@ class RobotContext:
             raise GreenletExit
 
     def check(self):
-        """Raised into `except` handlers: a program may not swallow the end of the match."""
+        """Raised into `except` handlers: a program may not swallow the end of the match, nor
+        its own os._exit()."""
         if self.killed:
             raise GreenletExit
+        if self.exiting is not None:
+            raise ProgramExit(self.exiting)
 
     def read_clock(self):
         """The time now (ns), then charge the cost of reading a clock."""
@@ -189,9 +201,13 @@ class RobotContext:
 class Scheduler:
     """Gives each live robot its turn, in zone order, up to a simulated-time horizon."""
 
-    def __init__(self, contexts, wall_limit=10.0):
+    def __init__(self, contexts, wall_limit=10.0, heartbeat=None):
+        """heartbeat: optional 2-slot int64 array shared with a supervising process: [0] counts
+        turns, [1] is the zone + 1 of the robot whose turn is running (0 between turns), so a
+        turn stuck in one long C call can be seen from outside."""
         self.contexts = list(contexts)
         self.wall_limit = wall_limit
+        self.heartbeat = heartbeat
         self.main = getcurrent()
 
     def start(self, ctx, run):
@@ -207,8 +223,14 @@ class Scheduler:
             if ctx.done or ctx.clock >= horizon:
                 continue
             ctx.deadline = horizon
+            hb = self.heartbeat
+            if hb is not None:
+                hb[0] += 1
+                hb[1] = ctx.zone + 1
             started = _wall()
             ctx.greenlet.switch()
+            if hb is not None:
+                hb[1] = 0
             if ctx.greenlet.dead:
                 ctx.done = True
             elapsed = _wall() - started
@@ -223,9 +245,6 @@ class Scheduler:
             ctx.killed = True
             ctx.deadline = -1
             g = ctx.greenlet
-            if g is not None and not g.dead and g:
+            if g is not None and not g.dead:
                 g.throw(GreenletExit)
-            elif g is not None and not g.dead:
-                # never started: nothing ran, nothing to unwind
-                pass
             ctx.done = True

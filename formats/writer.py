@@ -113,6 +113,11 @@ class MatchWriter:
         self._check_open()
         self._add(self._channels[topic], t_ns, S.dumps(obj), t_ns)
 
+    def raw(self, topic: str, t_ns: int, payload: bytes) -> None:
+        """Write an already-encoded message on `topic` (copying records between files)."""
+        self._check_open()
+        self._add(self._channels[topic], t_ns, payload, t_ns)
+
     def _check_open(self) -> None:
         if self._closed:
             raise ValueError(f"{self.partial_path.name}: writer already closed")

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import sys
 from pathlib import Path
 
@@ -17,7 +16,7 @@ import click
 import robocon
 
 TEAM_COLOURS = {0: "yellow", 1: "green", 2: "red", 3: "blue"}
-HASH_SEED_COMMANDS = {"record"}
+HASH_SEED_COMMANDS = {"verify"}
 
 
 class BadInput(click.ClickException):
@@ -27,6 +26,17 @@ class BadInput(click.ClickException):
 
     def show(self, file=None):
         click.echo(f"robocon: error: {self.format_message()}", err=True)
+
+
+def _check_writable(output: str) -> None:
+    """Refuse an output path whose folder does not exist or cannot be written, before simulating."""
+    folder = Path(output).absolute().parent
+    if not folder.is_dir():
+        raise BadInput(f"{output}: cannot write the match file: no such folder {folder.name!r}")
+    if not os.access(folder, os.W_OK):
+        raise BadInput(f"{output}: cannot write the match file: the folder is not writable")
+    if Path(output).is_dir():
+        raise BadInput(f"{output}: cannot write the match file: it is a folder")
 
 
 def _demo_match() -> Path:
@@ -128,14 +138,17 @@ def cli():
               help="Where to write the match file.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON summary on stdout, nothing else.")
 @click.option("-q", "--quiet", is_flag=True, help="Do not stream the robots' prints.")
-def record(programs, match_file, seed, duration, output, as_json, quiet):
+@click.option("--wall-limit", default=10.0, show_default=True, type=click.FloatRange(min=0.1),
+              help="Real seconds one robot turn may take before the recording is aborted.")
+@click.option("--memory-limit", default=2048, show_default=True, type=click.IntRange(min=64),
+              help="Megabytes the match may allocate beyond what the simulator itself uses.")
+def record(programs, match_file, seed, duration, output, as_json, quiet, wall_limit, memory_limit):
     """Simulate a match headless, as fast as possible, and write its file.
 
     PROGRAMS take zones 0, 1, ... with the default robot config. With neither programs nor
     --match, records the bundled demo: four example robots.
     """
     from robocon.engine.config import ConfigError, load_match, match_from_programs, with_overrides
-    from robocon.engine.match import run_match
 
     if programs and match_file:
         raise BadInput("give robot programs or --match, not both")
@@ -147,24 +160,26 @@ def record(programs, match_file, seed, duration, output, as_json, quiet):
         match = with_overrides(match, seed=seed, duration=duration)
     except ConfigError as exc:
         raise BadInput(str(exc)) from None
+    _check_writable(output)
 
     for note in match.warnings:
         click.echo(f"robocon: warning: {note}", err=True)
     on_print = None if quiet else _print_line(to_stderr=as_json, colour=sys.stderr.isatty() if as_json else sys.stdout.isatty())
     progress = _Progress(enabled=sys.stderr.isatty() and not as_json)
-    if on_print is not None and progress.enabled:
+    if on_print is not None:
         printer = on_print
-        on_print = lambda *args: progress.around_print(lambda: printer(*args))  # noqa: E731
+        on_print = lambda lines: progress.around_print(lambda: [printer(*line) for line in lines])  # noqa: E731
 
-    interrupted = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: interrupted.append(True))
+    from robocon.supervisor import RecordingFailed, record as supervised_record
+
     try:
-        outcome = run_match(match, output, on_print=on_print, on_progress=progress.update,
-                            should_stop=lambda: bool(interrupted))
-    except OSError as exc:
-        raise BadInput(f"{output}: cannot write the match file: {exc.strerror or exc}") from None
+        outcome = supervised_record(match, output, on_print=on_print, on_progress=progress.update,
+                                    wall_limit=wall_limit, memory_limit=memory_limit * 1024**2)
+    except RecordingFailed as exc:
+        progress.clear()
+        click.echo(f"robocon: error: {exc}", err=True)
+        sys.exit(1)
     finally:
-        signal.signal(signal.SIGINT, previous)
         progress.clear()
 
     from robocon.formats.reader import read_match
@@ -174,13 +189,13 @@ def record(programs, match_file, seed, duration, output, as_json, quiet):
     if as_json:
         click.echo(json.dumps(summary))
     else:
-        click.echo(_headline(summary, outcome.path))
+        click.echo(_headline(summary, output))
         click.echo(_score_table(summary))
     if outcome.status == "interrupted":
-        click.echo(f"robocon: interrupted at {outcome.recorded_until:.2f} s; {outcome.path} holds the match up to then", err=True)
+        click.echo(f"robocon: interrupted at {outcome.recorded_until:.2f} s; {output} holds the match up to then", err=True)
         sys.exit(130)
     if outcome.status == "aborted":
-        click.echo(f"robocon: aborted: {outcome.abort['message']}; {outcome.path} holds the match up to then", err=True)
+        click.echo(f"robocon: aborted: {outcome.abort['message']}; {output} holds the match up to then", err=True)
         sys.exit(1)
 
 
