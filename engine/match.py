@@ -24,7 +24,8 @@ import robocon
 import robocon.robot
 import robocon.robot.vision
 from robocon.engine import arena as arena_geometry
-from robocon.engine import scoring
+from robocon.engine import scoring, vision
+from robocon.engine.patches import EPOCH_NS
 from robocon.engine.config import MatchConfig, to_dict
 from robocon.engine.patches import patched
 from robocon.engine.physics import World
@@ -204,6 +205,13 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
         program = Program(ctx, match.base_dir, source_name(match, entry.program_path), robocon.robot)
         scheduler.start(ctx, program.run)
 
+    vision_scene = vision.build_scene(
+        match.arena, arena_geometry.wall_markers(match.arena),
+        [(b.length, b.width, b.height) for b in world.bodies if b.kind == "robot"],
+        [b.ident for b in world.bodies if b.kind == "token"])
+    for index, ctx in enumerate(contexts):
+        ctx.camera = _camera(index, ctx, world, vision_scene, writer)
+
     a = match.arena
     zone_rects = [arena_geometry.zone_rect(a, z) for z in range(4)]
     token_zone_rects = [_through_the_wall(rect, z) for z, rect in enumerate(zone_rects)]
@@ -284,6 +292,22 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
     })
     path = writer.finish()
     return MatchOutcome(path, status, recorded_until, result.scores, abort, robots)
+
+
+def _camera(index, ctx, world, scene, writer):
+    """Robot `index`'s camera: capture from the world as it is now, log the see() record."""
+    config = ctx.config.camera
+
+    def camera(res, focal_lengths, t_ns):
+        timestamp = (EPOCH_NS + t_ns) / NS
+        shot = vision.capture(scene, world.poses(), world.velocities(), index, config, res, ctx.zone,
+                              timestamp, ctx.noise, focal_lengths)
+        latency_ns = round(vision.capture_latency(config, res) * NS)
+        writer.see(t_ns, {"zone": ctx.zone, "t_capture": t_ns, "t_return": t_ns + latency_ns,
+                          "res": list(res), **shot.record})
+        return shot.markers, vision.stats_times(config, res), latency_ns
+
+    return camera
 
 
 def _check_left_zone(poses, contexts, robot_sizes, zone_rects, left_zone):

@@ -45,7 +45,8 @@ class Program:
         self.base_dir = Path(base_dir)
         self.main = main
         self.folder = str(PurePosixPath(main).parent)
-        self.robot_module = robot_module
+        self.robot_module = _own_robot_module(robot_module)
+        ctx.robot_vision = self.robot_module.vision
         self.modules: dict[str, types.ModuleType] = {}
         self.sources: dict[str, str] = {}
         self._local: dict[str, tuple[str, bool] | None] = {}
@@ -211,6 +212,21 @@ class Program:
         ctx = self.ctx
         ctx.set_motor(1, 0.0)
         ctx.set_motor(2, 0.0)
+
+
+def _own_robot_module(shared):
+    """This robot's `robot` and `robot.vision`: the same classes, its own module state (a program
+    may retune its focal-length tables, as the 2019 docs suggest, without touching another's)."""
+    vision = types.ModuleType("robot.vision", shared.vision.__doc__)
+    vision.__dict__.update(vars(shared.vision))
+    vision.picamera_focal_lengths = dict(shared.vision.picamera_focal_lengths)
+    vision.usbcamera_focal_lengths = dict(shared.vision.usbcamera_focal_lengths)
+    vision.marker_sizes = dict(shared.vision.marker_sizes)
+    module = types.ModuleType("robot", shared.__doc__)
+    module.__dict__.update(vars(shared))
+    module.__all__ = list(shared.__all__)
+    module.vision = vision
+    return module
 
 
 def _make_tick_iter(ctx):

@@ -90,6 +90,8 @@ class RobotContext:
         self.lines_kept = self.bytes_kept = self.lines_dropped = 0
         self.parent = None
         self.greenlet = None
+        self.camera = None           # camera(res, focal_lengths, t_ns) -> (markers, times, latency_ns)
+        self.robot_vision = None     # this robot's own `robot.vision` module (its focal-length tables)
 
     # -- time ------------------------------------------------------------------------------
     def charge(self, ns):
@@ -131,6 +133,12 @@ class RobotContext:
 
     def api(self):
         self.charge(self.costs.api)
+
+    def see(self, res, focal_lengths):
+        """Capture now; return after the camera's latency (simulated time passes meanwhile)."""
+        markers, times, latency_ns = self.camera(res, focal_lengths, self.clock)
+        self.charge(latency_ns)
+        return markers, times
 
     # -- actuators and events --------------------------------------------------------------
     def claim_robot(self):

@@ -455,6 +455,12 @@ def capture(
     pxl = [math.degrees(math.asin(max(-1.0, min(1.0, y / n)))) + 0.0 for y, n in zip(myl, lens)]
     pyl = [math.degrees(math.atan2(x, z)) + 0.0 for x, z in zip(mxl, mzl)]
     fl = seen_idx.tolist()
+    # Marker centres in the world frame, for the viewer's beams; the log rounds to 0.1 mm / 0.01 px.
+    wx, wy, wz = X[:, _CENTRE].tolist(), Y[:, _CENTRE].tolist(), Z[:, _CENTRE].tolist()
+
+    def world(f):
+        return [round(wx[f], 4), round(wy[f], 4), round(wz[f], 4)]
+
     for k in order.tolist():
         f = fl[k]
         uk, vk = ul[k], vl[k]
@@ -473,9 +479,10 @@ def capture(
                 "code": codes[f],
                 "body": None if bodies[f] < 0 else bodies[f],
                 "face": names[f],
-                "dist": lens[k],
-                "rot_y": pyl[k],
-                "corners_px": [[uk[i], vk[i]] for i in range(4)],
+                "dist": round(lens[k], 6),
+                "rot_y": round(pyl[k], 4),
+                "corners_px": [[round(uk[i], 2), round(vk[i], 2)] for i in range(4)],
+                "world": world(f),
             }
         )
 
@@ -483,7 +490,8 @@ def capture(
     occl, whl, sml, pxs = occluded.tolist(), whole.tolist(), small.tolist(), pixels.tolist()
     occ_by = occluder.tolist()
     for f in rejected_idx.tolist():
-        entry = {"code": codes[f], "body": None if bodies[f] < 0 else bodies[f], "face": names[f]}
+        entry = {"code": codes[f], "body": None if bodies[f] < 0 else bodies[f], "face": names[f],
+                 "world": world(f)}
         if not whl[f]:
             entry["reason"] = "outside image"
         elif occl[f]:
@@ -491,7 +499,7 @@ def capture(
             entry["by"] = occ_by[f]
         elif sml[f]:
             entry["reason"] = "too small"
-            entry["pixels"] = pxs[f]
+            entry["pixels"] = round(pxs[f], 2)
         else:
             entry["reason"] = "blurred"
         rejected.append(entry)

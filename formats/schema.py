@@ -25,6 +25,7 @@ EVENTS = "/robocon/events"
 SCORE = "/robocon/score"
 HASH = "/robocon/hash"
 RESULT = "/robocon/result"
+SEE = "/robocon/see"
 FOX_LOG = "/log"
 FOX_TF = "/tf"
 FOX_SCENE = "/scene"
@@ -217,6 +218,22 @@ RESULT_SCHEMA = _obj(
     ["status", "recorded_until", "scores", "breakdown", "robots"], "robocon.Result")
 
 
+_MARKER_ENTRY = _obj(
+    {"code": _INT, "body": {"type": ["integer", "null"]}, "face": _STR,
+     "world": {"type": "array", "items": _NUM, "minItems": 3, "maxItems": 3}},
+    ["code", "body", "face", "world"], additionalProperties=True)
+SEE_SCHEMA = _obj(
+    {"zone": _ZONE, "t_capture": _INT, "t_return": _INT,
+     "res": {"type": "array", "items": _INT, "minItems": 2, "maxItems": 2},
+     "camera": _obj({"position": _ARRAY, "heading": _NUM, "pitch": _NUM, "fx": _NUM, "fy": _NUM,
+                     "width": _INT, "height": _INT}),
+     "seen": {"type": "array", "items": _MARKER_ENTRY},
+     "rejected": {"type": "array", "items": _MARKER_ENTRY}},
+    title="robocon.See",
+    description="One R.see(): the camera at capture, the markers returned (seen) and every other marker "
+                "facing the camera within the field of view with the reason it was not returned")
+
+
 class ChannelSpec(NamedTuple):
     """One MCAP channel: topic, schema name/encoding/text and message encoding."""
 
@@ -244,6 +261,7 @@ CHANNELS: tuple[ChannelSpec, ...] = (
     _json_channel(SCORE, SCORE_SCHEMA),
     _json_channel(HASH, HASH_SCHEMA),
     _json_channel(RESULT, RESULT_SCHEMA),
+    _json_channel(SEE, SEE_SCHEMA),
 )
 
 # Channels the reader does not need to decode (Foxglove copies of data it has in its own form).

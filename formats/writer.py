@@ -231,6 +231,10 @@ class MatchWriter:
         """The state hash of one simulated second."""
         self.write_json(S.HASH, t_ns, {"second": int(second), "sha256": digest})
 
+    def see(self, t_ns: int, record: dict) -> None:
+        """One R.see(): camera, markers returned and markers rejected with their reasons."""
+        self.write_json(S.SEE, t_ns, record)
+
     def result(self, t_ns: int, data: dict) -> None:
         """The final result (status, recorded_until, scores, breakdown, robots, abort)."""
         self.write_json(S.RESULT, t_ns, data)

@@ -239,6 +239,26 @@ class Robot:
             self._started = True
             self._ctx.event("wait_start")
 
+    def see(self, res=(640, 480), stats=False, save=True):
+        """Take a picture and return the markers in it (a list of `robot.vision.Marker`).
+
+        The picture is taken when see() is called; it returns after the camera's latency, so
+        simulated time passes meanwhile. With stats=True it returns (markers, times), times
+        having the keys "cam", "manipulation" and "find_markers" in seconds.
+        """
+        ctx = self._ctx
+        tables = ctx.robot_vision
+        table = tables.usbcamera_focal_lengths if self._use_usb_camera else tables.picamera_focal_lengths
+        try:
+            key = tuple(res)
+            known = key in table
+        except TypeError:
+            known = False
+        if not known:
+            raise ValueError("Invalid resolution: {}".format(res))
+        markers, times = ctx.see(key, table)
+        return (markers, times) if stats else markers
+
     def stop(self):
         """Stop the motors."""
         self._ctx.api()

@@ -63,9 +63,10 @@ def seen(cap, code, face=None):
 
 
 def rejected(cap, code, face):
+    """The rejection entry of one face, without its "world" position (checked on its own)."""
     hits = [r for r in cap.record["rejected"] if r["code"] == code and r["face"] == face]
     assert len(hits) <= 1
-    return hits[0] if hits else None
+    return {k: v for k, v in hits[0].items() if k != "world"} if hits else None
 
 
 def listed(cap, code):
@@ -102,8 +103,12 @@ def test_worked_example_to_the_pixel():
     # Only its -x face is seen: the top is above the camera, the sides are edge-on.
     assert [r["face"] for r in listed(cap, 33)] == ["-x"]
     (rec,) = [r for r in cap.record["seen"] if r["code"] == 33]
-    assert rec["body"] == 1 and rec["dist"] == m.dist and rec["rot_y"] == m.rot_y
-    assert rec["corners_px"] == [list(v.image) for v in m.vertices]
+    # The log keeps 1 um, 0.0001 degree and 0.01 px: plenty to draw and to compare.
+    assert rec["body"] == 1 and rec["dist"] == round(m.dist, 6) and rec["rot_y"] == round(m.rot_y, 4)
+    assert rec["corners_px"] == [[round(v.image.x, 2), round(v.image.y, 2)] for v in m.vertices]
+    # The face's centre in the world frame, for the viewer: the token's -x face at x = 1.2, y = 0,
+    # at the token's centre height 0.055.
+    assert rec["world"] == [1.2, 0.0, 0.055]
 
 
 # ------------------------------------------------------------------------------------------------
@@ -149,7 +154,7 @@ def test_too_small_for_min_pixels():
     cap = shoot(tokens=[(33, 0.2 + z + 0.055, 0.0, 0.0)], cam=camera(height=0.055), res=(640, 480))
     r = rejected(cap, 33, "-x")
     assert r["reason"] == "too small"
-    assert r["pixels"] == pytest.approx(463 * BLACK_TOKEN / z, rel=1e-12)  # 25.72 px
+    assert r["pixels"] == round(463 * BLACK_TOKEN / z, 2)  # 25.72 px
     z = 0.9  # 42.87 px
     cap = shoot(tokens=[(33, 0.2 + z + 0.055, 0.0, 0.0)], cam=camera(height=0.055), res=(640, 480))
     assert len(seen(cap, 33, "-x")) == 1
@@ -495,7 +500,7 @@ def test_one_reason_in_spec_order():
     far = [(33, 2.555, 0.0, 0.0), (34, 2.555, 0.4, 0.0)]
     cap = shoot(tokens=far, cam=cam, res=(640, 480), velocities=moving)
     assert rejected(cap, 33, "-x")["reason"] == "too small"
-    assert rejected(cap, 33, "-x")["pixels"] == pytest.approx(463 * BLACK_TOKEN / 2.3)
+    assert rejected(cap, 33, "-x")["pixels"] == pytest.approx(463 * BLACK_TOKEN / 2.3, abs=0.005)
     both = [(33, 2.555, 0.0, 0.0), (34, 1.555, 0.0, 0.0)]
     cap = shoot(tokens=both, cam=cam, res=(640, 480), velocities=moving)
     assert rejected(cap, 33, "-x") == {"code": 33, "body": 1, "face": "-x", "reason": "occluded", "by": 2}
