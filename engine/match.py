@@ -260,7 +260,7 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
         except Backstop as exc:
             status = "aborted"
             abort = {"zone": exc.zone, "file": exc.file, "line": exc.line, "message": str(exc)}
-            writer.event(t, exc.zone, "aborted", **abort)
+            writer.event(t, exc.zone, "aborted", **{k: v for k, v in abort.items() if k != "zone"})
         finally:
             scheduler.stop_all()
         for ctx in contexts:

@@ -13,7 +13,9 @@ import contextlib
 import datetime as _datetime
 import os
 import random
+import signal
 import sys
+import threading
 import time
 import types
 
@@ -175,6 +177,31 @@ class _RobotStream:
         return getattr(self._real, name)
 
 
+class _RobotStdin:
+    """sys.stdin: a robot has no keyboard, so it reads end-of-file; others read the real stdin."""
+
+    def __init__(self, real):
+        self._real = real
+
+    def read(self, size=-1):
+        return "" if _ctx() is not None else self._real.read(size)
+
+    def readline(self, size=-1):
+        return "" if _ctx() is not None else self._real.readline(size)
+
+    def readlines(self, hint=-1):
+        return [] if _ctx() is not None else self._real.readlines(hint)
+
+    def __iter__(self):
+        return iter(()) if _ctx() is not None else iter(self._real)
+
+    def isatty(self):
+        return False if _ctx() is not None else self._real.isatty()
+
+    def __getattr__(self, name):
+        return getattr(self._real, name)
+
+
 def make_datetime_module():
     """A `datetime` module for robot code, whose now() and today() read simulated time."""
 
@@ -242,6 +269,36 @@ def patched():
         raise ProgramExit(ctx.exiting)
 
     replace(os, "_exit", f_exit)
+
+    # What a program may not do to the process it shares with three others: each is refused or
+    # ignored for that robot, with a line in its log, and the match goes on.
+    real_signal, real_chdir, real_start = signal.signal, os.chdir, threading.Thread.start
+
+    def f_signal(signum, handler):
+        ctx = _ctx()
+        if ctx is None:
+            return real_signal(signum, handler)
+        ctx.warn(f"signal.signal({signum}, ...) ignored: the simulator handles signals (Ctrl-C ends the match)")
+        return signal.getsignal(signum)
+
+    def f_chdir(path):
+        ctx = _ctx()
+        if ctx is None:
+            return real_chdir(path)
+        raise PermissionError("os.chdir() is not allowed in the simulator: every robot shares one working "
+                              "folder; open files by their path instead")
+
+    def f_start(thread):
+        ctx = _ctx()
+        if ctx is None:
+            return real_start(thread)
+        raise RuntimeError("threads cannot run in the simulator: they would make the match "
+                           "non-deterministic; use a loop with time.sleep() instead")
+
+    replace(signal, "signal", f_signal)
+    replace(os, "chdir", f_chdir)
+    replace(threading.Thread, "start", f_start)
+    replace(sys, "stdin", _RobotStdin(sys.stdin))
     replace(sys, "stdout", _RobotStream("stdout", sys.stdout))
     replace(sys, "stderr", _RobotStream("stderr", sys.stderr))
     try:

@@ -19,6 +19,9 @@ from greenlet import GreenletExit, getcurrent, greenlet
 _wall = time.perf_counter  # bound before any patching: the backstop measures real time
 
 NS = 1_000_000_000
+MAX_LINE = 10_000   # characters of a printed line kept in one log line
+CUT = f" [robocon: line cut at {MAX_LINE} characters]"
+LINE_CAP, BYTE_CAP = 1_000_000, 50_000_000   # per robot; past either, lines are counted, not kept
 
 
 class RobotGreenlet(greenlet):
@@ -62,8 +65,7 @@ class Backstop(Exception):
 class RobotContext:
     """Everything one robot's program can reach: its clock, actuators, streams and output."""
 
-    def __init__(self, zone, program, config, mode, costs: Costs, rng: random.Random, noise, sink,
-                 line_cap=1_000_000, byte_cap=50_000_000):
+    def __init__(self, zone, program, config, mode, costs: Costs, rng: random.Random, noise, sink):
         self.zone = zone
         self.program = program
         self.config = config
@@ -86,7 +88,7 @@ class RobotContext:
         self.files = set()
         self.in_print = False
         self._partial = {"stdout": "", "stderr": ""}
-        self.line_cap, self.byte_cap = line_cap, byte_cap
+        self.line_cap, self.byte_cap = LINE_CAP, BYTE_CAP
         self.lines_kept = self.bytes_kept = self.lines_dropped = 0
         self.parent = None
         self.greenlet = None
@@ -159,20 +161,33 @@ class RobotContext:
     def event(self, kind, **fields):
         self.sink.event(self.clock, self.zone, kind, **fields)
 
+    def warn(self, message):
+        """Tell the program's author something the simulator did not allow (log and event)."""
+        file, line = self.where()
+        self.sink.event(self.clock, self.zone, "warning", message=message, file=file, line=line)
+        self._emit("stderr", f"[robocon] {message}", file, line)
+
     # -- output ------------------------------------------------------------------------------
     def write(self, stream, text):
         """Text the program wrote to stdout or stderr; complete lines go to the log."""
         if not self.in_print:
             self.charge(self.costs.print)
         buffered = self._partial[stream] + text
-        if "\n" not in buffered:
+        if "\n" not in buffered and len(buffered) <= MAX_LINE:
             self._partial[stream] = buffered
             return
         *lines, rest = buffered.split("\n")
-        self._partial[stream] = rest
         file, line = self.where()
         for text_line in lines:
+            while len(text_line) > MAX_LINE:
+                self._emit(stream, text_line[:MAX_LINE] + CUT, file, line)
+                text_line = text_line[MAX_LINE:]
             self._emit(stream, text_line, file, line)
+        # A line that goes on and on without ending is kept in pieces of MAX_LINE.
+        while len(rest) > MAX_LINE:
+            self._emit(stream, rest[:MAX_LINE] + CUT, file, line)
+            rest = rest[MAX_LINE:]
+        self._partial[stream] = rest
 
     def _emit(self, stream, text, file, line):
         size = len(text.encode("utf-8", "replace"))
