@@ -129,25 +129,29 @@ def cli():
     """
 
 
-@cli.command()
-@click.argument("programs", nargs=-1, type=click.Path(dir_okay=False))
-@click.option("--match", "match_file", type=click.Path(dir_okay=False), help="A match file (TOML).")
-@click.option("--seed", type=int, help="The match seed (overrides the match file).")
-@click.option("--duration", type=click.FloatRange(min=0, min_open=True), help="Match length in seconds.")
-@click.option("-o", "--output", default="match.mcap", show_default=True, type=click.Path(dir_okay=False),
-              help="Where to write the match file.")
-@click.option("--json", "as_json", is_flag=True, help="Print one JSON summary on stdout, nothing else.")
-@click.option("-q", "--quiet", is_flag=True, help="Do not stream the robots' prints.")
-@click.option("--wall-limit", default=10.0, show_default=True, type=click.FloatRange(min=0.1),
-              help="Real seconds one robot turn may take before the recording is aborted.")
-@click.option("--memory-limit", default=2048, show_default=True, type=click.IntRange(min=64),
-              help="Megabytes the match may allocate beyond what the simulator itself uses.")
-def record(programs, match_file, seed, duration, output, as_json, quiet, wall_limit, memory_limit):
-    """Simulate a match headless, as fast as possible, and write its file.
+def _match_options(command):
+    """The options `record` and `run` share: which match, and where its file goes."""
+    options = [
+        click.argument("programs", nargs=-1, type=click.Path(dir_okay=False)),
+        click.option("--match", "match_file", type=click.Path(dir_okay=False), help="A match file (TOML)."),
+        click.option("--seed", type=int, help="The match seed (overrides the match file)."),
+        click.option("--duration", type=click.FloatRange(min=0, min_open=True), help="Match length in seconds."),
+        click.option("-o", "--output", default="match.mcap", show_default=True, type=click.Path(dir_okay=False),
+                     help="Where to write the match file."),
+        click.option("--json", "as_json", is_flag=True, help="Print one JSON summary on stdout, nothing else."),
+        click.option("-q", "--quiet", is_flag=True, help="Do not stream the robots' prints."),
+        click.option("--wall-limit", default=10.0, show_default=True, type=click.FloatRange(min=0.1),
+                     help="Real seconds one robot turn may take before the recording is aborted."),
+        click.option("--memory-limit", default=2048, show_default=True, type=click.IntRange(min=64),
+                     help="Megabytes the match may allocate beyond what the simulator itself uses."),
+    ]
+    for option in reversed(options):
+        command = option(command)
+    return command
 
-    PROGRAMS take zones 0, 1, ... with the default robot config. With neither programs nor
-    --match, records the bundled demo: four example robots.
-    """
+
+def _load(programs, match_file, seed, duration, output):
+    """The MatchConfig the options describe, or a one-line BadInput."""
     from robocon.engine.config import ConfigError, load_match, match_from_programs, with_overrides
 
     if programs and match_file:
@@ -161,11 +165,16 @@ def record(programs, match_file, seed, duration, output, as_json, quiet, wall_li
     except ConfigError as exc:
         raise BadInput(str(exc)) from None
     _check_writable(output)
+    return match
 
+
+def _record(match, output, as_json, quiet, wall_limit, memory_limit, pace=None, progress_bar=True):
+    """Record under supervision, streaming prints and progress; print the result; exit status."""
     for note in match.warnings:
         click.echo(f"robocon: warning: {note}", err=True)
-    on_print = None if quiet else _print_line(to_stderr=as_json, colour=sys.stderr.isatty() if as_json else sys.stdout.isatty())
-    progress = _Progress(enabled=sys.stderr.isatty() and not as_json)
+    colour = sys.stderr.isatty() if as_json else sys.stdout.isatty()
+    on_print = None if quiet else _print_line(to_stderr=as_json, colour=colour)
+    progress = _Progress(enabled=progress_bar and sys.stderr.isatty() and not as_json)
     if on_print is not None:
         printer = on_print
         on_print = lambda lines: progress.around_print(lambda: [printer(*line) for line in lines])  # noqa: E731
@@ -174,11 +183,11 @@ def record(programs, match_file, seed, duration, output, as_json, quiet, wall_li
 
     try:
         outcome = supervised_record(match, output, on_print=on_print, on_progress=progress.update,
-                                    wall_limit=wall_limit, memory_limit=memory_limit * 1024**2)
+                                    wall_limit=wall_limit, memory_limit=memory_limit * 1024**2, pace=pace)
     except RecordingFailed as exc:
         progress.clear()
         click.echo(f"robocon: error: {exc}", err=True)
-        sys.exit(1)
+        return 1
     finally:
         progress.clear()
 
@@ -193,10 +202,80 @@ def record(programs, match_file, seed, duration, output, as_json, quiet, wall_li
         click.echo(_score_table(summary))
     if outcome.status == "interrupted":
         click.echo(f"robocon: interrupted at {outcome.recorded_until:.2f} s; {output} holds the match up to then", err=True)
-        sys.exit(130)
+        return 130
     if outcome.status == "aborted":
         click.echo(f"robocon: aborted: {outcome.abort['message']}; {output} holds the match up to then", err=True)
-        sys.exit(1)
+        return 1
+    return 0
+
+
+@cli.command()
+@_match_options
+def record(programs, match_file, seed, duration, output, as_json, quiet, wall_limit, memory_limit):
+    """Simulate a match headless, as fast as possible, and write its file.
+
+    PROGRAMS take zones 0, 1, ... with the default robot config. With neither programs nor
+    --match, records the bundled demo: four example robots.
+    """
+    match = _load(programs, match_file, seed, duration, output)
+    sys.exit(_record(match, output, as_json, quiet, wall_limit, memory_limit))
+
+
+def _viewer_error(exc) -> BadInput:
+    return BadInput(str(exc))
+
+
+@cli.command()
+@_match_options
+@click.option("--speed", default=1.0, show_default=True, type=click.FloatRange(min=0.1, max=16),
+              help="Simulated seconds per real second.")
+@click.option("--host", default="127.0.0.1", show_default=True, help="Address the viewer listens on.")
+@click.option("--port", default=8080, show_default=True, type=int, help="Viewer port (0: any free port).")
+def run(programs, match_file, seed, duration, output, as_json, quiet, wall_limit, memory_limit, speed, host, port):
+    """Simulate at real-time pace with the viewer following live, writing the same file as record.
+
+    The viewer can be paused and scrubbed back while the match goes on. When the match is over
+    the viewer stays up until Ctrl-C.
+    """
+    from robocon.viewer.server import ViewerError, start_live
+
+    match = _load(programs, match_file, seed, duration, output)
+    try:
+        live = start_live(output, host, port, ready=lambda url: click.echo(f"robocon: viewer at {url}", err=True))
+    except ViewerError as exc:
+        raise _viewer_error(exc) from None
+    status = 1
+    try:
+        status = _record(match, output, as_json, quiet, wall_limit, memory_limit, pace=speed, progress_bar=False)
+        if status == 0:
+            click.echo(f"robocon: match over; the viewer stays at {live.url} until Ctrl-C", err=True)
+            _wait_for_ctrl_c()
+    finally:
+        live.close()
+    sys.exit(status)
+
+
+def _wait_for_ctrl_c():
+    import threading
+
+    try:
+        threading.Event().wait()
+    except KeyboardInterrupt:
+        pass
+
+
+@cli.command()
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--host", default="127.0.0.1", show_default=True, help="Address to listen on.")
+@click.option("--port", default=8080, show_default=True, type=int, help="Port (0: any free port).")
+def replay(file, host, port):
+    """Play a match file in the browser: pause, scrub, speed, vision beams, consoles, scores."""
+    from robocon.viewer.server import ViewerError, serve
+
+    try:
+        serve(file, host, port, ready=lambda url: click.echo(f"robocon: viewer at {url} (Ctrl-C to stop)"))
+    except ViewerError as exc:
+        raise _viewer_error(exc) from None
 
 
 @cli.command()
