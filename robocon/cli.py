@@ -248,20 +248,14 @@ def run(programs, match_file, seed, duration, output, as_json, quiet, wall_limit
     try:
         status = _record(match, output, as_json, quiet, wall_limit, memory_limit, pace=speed, progress_bar=False)
         if status == 0:
-            click.echo(f"robocon: match over; the viewer stays at {live.url} until Ctrl-C", err=True)
-            _wait_for_ctrl_c()
+            try:
+                click.echo(f"robocon: match over; the viewer stays at {live.url} until Ctrl-C", err=True)
+                live.wait()
+            except KeyboardInterrupt:
+                pass
     finally:
         live.close()
     sys.exit(status)
-
-
-def _wait_for_ctrl_c():
-    import threading
-
-    try:
-        threading.Event().wait()
-    except KeyboardInterrupt:
-        pass
 
 
 @cli.command()

@@ -1,0 +1,676 @@
+"""The viewer: timeline/data model, scene geometry, the app on a viser server, serve() and live mode.
+
+Expectations are worked out by hand from small hand-made matches. Match files are written with
+robocon.formats' MatchWriter (never with the engine), so these tests need no simulation.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import math
+import re
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from robocon.formats.reader import Event, LogLine, MatchLog, read_match
+from robocon.formats.writer import MatchWriter
+
+STEP = 15_625_000
+SEC = 1_000_000_000
+
+
+# -- hand-made matches ---------------------------------------------------------------------------
+
+def arena(markers=((0, (-3.0, -2.5, 0.175), (1.0, 0.0)), (3, (-3.0, 0.5, 0.175), (1.0, 0.0)))):
+    return {
+        "size": 6.0, "token_marker": 0.1,
+        "zones": [{"zone": 0, "rect": [-3.0, -1.0, -2.5, 1.0], "colour": "yellow"},
+                  {"zone": 1, "rect": [-1.0, 2.5, 1.0, 3.0], "colour": "green"}],
+        "wall_markers": [{"code": c, "centre": list(p), "normal": list(n), "size": 0.25} for c, p, n in markers],
+    }
+
+
+def scene(robots=(0, 1), tokens=(32, 45), camera=None):
+    camera = camera or {"height": 0.2, "forward": 0.2, "pitch": 0.0}
+    bodies = [{"kind": "robot", "ident": z, "length": 0.4, "width": 0.3, "height": 0.3} for z in robots]
+    bodies += [{"kind": "token", "ident": c, "length": 0.11, "width": 0.11, "height": 0.11} for c in tokens]
+    return {"arena": arena(), "bodies": bodies,
+            "robots": [{"zone": z, "program": f"bot{z}.py", "camera": dict(camera)} for z in robots]}
+
+
+def robot_poses(t_ns: int) -> np.ndarray:
+    """Robot 0 drives east from (-2, 0) at 0.4 m/s; robot 1 drives south from (0, 2) at 0.2 m/s;
+    token 32 rests at (0, 0), token 45 at (1, -1)."""
+    s = t_ns / 1e9
+    return np.array([[-2 + 0.4 * s, 0.0, 0.0], [0.0, 2 - 0.2 * s, -math.pi / 2],
+                     [0.0, 0.0, 0.0], [1.0, -1.0, 0.0]], np.float32)
+
+
+LOGS = [  # (t_ns, zone, stream, text, file, line)
+    (20_000, 0, "stdout", "hello", "bot0.py", 3),
+    (1 * SEC, 0, "stdout", "tick 0", "bot0.py", 7),
+    (2 * SEC, 1, "stdout", "robot one here", "bot1.py", 4),
+    (3 * SEC, 0, "traceback", "Traceback (most recent call last):", "bot0.py", 9),
+    (3 * SEC, 0, "traceback", "ZeroDivisionError: division by zero", "bot0.py", 9),
+]
+CRASH = {"type": "ZeroDivisionError", "message": "division by zero", "file": "bot0.py", "line": 9,
+         "traceback": "Traceback (most recent call last):\n  File \"bot0.py\", line 9\nZeroDivisionError: division by zero\n"}
+SCORES = {0.25: {0: 0, 1: 0}, 0.5: {0: 0, 1: 0, 2: 1}, 0.75: {2: 1}, 1.0: {0: 5, 2: 1}}
+
+
+def score_at(seconds: float) -> dict:
+    """The score samples of the hand-made match: team 2 gets 1 at 0.5 s, team 0 gets 5 at 1 s."""
+    if seconds >= 1.0:
+        return {0: 5, 1: 0, 2: 1, 3: 0}
+    if seconds >= 0.5:
+        return {0: 0, 1: 0, 2: 1, 3: 0}
+    return {0: 0, 1: 0, 2: 0, 3: 0}
+
+
+def see_record(zone, t_capture, seen=(), rejected=()):
+    return {"zone": zone, "t_capture": t_capture, "t_return": t_capture + 640_000_000, "res": [640, 480],
+            "camera": {"position": [0.0, 1.8, 0.2], "heading": -math.pi / 2, "pitch": 0.0, "fx": 463.0,
+                       "fy": 463.0, "width": 640, "height": 480},
+            "seen": list(seen), "rejected": list(rejected)}
+
+
+SEEN_WALL = {"code": 3, "body": None, "face": 0, "dist": 3.0, "rot_y": 0.0, "world": [-3.0, 0.5, 0.175]}
+SEEN_TOKEN = {"code": 32, "body": 2, "face": 1, "dist": 1.8, "rot_y": 0.0, "world": [0.0, 0.055, 0.055]}
+REJECTED = {"code": 45, "body": 3, "face": 2, "dist": 3.0, "rot_y": 10.0, "world": [1.0, -0.945, 0.055],
+            "reason": "occluded", "by": 2}
+
+
+def make_log(seconds=5, sees=(), truncated=False, result=True, events=()) -> MatchLog:
+    """A MatchLog of the hand-made match, built directly (as read_match would return it)."""
+    n = seconds * 64 + 1
+    times = np.arange(n, dtype=np.int64) * STEP
+    poses = np.stack([robot_poses(int(t)) for t in times])
+    logs = [LogLine(*row) for row in LOGS if row[0] <= times[-1]]
+    evs = [Event(0, 0, "started", {"program": "bot0.py"}), Event(0, 1, "started", {"program": "bot1.py"})]
+    if 3 * SEC <= times[-1]:
+        evs.append(Event(3 * SEC, 0, "crashed", {"error": CRASH}))
+    evs += list(events)
+    scores = [(round(s * SEC), {**{k: 0 for k in range(4)}, **v}) for s, v in sorted(SCORES.items())]
+    final = {"status": "complete", "recorded_until": float(seconds), "scores": {"0": 5, "1": 0, "2": 1, "3": 0},
+             "breakdown": [{"code": 32, "team": 0, "points": 5, "for": "zone"}], "robots": []}
+    return MatchLog(path="m.mcap", inputs={"config": {"duration": 180.0}}, sources={}, scene=scene(),
+                    pose_times=times, poses=poses, logs=logs, events=evs, scores=scores, hashes=[],
+                    result=final if result else None, complete=not truncated, truncated=truncated,
+                    recorded_until=float(seconds), notes=[],
+                    other={"/robocon/see": [(int(r["t_return"]), r) for r in sees]} if sees else {})
+
+
+def write_match(path: Path, seconds=10, finish=True, until=None) -> Path:
+    """Write the hand-made match as a real match file with MatchWriter (flushed every second);
+    with finish=False it stays NAME.partial, cut after second `until` (default: all)."""
+    w = MatchWriter(path)
+    w.inputs({"version": "test", "seed": 0, "config": {"duration": float(seconds)}, "files": {}})
+    w.scene(scene())
+    logs = sorted(LOGS)
+    last = seconds * 64 if until is None else until * 64
+    for step in range(last + 1):
+        t = step * STEP
+        while logs and logs[0][0] <= t:
+            row = logs.pop(0)
+            w.log(*row)
+            if row[2] == "traceback" and row[4:] == ("bot0.py", 9) and "Zero" in row[3]:
+                w.event(row[0], 0, "crashed", error=CRASH)
+        w.poses(t, step, robot_poses(t))
+        if step and step % 16 == 0:
+            w.score(t, score_at(t / 1e9))
+        if step and step % 64 == 0:
+            w.state_hash(t, step // 64, "0" * 64)
+            w.flush()
+    if finish:
+        w.result(last * STEP, {"status": "complete", "recorded_until": float(seconds),
+                               "scores": {"0": 5, "1": 0, "2": 1, "3": 0}, "breakdown": [], "robots": []})
+        w.finish()
+        return path
+    w.close_partial()
+    return w.partial_path
+
+
+# -- the data model ------------------------------------------------------------------------------
+
+def test_frame_index_for_a_time():
+    from robocon.viewer.model import MatchView
+
+    v = MatchView(make_log(seconds=2))
+    assert v.n_frames == 129 and v.start_ns == 0 and v.end_ns == 2 * SEC
+    assert v.frame_at(0) == 0
+    assert v.frame_at(STEP - 1) == 0
+    assert v.frame_at(STEP) == 1
+    assert v.frame_at(1 * SEC) == 64
+    assert v.frame_at(1 * SEC + STEP // 2) == 64
+    assert v.frame_at(-5) == 0
+    assert v.frame_at(10 * SEC) == 128
+
+
+def test_stepping_frames_and_seconds():
+    from robocon.viewer.model import MatchView
+
+    v = MatchView(make_log(seconds=2))
+    assert v.step_frames(0, 1) == STEP
+    assert v.step_frames(20_000_000, 1) == 2 * STEP  # shows frame 1 (15.625 ms): on to frame 2
+    assert v.step_frames(20_000_000, -1) == STEP  # back to the frame it shows
+    assert v.step_frames(STEP, -1) == 0
+    assert v.step_frames(0, -1) == 0
+    assert v.step_frames(2 * SEC, 1) == 2 * SEC
+    assert v.step_seconds(500_000_000, 1) == 1_500_000_000
+    assert v.step_seconds(500_000_000, -1) == 0
+    assert v.step_seconds(1_500_000_000, 1) == 2 * SEC
+
+
+def test_next_and_previous_event_for_all_and_per_robot():
+    from robocon.viewer.model import MatchView
+
+    v = MatchView(make_log(seconds=5, sees=[see_record(1, 2_500_000_000, [SEEN_WALL])]))
+    # All robots: hello at 20 us, team 2's score at 0.5 s (the 0.25 s sample changes nothing),
+    # tick + team 0's score at 1 s, robot 1's print at 2 s, its see() at 2.5 s, the crash at 3 s.
+    seq, t = [], -1
+    while (t := v.next_mark(t)) is not None:
+        seq.append(t)
+    assert seq == [20_000, SEC // 2, SEC, 2 * SEC, 2_500_000_000, 3 * SEC]
+    assert v.next_mark(0, zone=0) == 20_000
+    assert v.next_mark(20_000, zone=0) == SEC  # team 2's score is not robot 0's
+    assert v.next_mark(SEC, zone=0) == 3 * SEC
+    assert v.next_mark(3 * SEC, zone=0) is None
+    assert v.next_mark(0, zone=1) == 2 * SEC
+    assert v.next_mark(0, zone=2) == SEC // 2  # team 2 has no robot, but its score changed
+    assert v.prev_mark(3 * SEC, zone=1) == 2_500_000_000
+    assert v.prev_mark(2_500_000_000, zone=1) == 2 * SEC
+    assert v.prev_mark(20_000) is None
+    assert v.prev_mark(10 * SEC) == 3 * SEC
+    # Kinds.
+    assert v.next_mark(0, kind="see") == 2_500_000_000
+    assert v.next_mark(0, kind="error") == 3 * SEC
+    assert v.next_mark(0, kind="score") == SEC // 2
+    assert v.next_mark(SEC // 2, kind="score") == SEC
+    assert v.next_mark(SEC, kind="score") is None
+    assert v.next_mark(0, zone=1, kind="print") == 2 * SEC
+    texts = [m.text for m in v.marks_at(SEC)]
+    assert "robot 0 printed: tick 0 (bot0.py:7)" in texts
+    assert "team 0 score 0 \u2192 5" in texts
+    assert [m.kind for m in v.marks_at(3 * SEC, zone=0, kind="error")] == ["error", "error", "error"]
+    assert v.marks_at(2_500_000_000)[0].text == "robot 1 see(): 1 marker (3)"
+
+
+def test_console_lines_up_to_a_time_with_file_and_line():
+    from robocon.viewer.model import MatchView
+
+    v = MatchView(make_log(seconds=5))
+    lines, n = v.console(0, 0)
+    assert n == 1 and lines[0].stream == "status" and lines[0].text == "program started: bot0.py"
+    lines, n = v.console(0, 1 * SEC - 1)
+    assert n == 2 and (lines[1].text, lines[1].where, lines[1].t_ns) == ("hello", "bot0.py:3", 20_000)
+    lines, n = v.console(0, 3 * SEC - 1)
+    assert n == 3 and lines[-1].text == "tick 0"
+    lines, n = v.console(0, 3 * SEC)
+    # The traceback lines, then the crash note after them (same time).
+    assert n == 6
+    assert [c.stream for c in lines[3:]] == ["traceback", "traceback", "error"]
+    assert lines[-1].text == "program crashed: ZeroDivisionError at bot0.py:9: division by zero"
+    lines, n = v.console(0, 3 * SEC, limit=2)
+    assert n == 6 and len(lines) == 2 and lines[-1].stream == "error"
+    assert v.console_count(1, 2 * SEC) == 2 and v.console(1, 2 * SEC)[0][-1].where == "bot1.py:4"
+    assert v.console(3, 5 * SEC) == ([], 0)  # no such robot
+
+
+def test_robot_state_and_crashes():
+    from robocon.viewer.model import MatchView
+
+    v = MatchView(make_log(seconds=5, events=[Event(4 * SEC, 1, "finished", {"exit_code": 0})]))
+    assert v.robot_state(0, 3 * SEC - 1).status == "running"
+    state = v.robot_state(0, 3 * SEC)
+    assert state.status == "crashed" and state.error_t_ns == 3 * SEC
+    assert state.detail == "ZeroDivisionError at bot0.py:9: division by zero"
+    assert state.error["traceback"].startswith("Traceback")
+    assert v.robot_state(1, 4 * SEC - 1).status == "running"
+    assert (v.robot_state(1, 4 * SEC).status, v.robot_state(1, 4 * SEC).detail) == ("finished", "exit code 0")
+    assert v.crashes_upto(3 * SEC - 1) == [] and [e.zone for e in v.crashes_upto(3 * SEC)] == [0]
+
+
+def test_score_at_a_time_and_final():
+    from robocon.viewer.model import MatchView
+
+    v = MatchView(make_log(seconds=2))
+    assert v.score_at(0) == {0: 0, 1: 0, 2: 0, 3: 0}
+    assert v.score_at(SEC // 2 - 1) == {0: 0, 1: 0, 2: 0, 3: 0}
+    assert v.score_at(SEC // 2) == {0: 0, 1: 0, 2: 1, 3: 0}
+    assert v.score_at(SEC - 1) == {0: 0, 1: 0, 2: 1, 3: 0}
+    assert v.score_at(SEC) == {0: 5, 1: 0, 2: 1, 3: 0}
+    assert v.final["scores"] == {"0": 5, "1": 0, "2": 1, "3": 0}
+    assert MatchView(make_log(seconds=2, result=False)).final is None
+
+
+def test_vision_records_by_time():
+    from robocon.viewer.model import MatchView
+
+    a = see_record(1, 2_500_000_000, [SEEN_WALL, SEEN_TOKEN], [REJECTED])
+    b = see_record(1, 4_000_000_000, [])
+    v = MatchView(make_log(seconds=5, sees=[b, a]))  # out of order on purpose
+    assert v.latest_see(1, 2_499_999_999) is None
+    assert v.latest_see(1, 2_500_000_000) is a
+    assert v.latest_see(1, 3_499_999_999) is a
+    assert v.latest_see(1, 3_500_000_000) is None  # a full second after the capture
+    assert v.latest_see(1, 4_000_000_000) is b
+    assert v.latest_see(0, 4_000_000_000) is None
+    assert v.seen_recently(3_000_000_000) == (frozenset({3}), frozenset({2}))
+    assert v.seen_recently(3_500_000_000) == (frozenset(), frozenset())
+    # No channel at all (a file from before vision): nothing, and no failure.
+    empty = MatchView(make_log(seconds=5))
+    assert empty.latest_see(1, 3 * SEC) is None and empty.seen_recently(3 * SEC) == (frozenset(), frozenset())
+    assert empty.next_mark(0, kind="see") is None
+
+
+def test_truncated_notice():
+    from robocon.viewer.model import MatchView
+
+    v = MatchView(make_log(seconds=3, truncated=True, result=False))
+    assert v.notices() == ["This match file is cut off: it shows the match up to 3 s (of 180 s), "
+                           "its last complete second."]
+    assert v.notices(cut_off=False) == []
+    assert MatchView(make_log(seconds=3)).notices() == []
+
+
+def test_truncated_real_file_opens_to_its_last_whole_second(tmp_path):
+    from robocon.viewer.model import MatchView
+
+    partial = write_match(tmp_path / "cut.mcap", seconds=10, finish=False, until=4)
+    data = partial.read_bytes()
+    cut = tmp_path / "cut2.mcap"
+    cut.write_bytes(data[: len(data) - 200])  # and damage the end of the last second
+    for path, whole in ((partial, 4), (cut, 3)):
+        v = MatchView(read_match(path))
+        assert v.log.truncated and v.end_ns == whole * SEC and v.n_frames == whole * 64 + 1
+        assert v.notices()[0].startswith(f"This match file is cut off: it shows the match up to {whole} s")
+
+
+# -- geometry ------------------------------------------------------------------------------------
+
+def test_yaw_quaternion_and_unit_cube():
+    from robocon.viewer import geometry as G
+
+    q = G.yaw_quaternions(np.array([0.0, math.pi / 2, math.pi]))
+    np.testing.assert_allclose(q, [[1, 0, 0, 0], [math.sqrt(0.5), 0, 0, math.sqrt(0.5)], [0, 0, 0, 1]], atol=1e-7)
+    v, f = G.unit_cube()
+    assert v.shape == (8, 3) and f.shape == (12, 3) and np.abs(v).max() == 0.5
+    # Every face's normal (right-hand winding) points away from the centre.
+    for a, b, c in f:
+        n = np.cross(v[b] - v[a], v[c] - v[a])
+        assert float(n @ (v[a] + v[b] + v[c])) > 0
+
+
+def test_instances_follow_the_body_pose():
+    from robocon.viewer import geometry as G
+
+    inst = G.build_instances(scene())
+    # Robot: body, arrow shaft, arrow head, camera, lens; token: body, plate, halo.
+    assert inst.body.tolist() == [0] * 5 + [1] * 5 + [2] * 3 + [3] * 3
+    pos = np.zeros((len(inst), 3), np.float32)
+    wxyz = np.zeros((len(inst), 4), np.float32)
+    poses = np.array([[1.0, 2.0, math.pi / 2], [0, 0, 0], [0.5, 0.5, 0], [np.nan, np.nan, np.nan]], np.float32)
+    inst.place(poses, pos, wxyz)
+    np.testing.assert_allclose(pos[0], [1.0, 2.0, 0.15], atol=1e-6)  # robot body centre
+    # Camera box: 0.2 - 0.015 ahead of the centre, which faces +y, at the camera height 0.2.
+    np.testing.assert_allclose(pos[3], [1.0, 2.185, 0.2], atol=1e-6)
+    np.testing.assert_allclose(wxyz[0], [math.sqrt(0.5), 0, 0, math.sqrt(0.5)], atol=1e-6)
+    np.testing.assert_allclose(pos[10], [0.5, 0.5, 0.055], atol=1e-6)  # token 32's body
+    assert pos[13, 2] == G.HIDDEN_Z  # token 45 has no pose yet
+    np.testing.assert_allclose(inst.scale[0], [0.4, 0.3, 0.3])
+    assert tuple(inst.colour[0]) == (255, 214, 0)  # team 0 yellow
+    assert tuple(inst.colour[11]) == (247, 247, 247)  # ore: a white top plate (0.97)
+    assert tuple(inst.colour[14]) == (26, 166, 51)  # gold 45 is team 1's: green plate
+    # Halos are hidden until shown.
+    assert inst.scale[12].tolist() == [0, 0, 0]
+    shown = inst.scales_with_halos({2})
+    np.testing.assert_allclose(shown[12], [0.209, 0.209, 0.003], atol=1e-6)
+    assert shown[15].tolist() == [0, 0, 0]
+
+
+def test_token_kinds_and_teams():
+    from robocon.viewer import geometry as G
+
+    assert [G.token_team(c) for c in (32, 41, 42, 44, 45, 50, 53)] == [None, None, 0, 0, 1, 2, 3]
+    assert G.token_kind(47) == "gold of team 1" and G.token_kind(40) == "ore"
+
+
+def test_frustum_corners_by_hand():
+    from robocon.viewer import geometry as G
+
+    cam = {"position": [0.0, 0.0, 0.2], "heading": 0.0, "pitch": 0.0, "fx": 463.0, "fy": 463.0,
+           "width": 640, "height": 480}
+    segs = G.frustum_segments(cam, depth=1.5)
+    assert segs.shape == (8, 2, 3)
+    # Image top-left is up and to the left (+y for a camera facing +x): 1.5 * 320/463, 1.5 * 240/463.
+    np.testing.assert_allclose(segs[0, 1], [1.5, 1.5 * 320 / 463, 0.2 + 1.5 * 240 / 463], atol=1e-5)
+    np.testing.assert_allclose(segs[2, 1], [1.5, -1.5 * 320 / 463, 0.2 - 1.5 * 240 / 463], atol=1e-5)
+    assert np.allclose(segs[:4, 0], [0, 0, 0.2])
+    f, r, u = G.camera_axes(math.pi / 2, 30.0)
+    np.testing.assert_allclose(f, [0, math.cos(math.pi / 6), 0.5], atol=1e-12)
+    np.testing.assert_allclose(r, [1, 0, 0], atol=1e-12)
+    np.testing.assert_allclose(u, [0, -0.5, math.cos(math.pi / 6)], atol=1e-12)
+    assert math.isclose(G.vertical_fov({"height": 480, "fy": 463}), 2 * math.atan(240 / 463))
+
+
+def test_beams_for_seen_and_rejected_markers():
+    from robocon.viewer import geometry as G
+
+    rec = see_record(1, SEC, [SEEN_WALL, SEEN_TOKEN], [REJECTED])
+    segs, cols = G.beam_segments([rec])
+    assert segs.shape == (8 + 2 + 2, 2, 3) and cols.shape == (12, 2, 3)
+    assert tuple(cols[0, 0]) == (26, 166, 51)  # robot 1's frustum in green
+    np.testing.assert_allclose(segs[8], [[0, 1.8, 0.2], [-3.0, 0.5, 0.175]], atol=1e-6)  # to marker 3
+    assert tuple(cols[8, 0]) == (51, 255, 89)
+    assert tuple(cols[10, 0]) == (255, 64, 51)  # the rejected marker's X
+    np.testing.assert_allclose(segs[10:].reshape(-1, 3).mean(axis=0), [1.0, -0.945, 0.055], atol=1e-6)
+    [(text, at)] = G.rejected_labels([rec], scene()["bodies"])
+    assert text == "45: occluded by token 32"
+    np.testing.assert_allclose(at, (1.0, -0.945, 0.105))
+    assert G.rejected_labels([rec])[0][0] == "45: occluded by body 2"
+    too_small = dict(REJECTED, reason="too small", pixels=12.4, by=None)
+    assert G.rejected_labels([see_record(1, 0, [], [too_small])])[0][0] == "45: too small (12 px)"
+    empty = G.beam_segments([])
+    assert empty[0].shape == (0, 2, 3)
+
+
+def test_wall_markers_face_into_the_arena_and_light_up():
+    from robocon.viewer import geometry as G
+
+    codes, pos, wxyz, scale = G.wall_marker_instances(arena())
+    assert codes.tolist() == [0, 3]
+    np.testing.assert_allclose(pos[0], [-2.997, -2.5, 0.175], atol=1e-6)  # just off the west wall
+    np.testing.assert_allclose(pos[2], [-2.994, -2.5, 0.175], atol=1e-6)  # its black body in front
+    np.testing.assert_allclose(scale[2], [0.004, 0.25 * 10 / 12, 0.25 * 10 / 12], atol=1e-7)
+    colours = G.wall_marker_colours(codes, {3})
+    assert colours[:2].tolist() == [[247, 247, 247], [51, 255, 89]] and colours[2:].tolist() == [[13, 13, 13]] * 2
+
+
+def test_overview_camera_frames_the_whole_arena_tightly():
+    from robocon.viewer import geometry as G
+
+    for aspect in (0.6, 1.0, 1.8):
+        position, look_at = G.overview_camera(6.0, aspect, math.radians(75.0), margin=1.0)
+        pos, target = np.array(position), np.array(look_at)
+        forward = (target - pos) / np.linalg.norm(target - pos)
+        right = np.cross(forward, [0, 0, 1])
+        right /= np.linalg.norm(right)
+        up = np.cross(right, forward)
+        corners = np.array([(x, y, z) for x in (-3.05, 3.05) for y in (-3.05, 3.05) for z in (0, 0.32)])
+        rel = corners - pos
+        h = np.abs(rel @ right) / (rel @ forward)
+        v = np.abs(rel @ up) / (rel @ forward)
+        tan_v = math.tan(math.radians(37.5))
+        slack = min(tan_v * aspect - h.max(), tan_v - v.max())
+        assert -1e-6 <= slack < 0.01, (aspect, slack)  # inside, and touching one edge
+        assert position[1] < -2 and position[2] > 2
+
+
+# -- the app on a viser server -------------------------------------------------------------------
+
+@pytest.fixture
+def viser_server():
+    import viser
+
+    with contextlib.redirect_stdout(io.StringIO()):
+        server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    yield server
+    with contextlib.redirect_stdout(io.StringIO()):
+        server.stop()
+
+
+def make_app(server, log, **kwargs):
+    from robocon.viewer.app import ViewerApp
+    from robocon.viewer.model import MatchView
+
+    return ViewerApp(server, "m.mcap", MatchView(log), **kwargs)
+
+
+def test_app_seek_moves_the_bodies_and_shows_the_console(viser_server):
+    app = make_app(viser_server, make_log(seconds=5))
+    try:
+        assert app.cursor == 0 and not app.playing and not app.loop
+        app.seek(2_500_000_000)
+        assert app.view.frame_at(app.cursor) == 160
+        # Robot 0's body at 2.5 s: x = -2 + 0.4 * 2.5 = -1; robot 1's at y = 2 - 0.5.
+        np.testing.assert_allclose(app._bodies_mesh.batched_positions[0], [-1.0, 0.0, 0.15], atol=1e-5)
+        np.testing.assert_allclose(app._bodies_mesh.batched_positions[5], [0.0, 1.5, 0.15], atol=1e-5)
+        np.testing.assert_allclose(app._labels[0].position, [-1.0, 0.0, 0.42], atol=1e-5)
+        assert app.slider.value == 2.5
+        html0 = app.console_html[0].content
+        assert "hello" in html0 and "bot0.py:3" in html0 and "tick 0" in html0 and "crashed" not in html0
+        assert "robot one here" in app.console_html[1].content
+        assert re.findall(r"font-size:1.15em'>(-?\d+)</td>", app.score_html.content) == ["5", "0", "1", "0"]
+        app.seek(SEC // 2)
+        assert re.findall(r"font-size:1.15em'>(-?\d+)</td>", app.score_html.content) == ["0", "0", "1", "0"]
+        app.seek(2_500_000_000)
+        app.seek(3 * SEC)
+        html0 = app.console_html[0].content
+        assert "crashed at 3.000 s: ZeroDivisionError at bot0.py:9: division by zero" in html0
+        assert "ZeroDivisionError: division by zero" in html0
+        app.seek(99 * SEC)
+        assert app.cursor == 5 * SEC
+    finally:
+        app.close()
+
+
+def test_app_steps_jumps_and_plays(viser_server):
+    app = make_app(viser_server, make_log(seconds=5))
+    try:
+        app.step_frames(1)
+        assert app.cursor == STEP
+        app.step_seconds(1)
+        assert app.cursor == STEP + SEC
+        app.step_frames(-1)
+        assert app.cursor == SEC
+        app.jump_event(1)
+        assert app.cursor == 2 * SEC and "robot one here" in app.event_html.content
+        app.robot_dropdown.value = next(k for k, z in app._robot_options.items() if z == 0)
+        app.jump_event(1)
+        assert app.cursor == 3 * SEC
+        app.jump_event(-1)
+        assert app.cursor == SEC
+        app.kind_dropdown.value = "error"
+        app.jump_event(-1)
+        assert app.cursor == SEC and "no earlier event for robot 0" in app.event_html.content
+        # Playing at 16x: half a second of wall time is 8 s of match, past the end: it stops there.
+        app.seek(0)
+        app.speed = 16.0
+        app.toggle_play()
+        assert app.playing and app.play_button.label == "Pause"
+        app.advance(0.25)
+        assert app.cursor == 4 * SEC and app.playing
+        app.advance(0.25)
+        assert app.cursor == 5 * SEC and not app.playing and app.play_button.label == "Play"
+        app.loop = True
+        app.toggle_play()  # from the end: starts again at 0
+        app.advance(0.125)
+        assert app.cursor == 2 * SEC
+        app.advance(0.25)
+        assert app.cursor == 0  # looped
+        app.change_speed(-1)
+        assert app.speed == 8.0 and app.speed_dropdown.value == "8x"
+    finally:
+        app.close()
+
+
+def test_app_beams_and_highlights(viser_server):
+    rec = see_record(1, 2_500_000_000, [SEEN_WALL, SEEN_TOKEN], [REJECTED])
+    app = make_app(viser_server, make_log(seconds=5, sees=[rec]))
+    try:
+        app.seek(2 * SEC)
+        assert app._beams is None and app._bodies_mesh.batched_scales[12].tolist() == [0, 0, 0]
+        app.seek(3 * SEC)
+        assert app._beams is not None and app._beams.visible and app._beams.points.shape == (12, 2, 3)
+        assert app._bodies_mesh.batched_scales[12][0] > 0  # token 32's halo
+        assert app._markers.batched_colors[1].tolist() == [51, 255, 89]  # wall marker 3
+        assert app._reject_labels[0].visible and app._reject_labels[0].text == "\u2717 45: occluded by token 32"
+        app.beams_checkbox.value = False
+        app.redraw()
+        assert not app._beams.visible and not app._reject_labels[0].visible
+        assert app._bodies_mesh.batched_scales[12].tolist() == [0, 0, 0]
+    finally:
+        app.close()
+
+
+def test_app_truncated_notice_and_final_result(viser_server):
+    app = make_app(viser_server, make_log(seconds=3, truncated=True, result=False))
+    try:
+        assert "cut off" in app.header.content and "up to 3 s" in app.header.content
+        assert "No final result" in app.final_html.content
+    finally:
+        app.close()
+
+
+def test_app_live_view_extends_without_moving_the_cursor(viser_server):
+    from robocon.viewer.app import ViewerApp
+    from robocon.viewer.model import MatchView
+
+    app = ViewerApp(viser_server, "m.mcap", None, live=True)
+    try:
+        assert app.view is None and "waiting" in app.header.content
+        app.set_view(MatchView(make_log(seconds=2, truncated=True, result=False)))
+        assert app.cursor == 2 * SEC and app.following and app.playing
+        assert "cut off" not in app.header.content  # still being recorded: not a damaged file
+        assert app.slider.max == 2.0
+        app.seek(SEC)  # the user scrubs back: no longer following
+        assert not app.following and not app.follow_checkbox.value
+        app.set_view(MatchView(make_log(seconds=4, truncated=True, result=False)))
+        assert app.cursor == SEC and app.slider.max == 4.0 and app.view.end_ns == 4 * SEC
+        app.set_following(True)
+        assert app.cursor == 4 * SEC and app.following
+        app.set_view(MatchView(make_log(seconds=8, truncated=True, result=False)))
+        assert app.cursor == 7 * SEC  # more than 2 s behind: catches up to a second before the end
+        app.advance(2.0)
+        assert app.cursor == 8 * SEC and app.playing  # waits at the newest time for more
+        app.toggle_play()  # pausing stops following
+        assert not app.playing and not app.following
+        app.set_view(MatchView(make_log(seconds=10)), final=True)
+        assert app.cursor == 8 * SEC and not app.live
+    finally:
+        app.close()
+
+
+# -- serve(), the port and live mode -------------------------------------------------------------
+
+def test_import_does_not_import_the_engine():
+    code = "import sys, robocon.viewer; print(sorted(m for m in sys.modules if m.startswith('robocon.engine')))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_port_in_use_is_a_one_line_error_naming_it(tmp_path):
+    from robocon.viewer import ViewerError, serve, start_live
+
+    path = write_match(tmp_path / "m.mcap", seconds=2)
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        for start in (lambda: serve(path, "127.0.0.1", port, ready=pytest.fail),
+                      lambda: start_live(path, "127.0.0.1", port, ready=pytest.fail)):
+            with pytest.raises(ViewerError) as err:
+                start()
+            assert str(err.value) == (f"port {port} on 127.0.0.1 is in use; choose another with --port "
+                                      "(or --port 0 for any free port)")
+
+
+def test_bad_file_is_a_viewer_error(tmp_path):
+    from robocon.viewer import ViewerError, serve
+
+    with pytest.raises(ViewerError, match="nothere.mcap: cannot read"):
+        serve(tmp_path / "nothere.mcap", port=0, ready=pytest.fail)
+    junk = tmp_path / "junk.mcap"
+    junk.write_bytes(b"hello, not a match")
+    with pytest.raises(ViewerError) as err:
+        serve(junk, port=0, ready=pytest.fail)
+    assert "junk.mcap" in str(err.value) and "\n" not in str(err.value)
+
+
+def test_serve_on_port_zero_serves_the_page_and_stops(tmp_path):
+    from robocon.viewer import serve
+
+    path = write_match(tmp_path / "m.mcap", seconds=2)
+    urls, stop, errors = [], threading.Event(), []
+
+    def run():
+        try:
+            serve(path, port=0, ready=urls.append, stop=stop)
+        except Exception as exc:  # pragma: no cover - reported below
+            errors.append(exc)
+
+    thread = threading.Thread(target=run, daemon=True)
+    thread.start()
+    deadline = time.monotonic() + 20
+    while not urls and not errors and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert not errors and len(urls) == 1
+    url = urls[0]
+    assert url.startswith("http://127.0.0.1:") and int(url.rsplit(":", 1)[1]) > 0
+    with urllib.request.urlopen(url, timeout=10) as page:
+        assert page.status == 200 and b"<html" in page.read().lower()
+    stop.set()
+    thread.join(timeout=10)
+    assert not thread.is_alive()
+    with socket.socket() as again:  # the port is free again
+        again.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        again.bind(("127.0.0.1", int(url.rsplit(":", 1)[1])))
+
+
+def test_ctrl_c_shuts_down_cleanly(tmp_path):
+    path = write_match(tmp_path / "m.mcap", seconds=2)
+    code = f"from robocon.viewer import serve; serve({str(path)!r}, port=0, ready=lambda u: print(u, flush=True))"
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        url = proc.stdout.readline().strip()
+        assert url.startswith("http://127.0.0.1:")
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=20)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0 and out == "" and err == ""
+
+
+def test_live_viewer_follows_a_growing_file(tmp_path):
+    from robocon.viewer import start_live
+
+    path = tmp_path / "live.mcap"
+    path.write_bytes(b"an older match of the same name")  # must not be shown
+    urls = []
+    live = start_live(path, "127.0.0.1", 0, ready=urls.append)
+    try:
+        live._closed.set()  # drive the polls by hand
+        live._thread.join(timeout=5)
+        assert urls == [live.url] and live.app.view is None
+        assert live.poll() is False and live.app.view is None  # only the stale file so far
+        write_match(path, seconds=6, finish=False, until=2)
+        assert live.poll() is False
+        assert live.app.view.end_ns == 2 * SEC and live.app.following
+        assert "recording" in live.app.header.content
+        assert live.poll() is False  # unchanged: not read again
+        # The user pauses (live playback runs at 1x in its own thread) and scrubs back to 1 s.
+        live.app.toggle_play()
+        assert not live.app.playing
+        live.app.seek(SEC)
+        (tmp_path / "live.mcap.partial").unlink()
+        write_match(path, seconds=6, finish=False, until=4)
+        live.poll()
+        assert live.app.view.end_ns == 4 * SEC and live.app.cursor == SEC
+        (tmp_path / "live.mcap.partial").unlink()
+        write_match(path, seconds=6, finish=True)
+        assert live.poll() is True
+        assert live.app.view.end_ns == 6 * SEC and not live.app.live and live.app.cursor == SEC
+        assert live.app.view.log.complete and "recording finished" in live.app.header.content
+    finally:
+        live._closed.clear()
+        live.close()

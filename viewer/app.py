@@ -1,0 +1,752 @@
+"""ViewerApp: the 3D arena, timeline, vision beams, consoles and scoreboard on a viser server.
+
+One playback state is shared by every browser connected to the server (viser's GUI is shared).
+The static scene is built once; a frame of the match is then two array updates of one batched
+mesh (every box of every body), the labels of the bodies that moved, and HTML or beams only
+when what they show changed. Seeks never rebuild anything.
+"""
+
+from __future__ import annotations
+
+import html
+import math
+import threading
+import time
+
+import numpy as np
+import viser
+
+from . import geometry as G
+from .model import SECOND_NS, MatchView
+
+SPEEDS = (0.1, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
+FPS = 30.0
+CONSOLE_LINES = 200
+LIVE_LAG_NS = 2 * SECOND_NS  # a following cursor further behind the newest data catches up
+DEFAULT_FOV = math.radians(75.0)  # viser's default vertical field of view
+KIND_LABELS = {"any event": None, "print": "print", "see()": "see", "error": "error", "score change": "score"}
+STREAM_STYLE = {
+    "stdout": "color:#e6e6e6",
+    "stderr": "color:#ffb86b",
+    "traceback": "color:#ff6b6b",
+    "status": "color:#9aa4b1;font-style:italic",
+    "error": "color:#ff5252;font-weight:bold",
+}
+
+
+def _speed_label(speed: float) -> str:
+    return f"{speed:g}x"
+
+
+def _css_rgb(rgb) -> str:
+    return "#%02x%02x%02x" % tuple(int(round(255 * c)) for c in rgb)
+
+
+def _seconds(t_ns: int) -> str:
+    return f"{t_ns / 1e9:.3f}"
+
+
+class ViewerApp:
+    """The viewer on `server`. `view` may be None (live mode, before the first second arrives);
+    `set_view` gives it (new) data later without moving the cursor."""
+
+    def __init__(self, server: viser.ViserServer, title: str, view: MatchView | None = None, *,
+                 live: bool = False):
+        self.server = server
+        self.title = title
+        self.live = live  # still following a file being recorded
+        self.view: MatchView | None = None
+        self.cursor = 0
+        self.playing = False
+        self.speed = 1.0
+        self.loop = False
+        self.following = live
+        self.status_text = "waiting for the match to start\u2026" if live else ""
+        self._lock = threading.RLock()
+        self._stop = threading.Event()
+        self._built_scene_key = None
+        self._camera_mode: tuple = ("overview", None)
+        self._last_tick = None
+        self._reset_caches()
+        self._overview_pose: dict[int, tuple] = {}
+        position, look_at = G.overview_camera(6.0, 1.0, DEFAULT_FOV)
+        server.initial_camera.position = position
+        server.initial_camera.look_at = look_at
+        server.initial_camera.up = (0.0, 0.0, 1.0)
+        self._build_controls()
+        if view is not None:
+            self.set_view(view)
+        self._thread = threading.Thread(target=self._play_loop, name="robocon-viewer-playback", daemon=True)
+        self._thread.start()
+
+    # -- lifecycle ---------------------------------------------------------------------------
+
+    def close(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive() and threading.current_thread() is not self._thread:
+            self._thread.join(timeout=2.0)
+
+    def set_view(self, view: MatchView, *, final: bool | None = None) -> None:
+        """Show `view` (a first or a longer read of the file). The cursor stays where it is unless
+        the viewer follows the live end. `final=True` ends live mode."""
+        with self._lock:
+            first = self.view is None
+            self.view = view
+            if final:
+                self.live = False
+            key = (tuple((b["kind"], int(b["ident"])) for b in view.bodies), tuple(view.zones))
+            if key != self._built_scene_key:
+                self._build_scene(view)
+                self._build_match_controls(view)
+                self._built_scene_key = key
+            self._update_timeline_range(view)
+            self.final_html.content = self._final_html(view)
+            if first:
+                self.cursor = view.end_ns if self.following else view.start_ns
+                if self.live:
+                    self.playing = True
+            elif self.following and view.end_ns - self.cursor > LIVE_LAG_NS:
+                self.cursor = view.end_ns - SECOND_NS
+            self.cursor = view.clamp(self.cursor)
+            self.status_text = ""
+            self._reset_caches(keep_scene=True)
+            self._update_header()
+            self._render()
+
+    def _reset_caches(self, keep_scene: bool = False) -> None:
+        self._shown_frame = None
+        self._console_key: dict[int, tuple] = {}
+        self._score_key = None
+        self._time_key = None
+        self._beam_key = None
+        self._highlight_key = None
+        if not keep_scene:
+            self._label_pos = None
+            self._crash_count = None  # no crash notices for what the first render already shows
+
+    # -- controls ----------------------------------------------------------------------------
+
+    def _build_controls(self) -> None:
+        gui = self.server.gui
+        gui.configure_theme(control_width="large", show_share_button=False)
+        self.header = gui.add_html(self._header_html())
+        with gui.add_folder("Playback"):
+            self.time_html = gui.add_html("")
+            self.slider = gui.add_slider("Time (s)", min=0.0, max=1.0, step=0.01, initial_value=0.0)
+            self.play_button = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY, hint="Space")
+            self.step_buttons = gui.add_button_group("Step", ("\u22121 s", "\u22121 frame", "+1 frame", "+1 s"),
+                                                     hint="\u2190 \u2192 one frame; Shift+\u2190 \u2192 one second")
+            self.speed_dropdown = gui.add_dropdown("Speed", [_speed_label(s) for s in SPEEDS],
+                                                   initial_value=_speed_label(1.0), hint="\u2191 \u2193")
+            self.loop_checkbox = gui.add_checkbox("Loop", False)
+            self.follow_checkbox = gui.add_checkbox("Follow live", self.following, visible=self.live,
+                                                    hint="Show the newest time of a match being recorded (L)")
+        with gui.add_folder("Events"):
+            self.robot_dropdown = gui.add_dropdown("Robot", ["all robots"], initial_value="all robots")
+            self.kind_dropdown = gui.add_dropdown("Kind", list(KIND_LABELS), initial_value="any event")
+            self.event_buttons = gui.add_button_group("Jump", ("\u25c0 previous", "next \u25b6"),
+                                                      hint="P / N")
+            self.event_html = gui.add_html("")
+        with gui.add_folder("View"):
+            self.beams_checkbox = gui.add_checkbox("Vision beams", True, hint="B")
+            self.labels_checkbox = gui.add_checkbox("Labels", True)
+            self.camera_dropdown = gui.add_dropdown("Camera", ["overview"], initial_value="overview")
+            self.reset_button = gui.add_button("Reset view", icon=viser.Icon.HOME)
+        with gui.add_folder("Score"):
+            self.score_html = gui.add_html("")
+        with gui.add_folder("Final result", expand_by_default=False):
+            self.final_html = gui.add_html("")
+
+        self.slider.on_update(self._on_slider)
+        self.play_button.on_click(lambda _: self.toggle_play())
+        self.step_buttons.on_click(self._on_step)
+        self.speed_dropdown.on_update(self._on_speed)
+        self.loop_checkbox.on_update(self._on_loop)
+        self.follow_checkbox.on_update(self._on_follow)
+        self.event_buttons.on_click(self._on_event_button)
+        self.beams_checkbox.on_update(lambda e: self._user(e) and self.redraw())
+        self.labels_checkbox.on_update(self._on_labels)
+        self.camera_dropdown.on_update(self._on_camera)
+        self.reset_button.on_click(lambda e: self._overview(e.client))
+        self.server.on_client_connect(self._on_connect)
+        self._add_hotkeys()
+
+    def _add_hotkeys(self) -> None:
+        gui = self.server.gui
+        keys = [
+            ("Play / pause", "space", None, lambda: self.toggle_play()),
+            ("Next frame", "arrowright", None, lambda: self.step_frames(1)),
+            ("Previous frame", "arrowleft", None, lambda: self.step_frames(-1)),
+            ("One second on", "arrowright", "shift", lambda: self.step_seconds(1)),
+            ("One second back", "arrowleft", "shift", lambda: self.step_seconds(-1)),
+            ("Faster", "arrowup", None, lambda: self.change_speed(1)),
+            ("Slower", "arrowdown", None, lambda: self.change_speed(-1)),
+            ("Next event", "N", None, lambda: self.jump_event(1)),
+            ("Previous event", "P", None, lambda: self.jump_event(-1)),
+            ("Start of the match", "home", None, lambda: self.seek(self.view.start_ns if self.view else 0)),
+            ("End of the match", "end", None, lambda: self.seek(self.view.end_ns if self.view else 0)),
+            ("Toggle vision beams", "B", None, self._toggle_beams),
+            ("Follow live", "L", None, lambda: self.set_following(True)),
+        ]
+        self._commands = []
+        for label, key, modifier, action in keys:
+            command = gui.add_command(label, hotkey=key, modifier=modifier)
+            command.on_trigger(lambda _e, action=action: action())
+            self._commands.append(command)
+
+    def _build_match_controls(self, view: MatchView) -> None:
+        """The controls that depend on the match's robots: selectors and consoles."""
+        robots = [f"robot {z} \u00b7 {r.get('program', '')}" for z, r in zip(view.zones, view.robots)]
+        self._robot_options = {"all robots": None, **{label: z for label, z in zip(robots, view.zones)}}
+        self.robot_dropdown.options = list(self._robot_options)
+        self._camera_options = {"overview": ("overview", None)}
+        for z in view.zones:
+            self._camera_options[f"follow robot {z}"] = ("follow", z)
+        for z in view.zones:
+            self._camera_options[f"robot {z}'s camera"] = ("robot", z)
+        self.camera_dropdown.options = list(self._camera_options)
+        if getattr(self, "console_panel", None) is not None:
+            self.console_panel.remove()
+        self.console_panel = self.server.gui.add_panel()
+        self.console_html: dict[int, viser.GuiHtmlHandle] = {}
+        for z, r in zip(view.zones, view.robots):
+            with self.console_panel.add_tab(f"Robot {z}"):
+                self.console_html[z] = self.server.gui.add_html("")
+        self.server.gui.main_panel.dock_right()
+        self.console_panel.dock_left()
+        self.console_panel.set_width(340)
+
+    # -- callbacks ---------------------------------------------------------------------------
+
+    @staticmethod
+    def _user(event) -> bool:
+        """Whether a GUI update came from a browser (not from the server setting the value)."""
+        return event.client is not None
+
+    def _on_connect(self, client: viser.ClientHandle) -> None:
+        client.camera.on_update(self._on_client_camera)
+        self._overview(client)
+
+    def _on_slider(self, event) -> None:
+        if not self._user(event):
+            return
+        self.seek(round(float(event.target.value) * 1e9))
+
+    def _on_step(self, event) -> None:
+        value = event.target.value
+        if value.endswith("frame"):
+            self.step_frames(-1 if value.startswith("\u2212") else 1)
+        else:
+            self.step_seconds(-1 if value.startswith("\u2212") else 1)
+
+    def _on_speed(self, event) -> None:
+        if self._user(event):
+            with self._lock:
+                self.speed = float(event.target.value.rstrip("x"))
+                self._time_key = None
+                self._render()
+
+    def _on_loop(self, event) -> None:
+        if self._user(event):
+            self.loop = bool(event.target.value)
+
+    def _on_follow(self, event) -> None:
+        if self._user(event):
+            self.set_following(bool(event.target.value))
+
+    def _on_event_button(self, event) -> None:
+        self.jump_event(-1 if "previous" in event.target.value else 1)
+
+    def _on_labels(self, event) -> None:
+        if not self._user(event):
+            return
+        with self._lock:
+            shown = bool(event.target.value)
+            for handle in getattr(self, "_all_labels", []):
+                handle.visible = shown
+            self._label_pos = None
+            self._render()
+
+    def _on_camera(self, event) -> None:
+        if not self._user(event):
+            return
+        with self._lock:
+            mode = self._camera_options.get(event.target.value, ("overview", None))
+            self._camera_mode = mode
+            self._shown_frame = None  # place the camera now, even when paused
+            self._beam_key = None
+            if mode[0] == "overview":
+                for client in self.server.get_clients().values():
+                    self._overview(client)
+            self._render()
+
+    def _toggle_beams(self) -> None:
+        self.beams_checkbox.value = not self.beams_checkbox.value
+        self.redraw()
+
+    def _overview(self, client) -> None:
+        """Put a browser's camera south of the arena, looking down, framing all of it."""
+        if client is None:
+            return
+        with self._lock:
+            size = float(((self.view.scene.get("arena") or {}) if self.view else {}).get("size", 6.0))
+            try:
+                aspect = client.camera.aspect
+            except (AssertionError, ZeroDivisionError):
+                aspect = 1.0
+            position, look_at = G.overview_camera(size, aspect, DEFAULT_FOV)
+            self._overview_pose[client.client_id] = (position, aspect)
+            with client.atomic():
+                client.camera.up_direction = (0.0, 0.0, 1.0)
+                client.camera.fov = DEFAULT_FOV
+                client.camera.position = position
+                client.camera.look_at = look_at
+
+    def _on_client_camera(self, camera) -> None:
+        """Refit the overview when a browser's canvas changes shape, unless its user moved the camera."""
+        client = camera.client
+        placed = self._overview_pose.get(client.client_id)
+        if placed is None or self._camera_mode[0] != "overview":
+            return
+        position, aspect = placed
+        try:
+            moved = float(np.abs(np.asarray(camera.position) - np.asarray(position)).max())
+            new_aspect = camera.aspect
+        except (AssertionError, ZeroDivisionError):
+            return
+        if moved < 1e-3 and abs(new_aspect - aspect) > 0.02 * aspect:
+            self._overview(client)
+
+    # -- playback actions (thread-safe; each renders at once) --------------------------------
+
+    def seek(self, t_ns: int) -> None:
+        """Move the cursor to t (clamped to the recorded match) and show it."""
+        with self._lock:
+            if self.view is None:
+                return
+            self.cursor = self.view.clamp(t_ns)
+            if self.live:
+                self.following = self.cursor >= self.view.end_ns
+                self.follow_checkbox.value = self.following
+            self._render()
+
+    def step_frames(self, n: int) -> None:
+        with self._lock:
+            if self.view is not None:
+                self._pause()
+                self.seek(self.view.step_frames(self.cursor, n))
+
+    def step_seconds(self, seconds: float) -> None:
+        with self._lock:
+            if self.view is not None:
+                self._pause()
+                self.seek(self.view.step_seconds(self.cursor, seconds))
+
+    def toggle_play(self) -> None:
+        with self._lock:
+            if self.playing:
+                self._pause()
+            else:
+                if self.view is not None and self.cursor >= self.view.end_ns and not self.live:
+                    self.cursor = self.view.start_ns  # play again from the start
+                self.playing = True
+                self._last_tick = None
+            self._update_play_button()
+            self._time_key = None
+            self._render()
+
+    def _pause(self) -> None:
+        self.playing = False
+        if self.following:
+            self.following = False
+            self.follow_checkbox.value = False
+        self._update_play_button()
+
+    def set_following(self, on: bool) -> None:
+        with self._lock:
+            if not self.live:
+                return
+            self.following = on
+            self.follow_checkbox.value = on
+            if on and self.view is not None:
+                self.playing = True
+                self._last_tick = None
+                self.cursor = self.view.end_ns
+            self._update_play_button()
+            self._render()
+
+    def change_speed(self, direction: int) -> None:
+        with self._lock:
+            k = min(range(len(SPEEDS)), key=lambda i: abs(SPEEDS[i] - self.speed))
+            self.speed = SPEEDS[min(max(k + direction, 0), len(SPEEDS) - 1)]
+            self.speed_dropdown.value = _speed_label(self.speed)
+            self._time_key = None
+            self._render()
+
+    def jump_event(self, direction: int) -> None:
+        """Jump to the next (direction > 0) or previous event of the selected robot and kind."""
+        with self._lock:
+            if self.view is None:
+                return
+            zone = self._robot_options.get(self.robot_dropdown.value) if hasattr(self, "_robot_options") else None
+            kind = KIND_LABELS.get(self.kind_dropdown.value)
+            t = (self.view.next_mark if direction > 0 else self.view.prev_mark)(self.cursor, zone, kind)
+            if t is None:
+                self.event_html.content = "<div style='color:#888'>no %s event%s</div>" % (
+                    "later" if direction > 0 else "earlier", "" if zone is None else f" for robot {zone}")
+                return
+            self._pause()
+            self.seek(t)
+            marks = self.view.marks_at(t, zone, kind)
+            rows = "".join(f"<div>{html.escape(m.text)}</div>" for m in marks[:6])
+            more = f"<div style='color:#888'>\u2026 and {len(marks) - 6} more</div>" if len(marks) > 6 else ""
+            self.event_html.content = (f"<div style='font-size:0.85em'><b>{_seconds(t)} s</b>{rows}{more}</div>")
+
+    def redraw(self) -> None:
+        with self._lock:
+            self._beam_key = self._highlight_key = None
+            self._render()
+
+    def _update_play_button(self) -> None:
+        self.play_button.label = "Pause" if self.playing else "Play"
+        self.play_button.icon = viser.Icon.PLAYER_PAUSE if self.playing else viser.Icon.PLAYER_PLAY
+
+    def _play_loop(self) -> None:
+        period = 1.0 / FPS
+        while not self._stop.wait(period):
+            with self._lock:
+                if not self.playing or self.view is None:
+                    self._last_tick = None
+                    continue
+                now = time.monotonic()
+                dt = 0.0 if self._last_tick is None else now - self._last_tick
+                self._last_tick = now
+                self.advance(dt)
+
+    def advance(self, wall_seconds: float) -> None:
+        """Move a playing cursor on by wall_seconds x speed and show it (the playback tick)."""
+        with self._lock:
+            v = self.view
+            if v is None:
+                return
+            t = self.cursor + round(wall_seconds * self.speed * SECOND_NS)
+            if t >= v.end_ns:
+                if self.live:
+                    t = v.end_ns
+                    if not self.following:
+                        self.following = True
+                        self.follow_checkbox.value = True
+                elif self.loop:
+                    t = v.start_ns
+                else:
+                    t = v.end_ns
+                    self.playing = False
+                    self._update_play_button()
+            self.cursor = t
+            self._render()
+
+    # -- scene -------------------------------------------------------------------------------
+
+    def _build_scene(self, view: MatchView) -> None:
+        scene = self.server.scene
+        scene.reset()
+        arena = view.scene.get("arena") or {}
+        size = float(arena.get("size", 6.0))
+        half = size / 2
+        scene.add_box("/arena/floor", color=(70, 78, 74), dimensions=(size, size, 0.02),
+                      position=(0.0, 0.0, -0.01), cast_shadow=False)
+        scene.add_box("/arena/ground", color=(200, 202, 205), dimensions=(size + 4, size + 4, 0.01),
+                      position=(0.0, 0.0, -0.03), cast_shadow=False)
+        wall_t, wall_h = 0.05, 0.32
+        for name, x, y, sx, sy in (("west", -half - wall_t / 2, 0, wall_t, size + 2 * wall_t),
+                                   ("east", half + wall_t / 2, 0, wall_t, size + 2 * wall_t),
+                                   ("north", 0, half + wall_t / 2, size, wall_t),
+                                   ("south", 0, -half - wall_t / 2, size, wall_t)):
+            scene.add_box(f"/arena/walls/{name}", color=(196, 170, 132), dimensions=(sx, sy, wall_h),
+                          position=(x, y, wall_h / 2))
+        for z in arena.get("zones") or []:
+            x0, y0, x1, y1 = (float(v) for v in z["rect"])
+            scene.add_box(f"/arena/zones/{z['zone']}", color=G.team_colour(z["zone"]),
+                          dimensions=(x1 - x0, y1 - y0, 0.004), position=((x0 + x1) / 2, (y0 + y1) / 2, 0.002),
+                          cast_shadow=False)
+        cube_v, cube_f = G.unit_cube()
+        # Wall markers: a white square and its black body per marker; borders turn green when seen.
+        self._marker_codes, mpos, mwxyz, mscale = G.wall_marker_instances(arena)
+        self._markers = None
+        self._all_labels = []
+        shown = bool(self.labels_checkbox.value)
+        if len(self._marker_codes):
+            self._markers = scene.add_batched_meshes_simple(
+                "/arena/markers", cube_v, cube_f, mwxyz, mpos, batched_scales=mscale,
+                batched_colors=G.wall_marker_colours(self._marker_codes, frozenset()), lod="off",
+                cast_shadow=False, flat_shading=True)
+            for k in arena.get("wall_markers") or []:
+                c = np.asarray(k["centre"], np.float64)
+                n = np.array([float(k["normal"][0]), float(k["normal"][1]), 0.0])
+                p = c + 0.03 * n + (0, 0, 0.2)
+                self._all_labels.append(scene.add_label(f"/arena/marker_labels/{k['code']}", str(k["code"]),
+                                                        position=tuple(p), font_screen_scale=0.7,
+                                                        anchor="bottom-center", visible=shown))
+        # Every box of every body: one batched mesh.
+        self._inst = G.build_instances(view.scene)
+        n = len(self._inst)
+        self._positions = np.zeros((n, 3), np.float32)
+        self._wxyzs = np.zeros((n, 4), np.float32)
+        self._wxyzs[:, 0] = 1.0
+        self._bodies_mesh = scene.add_batched_meshes_simple(
+            "/bodies", cube_v, cube_f, self._wxyzs, self._positions,
+            batched_scales=self._inst.scales_with_halos(frozenset()), batched_colors=self._inst.colour,
+            lod="off", flat_shading=True)
+        # A label per body.
+        self._label_height = G.label_anchor_heights(view.scene)
+        self._labels = []
+        for b, body in enumerate(view.bodies):
+            text = f"robot {body['ident']}" if body["kind"] == "robot" else str(body["ident"])
+            handle = scene.add_label(f"/body_labels/{b}", text, position=(0.0, 0.0, G.HIDDEN_Z),
+                                     font_screen_scale=0.85 if body["kind"] == "robot" else 0.65,
+                                     anchor="bottom-center", visible=shown)
+            self._labels.append(handle)
+        self._all_labels += self._labels
+        self._label_pos = None
+        # Vision beams: one line-segment node, rebuilt when the see() records shown change.
+        self._beams = None
+        self._reject_labels: list = []
+
+    def _render(self) -> None:
+        """Show the state at the cursor: send only what changed since the last render."""
+        v = self.view
+        if v is None:
+            return
+        t = self.cursor
+        with self.server.atomic():
+            if v.n_frames:
+                f = v.frame_at(t)
+                if f != self._shown_frame:
+                    self._shown_frame = f
+                    poses = v.poses[f]
+                    self._inst.place(poses, self._positions, self._wxyzs)
+                    self._bodies_mesh.batched_positions = self._positions
+                    self._bodies_mesh.batched_wxyzs = self._wxyzs
+                    self._place_labels(poses)
+                    if self._camera_mode[0] != "overview":
+                        self._place_cameras(v, poses)
+            self._render_vision(v, t)
+            self._render_time(v, t)
+            self._render_consoles(v, t)
+            self._render_score(v, t)
+
+    def _place_labels(self, poses: np.ndarray) -> None:
+        if not self.labels_checkbox.value:
+            return
+        new = np.empty((len(self._labels), 3), np.float64)
+        new[:, :2] = poses[:, :2]
+        new[:, 2] = self._label_height
+        missing = np.isnan(new).any(axis=1)
+        new[missing] = (0.0, 0.0, G.HIDDEN_Z)
+        old = self._label_pos
+        moved = range(len(new)) if old is None else np.flatnonzero(np.abs(new - old).max(axis=1) > 0.002).tolist()
+        for b in moved:
+            self._labels[b].position = tuple(new[b])
+        if old is None:
+            self._label_pos = new
+        else:
+            old[moved] = new[moved]
+
+    def _place_cameras(self, v: MatchView, poses: np.ndarray) -> None:
+        mode, zone = self._camera_mode
+        b = next((i for i, body in enumerate(v.bodies) if body["kind"] == "robot" and int(body["ident"]) == zone),
+                 None)
+        if b is None or np.isnan(poses[b]).any():
+            return
+        robot = next((r for r in v.robots if int(r["zone"]) == zone), {})
+        x, y, th = (float(p) for p in poses[b])
+        if mode == "follow":
+            position = (x - 1.6 * math.cos(th), y - 1.6 * math.sin(th), 1.3)
+            look_at = (x + 0.4 * math.cos(th), y + 0.4 * math.sin(th), 0.1)
+            fov = DEFAULT_FOV
+        else:
+            pos, heading, pitch = G.robot_camera(poses[b], robot.get("camera") or {})
+            forward, _, _ = G.camera_axes(heading, pitch)
+            rec = v.latest_see(zone, self.cursor, window_ns=1 << 62)
+            intr = rec["camera"] if rec and "fy" in (rec.get("camera") or {}) else G.DEFAULT_INTRINSICS
+            position, look_at, fov = tuple(pos), tuple(pos + forward), G.vertical_fov(intr)
+        for client in self.server.get_clients().values():
+            cam = client.camera
+            cam.up_direction = (0.0, 0.0, 1.0)
+            cam.fov = fov
+            cam.position = position
+            cam.look_at = look_at
+
+    def _render_vision(self, v: MatchView, t: int) -> None:
+        on = bool(self.beams_checkbox.value)
+        # In a robot's own camera view its own beams would start at the eye: leave them out.
+        own = self._camera_mode[1] if self._camera_mode[0] == "robot" else None
+        recs = [r for r in (v.latest_see(z, t) for z in v.zones if z != own) if r is not None] if on else []
+        key = tuple(id(r) for r in recs)
+        if key != self._beam_key:
+            self._beam_key = key
+            segs, cols = G.beam_segments(recs)
+            if len(segs):
+                self._beams = self.server.scene.add_line_segments("/beams/lines", segs, cols, thickness=0.008)
+            elif self._beams is not None:
+                self._beams.visible = False
+            labels = G.rejected_labels(recs, v.bodies)
+            while len(self._reject_labels) < len(labels):
+                self._reject_labels.append(self.server.scene.add_label(
+                    f"/beams/rejected/{len(self._reject_labels)}", "", font_screen_scale=0.6,
+                    anchor="bottom-center", visible=False))
+            for handle, (text, pos) in zip(self._reject_labels, labels):
+                handle.text = "\u2717 " + text
+                handle.position = pos
+                handle.visible = True
+            for handle in self._reject_labels[len(labels):]:
+                handle.visible = False
+        codes, bodies = v.seen_recently(t) if on else (frozenset(), frozenset())
+        if (codes, bodies) != self._highlight_key:
+            self._highlight_key = (codes, bodies)
+            if self._markers is not None:
+                self._markers.batched_colors = G.wall_marker_colours(self._marker_codes, codes)
+            self._bodies_mesh.batched_scales = self._inst.scales_with_halos(bodies)
+
+    def _render_time(self, v: MatchView, t: int) -> None:
+        key = (t, self.playing, self.speed, self.live, self.following, v.end_ns)
+        if key == self._time_key:
+            return
+        self._time_key = key
+        state = "playing" if self.playing else "paused"
+        live = ""
+        if self.live:
+            live = (" &nbsp;<span style='color:#e03131;font-weight:bold'>\u25cf LIVE</span>" if self.following
+                    else " &nbsp;<span style='color:#888'>live (not following)</span>")
+        self.time_html.content = (
+            f"<div style='font-size:1.05em'><b>{t / 1e9:.2f} s</b> / {v.end_ns / 1e9:.2f} s"
+            f" &nbsp;<span style='color:#888'>frame {v.frame_at(t)} \u00b7 {state} \u00b7 "
+            f"{_speed_label(self.speed)}</span>{live}</div>")
+        self.slider.value = round(t / 1e9, 2)
+
+    def _update_timeline_range(self, v: MatchView) -> None:
+        lo, hi = v.start_ns / 1e9, max(v.end_ns / 1e9, v.start_ns / 1e9 + 0.01)
+        self.slider.min = lo
+        self.slider.max = hi
+        step = 30 if hi > 60 else 10 if hi > 20 else 1 if hi > 1 else 0.1
+        marks = [round(s, 2) for s in np.arange(math.ceil(lo / step) * step, hi + 1e-9, step).tolist()]
+        self.slider.marks = tuple((m, f"{m:g}") for m in marks)
+
+    def _render_consoles(self, v: MatchView, t: int) -> None:
+        crashes = v.crashes_upto(t)
+        if self._crash_count is not None and len(crashes) > self._crash_count:
+            for e in crashes[self._crash_count:]:
+                state = v.robot_state(e.zone, t)
+                for client in self.server.get_clients().values():
+                    client.add_notification(f"Robot {e.zone} crashed at {_seconds(e.t_ns)} s", state.detail,
+                                            color="red", auto_close_seconds=8.0)
+        self._crash_count = len(crashes)
+        for z in v.zones:
+            handle = self.console_html.get(z)
+            if handle is None:
+                continue
+            n = v.console_count(z, t)
+            state = v.robot_state(z, t)
+            key = (n, state.status)
+            if self._console_key.get(z) == key:
+                continue
+            self._console_key[z] = key
+            handle.content = self._console_html(v, z, t, state)
+
+    def _console_html(self, v: MatchView, zone: int, t: int, state) -> str:
+        lines, n = v.console(zone, t, CONSOLE_LINES)
+        colour = _css_rgb(G.team_colour(zone))
+        status_colour = {"crashed": "#e03131", "finished": "#2f9e44"}.get(state.status, "#555")
+        parts = [f"<div style='font-size:0.9em;margin-bottom:4px'>"
+                 f"<span style='display:inline-block;width:10px;height:10px;background:{colour};"
+                 f"border-radius:2px;margin-right:6px'></span><b>robot {zone}</b> \u00b7 "
+                 f"{html.escape(state.program)} \u00b7 <span style='color:{status_colour};font-weight:bold'>"
+                 f"{state.status}</span>{(' (' + html.escape(state.detail) + ')') if state.status == 'finished' else ''}"
+                 f" \u00b7 {n} line{'s' if n != 1 else ''}</div>"]
+        if state.status == "crashed":
+            err = state.error or {}
+            parts.append(
+                "<div style='background:#ffe3e3;border:2px solid #e03131;border-radius:4px;padding:6px;"
+                "margin-bottom:6px;color:#c92a2a'>"
+                f"<b>\u26a0 crashed at {_seconds(state.error_t_ns)} s: {html.escape(state.detail)}</b>"
+                + (f"<pre style='margin:4px 0 0;white-space:pre-wrap;font-size:0.85em;color:#862e2e'>"
+                   f"{html.escape(str(err.get('traceback', '')).rstrip())}</pre>" if err.get("traceback") else "")
+                + "</div>")
+        rows = []
+        if n > len(lines):
+            rows.append(f"<div style='color:#888'>\u2026 {n - len(lines)} earlier lines</div>")
+        for line in lines:
+            where = (f"<span style='color:#6cb6ff'>{html.escape(line.where)}</span> " if line.where else "")
+            rows.append(f"<div style='{STREAM_STYLE.get(line.stream, '')}'><span style='color:#7d8590'>"
+                        f"{_seconds(line.t_ns)}</span> {where}{html.escape(line.text)}</div>")
+        if not rows:
+            rows.append("<div style='color:#7d8590'>(nothing printed yet)</div>")
+        parts.append(
+            "<div style='display:flex;flex-direction:column-reverse;"
+            f"height:calc(100vh - {'330' if state.status == 'crashed' else '150'}px);min-height:140px;"
+            "overflow-y:auto;background:#15181c;border-radius:4px;padding:6px;font-family:ui-monospace,"
+            "Menlo,Consolas,monospace;font-size:11.5px;line-height:1.35;white-space:pre-wrap;"
+            "word-break:break-all'><div>" + "".join(rows) + "</div></div>")
+        return "".join(parts)
+
+    def _render_score(self, v: MatchView, t: int) -> None:
+        scores = v.score_at(t)
+        key = tuple(sorted(scores.items()))
+        if key == self._score_key:
+            return
+        self._score_key = key
+        programs = {int(r["zone"]): str(r.get("program", "")) for r in v.robots}
+        rows = []
+        for team in sorted(scores):
+            colour = _css_rgb(G.team_colour(team))
+            rows.append(f"<tr><td><span style='display:inline-block;width:10px;height:10px;background:{colour};"
+                        f"border-radius:2px'></span> team {team}</td>"
+                        f"<td style='color:#666'>{html.escape(programs.get(team, '-'))}</td>"
+                        f"<td style='text-align:right;font-weight:bold;font-size:1.15em'>{scores[team]}</td></tr>")
+        self.score_html.content = ("<table style='width:100%;border-collapse:collapse'>" + "".join(rows)
+                                   + "</table>")
+
+    def _final_html(self, v: MatchView) -> str:
+        result = v.final
+        if result is None:
+            return ("<div style='color:#c92a2a'>No final result in this file (it ends before the match "
+                    "was finished).</div>")
+        scores = {int(k): int(s) for k, s in (result.get("scores") or {}).items()}
+        parts = [f"<div style='color:#666'>status: {html.escape(str(result.get('status', '')))}, "
+                 f"recorded until {float(result.get('recorded_until', 0)):g} s</div><table style='width:100%'>"]
+        for team in sorted(scores):
+            colour = _css_rgb(G.team_colour(team))
+            parts.append(f"<tr><td><span style='display:inline-block;width:10px;height:10px;background:{colour}'>"
+                         f"</span> team {team}</td><td style='text-align:right'><b>{scores[team]}</b></td></tr>")
+        parts.append("</table><div style='margin-top:4px;font-weight:bold'>Breakdown</div>"
+                     "<table style='width:100%;font-size:0.85em'>")
+        for item in result.get("breakdown") or []:
+            code = item.get("code")
+            what = "robot left its zone" if code is None else f"token {code} ({G.token_kind(code)})"
+            parts.append(f"<tr><td>{html.escape(what)}</td><td>{html.escape(str(item.get('for', '')))}</td>"
+                         f"<td>team {item.get('team')}</td><td style='text-align:right'>"
+                         f"{int(item.get('points', 0)):+d}</td></tr>")
+        if not result.get("breakdown"):
+            parts.append("<tr><td style='color:#888'>nothing scored</td></tr>")
+        parts.append("</table>")
+        return "".join(parts)
+
+    # -- header ------------------------------------------------------------------------------
+
+    def set_status(self, text: str) -> None:
+        """A one-line status under the title (live mode: waiting, recording, finished)."""
+        with self._lock:
+            self.status_text = text
+            self._update_header()
+
+    def _update_header(self) -> None:
+        self.header.content = self._header_html()
+
+    def _header_html(self) -> str:
+        parts = [f"<div style='font-weight:bold;font-size:1.05em'>{html.escape(self.title)}</div>"]
+        if self.status_text:
+            parts.append(f"<div style='color:#666'>{html.escape(self.status_text)}</div>")
+        for notice in (self.view.notices(cut_off=not self.live) if self.view is not None else []):
+            parts.append("<div style='background:#fff3bf;border:1px solid #f08c00;border-radius:4px;"
+                         f"padding:4px 6px;margin-top:4px;color:#7a4100'>\u26a0 {html.escape(notice)}</div>")
+        return "".join(parts)

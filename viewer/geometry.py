@@ -1,0 +1,329 @@
+"""Scene geometry for the viewer, as plain numpy: box instances placed from body poses, colours,
+camera frusta and beams. No viser here, so all of it can be tested by hand.
+
+Every moving part (robot bodies, their heading arrows and cameras, tokens, their top plates and
+highlight halos) is an instance of one unit cube with its own scale, colour and pose relative to
+the body that carries it; a frame of the match then becomes one (positions, orientations) pair of
+arrays for the whole scene.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from robocon.formats import schema as S
+
+HIDDEN_Z = -50.0  # where instances of bodies with no pose yet are put
+HALO_COLOUR = (0.0, 0.95, 1.0)
+SEEN_COLOUR = (0.2, 1.0, 0.35)
+REJECTED_COLOUR = (1.0, 0.25, 0.2)
+ARROW_COLOUR = (0.08, 0.08, 0.1)
+CAMERA_COLOUR = (0.05, 0.05, 0.05)
+LENS_COLOUR = (0.35, 0.8, 1.0)
+ORE_PLATE_COLOUR = (0.97, 0.97, 0.97)
+MARKER_BORDER = (0.97, 0.97, 0.97)
+MARKER_BODY = (0.05, 0.05, 0.05)
+FRUSTUM_DEPTH = 1.5  # metres drawn of a camera's field of view
+# Pi camera 2019 intrinsics at the default resolution (SPEC 4), for a camera that has no see() yet.
+DEFAULT_INTRINSICS = {"width": 640, "height": 480, "fx": 463.0, "fy": 463.0}
+
+
+def unit_cube() -> tuple[np.ndarray, np.ndarray]:
+    """(vertices (8, 3) float32, faces (12, 3) uint32) of a cube of side 1 centred on the origin,
+    faces wound anticlockwise seen from outside."""
+    v = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)], np.float32)
+    # Vertex index = 4*ix + 2*iy + iz.
+    quads = [(0, 1, 3, 2), (4, 6, 7, 5),  # -x, +x
+             (0, 4, 5, 1), (2, 3, 7, 6),  # -y, +y
+             (0, 2, 6, 4), (1, 5, 7, 3)]  # -z, +z
+    faces = []
+    for a, b, c, d in quads:
+        faces += [(a, b, c), (a, c, d)]
+    return v, np.asarray(faces, np.uint32)
+
+
+def yaw_quaternions(yaw: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """(N, 4) wxyz quaternions of rotations by yaw (radians) about +z."""
+    yaw = np.asarray(yaw, np.float64)
+    if out is None:
+        out = np.zeros(yaw.shape + (4,), np.float32)
+    out[..., 0] = np.cos(yaw * 0.5)
+    out[..., 3] = np.sin(yaw * 0.5)
+    return out
+
+
+def token_colour(code: int) -> tuple[float, float, float]:
+    """Body colour of a token: ore grey, gold gold (SPEC 2: codes 42-53 are gold)."""
+    return S.GOLD_COLOUR if int(code) >= S.FIRST_GOLD_CODE else S.ORE_COLOUR
+
+
+def token_team(code: int) -> int | None:
+    """Owner team of a gold token ((code - 42) // 3), None for ore."""
+    code = int(code)
+    return (code - S.FIRST_GOLD_CODE) // 3 if S.FIRST_GOLD_CODE <= code <= 53 else None
+
+
+def token_kind(code: int) -> str:
+    team = token_team(code)
+    return "ore" if team is None else f"gold of team {team}"
+
+
+def team_colour(zone: int) -> tuple[float, float, float]:
+    return S.ZONE_COLOURS.get(int(zone), (0.5, 0.5, 0.5))
+
+
+@dataclass
+class Instances:
+    """Box instances carried by bodies. Arrays have one row per instance."""
+
+    body: np.ndarray  # int64 index of the carrying body (pose index)
+    offset: np.ndarray  # float64 (N, 3): x forward, y left in the body frame; z above the floor
+    yaw: np.ndarray  # float64 (N,) extra yaw relative to the body
+    scale: np.ndarray  # float32 (N, 3) box size
+    colour: np.ndarray  # uint8 (N, 3)
+    halo_of: dict[int, int]  # body index -> its halo instance (tokens)
+    halo_scale: dict[int, np.ndarray]  # body index -> halo size when shown
+
+    def __len__(self) -> int:
+        return len(self.body)
+
+    def place(self, poses: np.ndarray, positions: np.ndarray, wxyzs: np.ndarray) -> None:
+        """Fill positions (N, 3) and wxyzs (N, 4) from one frame of body poses (n_bodies, 3:
+        x, y, theta); bodies without a pose (NaN) are moved out of sight."""
+        p = poses[self.body].astype(np.float64)
+        missing = np.isnan(p).any(axis=1)
+        if missing.any():
+            p[missing] = 0.0
+        c, s = np.cos(p[:, 2]), np.sin(p[:, 2])
+        dx, dy = self.offset[:, 0], self.offset[:, 1]
+        positions[:, 0] = p[:, 0] + c * dx - s * dy
+        positions[:, 1] = p[:, 1] + s * dx + c * dy
+        positions[:, 2] = self.offset[:, 2]
+        if missing.any():
+            positions[missing, 2] = HIDDEN_Z
+        yaw_quaternions(p[:, 2] + self.yaw, wxyzs)
+
+    def scales_with_halos(self, shown: frozenset | set) -> np.ndarray:
+        """Instance scales with the halos of the bodies in `shown` visible and the others hidden."""
+        scale = self.scale.copy()
+        for body, inst in self.halo_of.items():
+            if body in shown:
+                scale[inst] = self.halo_scale[body]
+        return scale
+
+
+def _rgb8(rgb) -> tuple[int, int, int]:
+    return tuple(int(round(255 * max(0.0, min(1.0, float(c))))) for c in rgb)
+
+
+def build_instances(scene: dict) -> Instances:
+    """The box instances of every body in a /robocon/scene dict (body order = pose order)."""
+    cameras = {int(r["zone"]): r.get("camera") or {} for r in scene.get("robots", [])}
+    rows: list[tuple] = []  # (body, dx, dy, z, yaw, sx, sy, sz, rgb)
+    halo_of, halo_scale = {}, {}
+    for b, body in enumerate(scene.get("bodies", [])):
+        L, W, H = float(body["length"]), float(body["width"]), float(body["height"])
+        ident = int(body["ident"])
+        if body["kind"] == "robot":
+            rows.append((b, 0.0, 0.0, H / 2, 0.0, L, W, H, team_colour(ident)))
+            # Heading arrow on the roof: a shaft and a diamond head pointing along +x.
+            rows.append((b, -0.1 * L, 0.0, H + 0.004, 0.0, 0.5 * L, 0.12 * W, 0.006, ARROW_COLOUR))
+            head = 0.3 * min(L, W)
+            rows.append((b, 0.18 * L, 0.0, H + 0.004, math.pi / 4, head, head, 0.006, ARROW_COLOUR))
+            cam = cameras.get(ident, {})
+            ch = float(cam.get("height", 0.2))
+            cf = float(cam.get("forward", L / 2))
+            rows.append((b, cf - 0.015, 0.0, ch, 0.0, 0.04, 0.08, 0.05, CAMERA_COLOUR))
+            rows.append((b, cf + 0.01, 0.0, ch, 0.0, 0.02, 0.035, 0.035, LENS_COLOUR))
+            if ch > H + 0.025:  # a mast up to a camera above the roof
+                rows.append((b, cf - 0.015, 0.0, (H + ch) / 2, 0.0, 0.02, 0.02, ch - H, CAMERA_COLOUR))
+        else:
+            rows.append((b, 0.0, 0.0, H / 2, 0.0, L, W, H, token_colour(ident)))
+            team = token_team(ident)
+            plate = ORE_PLATE_COLOUR if team is None else team_colour(team)
+            rows.append((b, 0.0, 0.0, H + 0.002, 0.0, 0.8 * L, 0.8 * W, 0.004, plate))
+            halo_of[b] = len(rows)
+            halo_scale[b] = np.array([1.9 * L, 1.9 * W, 0.003], np.float32)
+            rows.append((b, 0.0, 0.0, 0.0025, 0.0, 0.0, 0.0, 0.0, HALO_COLOUR))
+    n = len(rows)
+    return Instances(
+        body=np.array([r[0] for r in rows], np.int64).reshape(n),
+        offset=np.array([r[1:4] for r in rows], np.float64).reshape(n, 3),
+        yaw=np.array([r[4] for r in rows], np.float64).reshape(n),
+        scale=np.array([r[5:8] for r in rows], np.float32).reshape(n, 3),
+        colour=np.array([_rgb8(r[8]) for r in rows], np.uint8).reshape(n, 3),
+        halo_of=halo_of,
+        halo_scale=halo_scale,
+    )
+
+
+def label_anchor_heights(scene: dict) -> np.ndarray:
+    """Height of each body's label above the floor: just over its roof."""
+    return np.array([float(b["height"]) + (0.12 if b["kind"] == "robot" else 0.03)
+                     for b in scene.get("bodies", [])], np.float64)
+
+
+# -- cameras and beams ---------------------------------------------------------------------
+
+
+def overview_camera(arena_size: float, aspect: float, vfov: float, elevation_deg: float = 58.0,
+                    margin: float = 1.04) -> tuple[tuple, tuple]:
+    """(position, look_at) of a camera south of the arena, looking down at `elevation_deg`, as
+    close as it can be with the whole arena and its walls inside a view of vertical field of view
+    `vfov` (radians) and width/height `aspect` (with `margin` to spare)."""
+    half = arena_size / 2 + 0.05
+    corners = np.array([(x, y, z) for x in (-half, half) for y in (-half, half) for z in (0.0, 0.32)])
+    look_at = np.array([0.0, -0.15 * half, 0.0])
+    e = math.radians(elevation_deg)
+    back = np.array([0.0, -math.cos(e), math.sin(e)])  # from the look-at point towards the camera
+    forward, right = -back, np.array([1.0, 0.0, 0.0])
+    up = np.cross(right, forward)
+    tan_v = math.tan(vfov / 2) / margin
+    tan_h = tan_v * max(aspect, 1e-3)
+
+    def fits(d: float) -> bool:
+        rel = corners - (look_at + d * back)
+        depth = rel @ forward
+        if (depth <= 0.05).any():
+            return False
+        return bool((np.abs(rel @ right) / depth <= tan_h).all() and (np.abs(rel @ up) / depth <= tan_v).all())
+
+    lo, hi = 0.5, 200.0
+    for _ in range(60):
+        mid = (lo + hi) / 2
+        lo, hi = (lo, mid) if fits(mid) else (mid, hi)
+    position = look_at + hi * back
+    return tuple(float(v) for v in position), tuple(float(v) for v in look_at)
+
+
+def camera_axes(heading: float, pitch_deg: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(forward, right, up) unit vectors in the world of a camera looking along `heading`
+    (radians anticlockwise from +x) tilted up by `pitch_deg`."""
+    h, p = float(heading), math.radians(float(pitch_deg))
+    forward = np.array([math.cos(p) * math.cos(h), math.cos(p) * math.sin(h), math.sin(p)])
+    right = np.array([math.sin(h), -math.cos(h), 0.0])
+    up = np.cross(right, forward)
+    return forward, right, up
+
+
+def robot_camera(pose: np.ndarray, camera: dict) -> tuple[np.ndarray, float, float]:
+    """(world position, heading, pitch degrees) of a robot's camera from its pose (x, y, theta)
+    and its scene camera {"height", "forward", "pitch"}."""
+    x, y, th = (float(v) for v in pose)
+    f = float(camera.get("forward", 0.2))
+    pos = np.array([x + f * math.cos(th), y + f * math.sin(th), float(camera.get("height", 0.2))])
+    return pos, th, float(camera.get("pitch", 0.0))
+
+
+def vertical_fov(intrinsics: dict) -> float:
+    """Vertical field of view (radians) of a pinhole camera {"height", "fy"} in pixels."""
+    return 2.0 * math.atan(float(intrinsics["height"]) / 2.0 / float(intrinsics["fy"]))
+
+
+def frustum_segments(camera: dict, depth: float = FRUSTUM_DEPTH) -> np.ndarray:
+    """(8, 2, 3) line segments of a camera's field of view: four edges from the lens to the image
+    corners at `depth` metres along the view, and the rectangle joining them. `camera` is a see()
+    record's camera: {"position", "heading", "pitch", "fx", "fy", "width", "height"}."""
+    pos = np.asarray(camera["position"], np.float64)
+    forward, right, up = camera_axes(camera["heading"], camera["pitch"])
+    w, h = float(camera["width"]), float(camera["height"])
+    fx, fy = float(camera["fx"]), float(camera["fy"])
+    corners = []
+    for u, v in ((0.0, 0.0), (w, 0.0), (w, h), (0.0, h)):  # image corners, clockwise from top-left
+        xc, yc = (u - w / 2) / fx, -(v - h / 2) / fy
+        corners.append(pos + depth * (forward + xc * right + yc * up))
+    segs = [(pos, c) for c in corners] + [(corners[k], corners[(k + 1) % 4]) for k in range(4)]
+    return np.asarray(segs, np.float32)
+
+
+def cross_segments(centre, size: float = 0.06) -> np.ndarray:
+    """(2, 2, 3) segments of an upright X centred on a point, facing +x and +y alike."""
+    c = np.asarray(centre, np.float64)
+    d = size / 2
+    return np.asarray([(c + (-d, -d, -d), c + (d, d, d)), (c + (-d, d, d), c + (d, -d, -d))], np.float32)
+
+
+def beam_segments(records: list[dict]) -> tuple[np.ndarray, np.ndarray]:
+    """(segments (N, 2, 3) float32, colours (N, 2, 3) uint8) for see() records: each camera's
+    frustum in its team colour, a green line to every marker returned, a red X on every rejected
+    one."""
+    segs, cols = [], []
+    for rec in records:
+        cam = rec.get("camera") or {}
+        if not all(k in cam for k in ("position", "heading", "pitch", "fx", "fy", "width", "height")):
+            continue
+        colour = _rgb8(team_colour(int(rec.get("zone", 0))))
+        f = frustum_segments(cam)
+        segs.append(f)
+        cols.append(np.tile(np.array(colour, np.uint8), (len(f), 2, 1)))
+        pos = np.asarray(cam["position"], np.float32)
+        for m in rec.get("seen") or ():
+            if m.get("world") is not None:
+                segs.append(np.asarray([(pos, m["world"])], np.float32))
+                cols.append(np.tile(np.array(_rgb8(SEEN_COLOUR), np.uint8), (1, 2, 1)))
+        for m in rec.get("rejected") or ():
+            if m.get("world") is not None:
+                x = cross_segments(m["world"])
+                segs.append(x)
+                cols.append(np.tile(np.array(_rgb8(REJECTED_COLOUR), np.uint8), (len(x), 2, 1)))
+    if not segs:
+        return np.zeros((0, 2, 3), np.float32), np.zeros((0, 2, 3), np.uint8)
+    return np.concatenate(segs).astype(np.float32), np.concatenate(cols).astype(np.uint8)
+
+
+def rejected_labels(records: list[dict], bodies: list[dict] = ()) -> list[tuple[str, tuple[float, float, float]]]:
+    """(text, world position) of a label for every rejected marker in see() records; `bodies`
+    (the scene's) names what occluded it."""
+    out = []
+    for rec in records:
+        for m in rec.get("rejected") or ():
+            if m.get("world") is None:
+                continue
+            reason = str(m.get("reason", "rejected"))
+            by = m.get("by")
+            if reason == "occluded" and by is not None:
+                if 0 <= int(by) < len(bodies):
+                    reason += f" by {bodies[int(by)]['kind']} {bodies[int(by)]['ident']}"
+                else:
+                    reason += f" by body {by}"
+            elif reason == "too small" and m.get("pixels") is not None:
+                reason += f" ({float(m['pixels']):.0f} px)"
+            x, y, z = (float(v) for v in m["world"])
+            out.append((f"{m.get('code')}: {reason}", (x, y, z + 0.05)))
+    return out
+
+
+def wall_marker_instances(arena: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(codes (M,), positions (2M, 3), wxyzs (2M, 4), scales (2M, 3)) of the wall markers: a white
+    bordered square per marker (rows 0..M-1) and its black body in front of it (rows M..2M-1)."""
+    markers = arena.get("wall_markers") or []
+    m = len(markers)
+    codes = np.array([int(k["code"]) for k in markers], np.int64)
+    pos = np.zeros((2 * m, 3), np.float32)
+    scale = np.zeros((2 * m, 3), np.float32)
+    yaw = np.zeros(2 * m)
+    for i, k in enumerate(markers):
+        c = np.asarray(k["centre"], np.float64)
+        n = np.array([float(k["normal"][0]), float(k["normal"][1]), 0.0])
+        size = float(k.get("size", 0.25))
+        yaw[i] = yaw[m + i] = math.atan2(n[1], n[0])
+        pos[i] = c + 0.003 * n
+        pos[m + i] = c + 0.006 * n
+        scale[i] = (0.004, size, size)
+        scale[m + i] = (0.004, size * 10 / 12, size * 10 / 12)
+    return codes, pos, yaw_quaternions(yaw), scale
+
+
+def wall_marker_colours(codes: np.ndarray, highlighted: frozenset | set) -> np.ndarray:
+    """(2M, 3) uint8 colours: borders white, or green for the codes in `highlighted`; bodies black."""
+    m = len(codes)
+    out = np.zeros((2 * m, 3), np.uint8)
+    out[:m] = _rgb8(MARKER_BORDER)
+    out[m:] = _rgb8(MARKER_BODY)
+    for i, code in enumerate(codes.tolist()):
+        if code in highlighted:
+            out[i] = _rgb8(SEEN_COLOUR)
+    return out

@@ -1,0 +1,368 @@
+"""MatchView: a match file's contents indexed by time for the viewer (no viser, no engine).
+
+Everything the viewer asks per frame or per seek is answered here with numpy arrays and
+searchsorted: which pose frame is shown at a time, the next/previous event (print, see, error,
+score change) for one robot or for all, each robot's console up to a time, the score at a time,
+the vision records around a time. Times are int64 nanoseconds of match time throughout.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from robocon.formats.reader import Event, LogLine, MatchLog
+
+STEP_NS = 15_625_000  # one physics step, 1/64 s
+SECOND_NS = 1_000_000_000
+SEE_TOPIC = "/robocon/see"
+KINDS = ("print", "see", "error", "score")
+TEAMS = (0, 1, 2, 3)
+# Where a timeline mark points back to.
+_SRC_LOG, _SRC_EVENT, _SRC_SEE, _SRC_SCORE = 0, 1, 2, 3
+# Lifecycle events shown in a robot's console besides its printed lines.
+_CONSOLE_EVENTS = ("started", "finished", "crashed", "dropped", "aborted")
+
+
+@dataclass(frozen=True)
+class Mark:
+    """One place on the timeline to jump to."""
+
+    t_ns: int
+    zone: int | None  # the robot (or team, for a score change); None for match-wide marks
+    kind: str  # one of KINDS
+    text: str  # a one-line description
+
+
+@dataclass(frozen=True)
+class ConsoleLine:
+    """One line of a robot's console: a printed line or a lifecycle note."""
+
+    t_ns: int
+    stream: str  # "stdout", "stderr", "traceback", "status" or "error"
+    text: str
+    where: str  # "file:line" of the code that printed it, or ""
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """What a robot is doing at a time: status "waiting", "running", "finished" or "crashed"."""
+
+    zone: int
+    program: str
+    status: str
+    detail: str  # e.g. "exit code 0" or "ZeroDivisionError at bot.py:5: division by zero"
+    error: dict | None  # the crashed event's "error" (type, message, file, line, traceback)
+    error_t_ns: int | None
+
+
+def _where(file: str | None, line: int | None) -> str:
+    if not file:
+        return ""
+    return f"{file}:{line}" if line else str(file)
+
+
+def _error_detail(error: dict | None) -> str:
+    if not isinstance(error, dict):
+        return "crashed"
+    where = _where(error.get("file"), error.get("line"))
+    text = str(error.get("type") or "Error")
+    if where:
+        text += f" at {where}"
+    if error.get("message"):
+        text += f": {error['message']}"
+    return text
+
+
+def _short(text: str, limit: int = 80) -> str:
+    text = " ".join(str(text).split())
+    return text if len(text) <= limit else text[: limit - 1] + "\u2026"
+
+
+class MatchView:
+    """A MatchLog indexed for playback. Build once per (re-)read of the file; read-only after."""
+
+    def __init__(self, log: MatchLog):
+        self.log = log
+        self.scene = log.scene
+        self.bodies = list(log.scene.get("bodies", []))
+        self.robots = sorted(log.scene.get("robots", []), key=lambda r: int(r["zone"]))
+        self.zones = [int(r["zone"]) for r in self.robots]
+        self.times = np.asarray(log.pose_times, np.int64)
+        self.poses = log.poses
+        self.n_frames = len(self.times)
+        self.start_ns = int(self.times[0]) if self.n_frames else 0
+        self.end_ns = int(self.times[-1]) if self.n_frames else 0
+        self.duration = float((log.inputs.get("config") or {}).get("duration", 180.0))
+        self._index_scores()
+        self._index_sees()
+        self._index_console()
+        self._index_marks()
+        self._mark_cache: dict[tuple, np.ndarray] = {}
+
+    # -- frames and stepping -----------------------------------------------------------------
+
+    def clamp(self, t_ns: int) -> int:
+        return int(min(max(int(t_ns), self.start_ns), self.end_ns))
+
+    def frame_at(self, t_ns: int) -> int:
+        """Index of the pose frame shown at t: the last physics step at or before t."""
+        if not self.n_frames:
+            return 0
+        i = int(np.searchsorted(self.times, int(t_ns), "right")) - 1
+        return min(max(i, 0), self.n_frames - 1)
+
+    def step_frames(self, t_ns: int, n: int) -> int:
+        """The cursor n frames on from t (n < 0 goes back); a cursor between two frames first
+        snaps back to the frame it shows."""
+        if not self.n_frames:
+            return 0
+        i = self.frame_at(t_ns)
+        if n < 0 and int(self.times[i]) < t_ns:
+            n += 1
+        return int(self.times[min(max(i + n, 0), self.n_frames - 1)])
+
+    def step_seconds(self, t_ns: int, seconds: float) -> int:
+        return self.clamp(int(t_ns) + round(seconds * SECOND_NS))
+
+    # -- scores ------------------------------------------------------------------------------
+
+    def _index_scores(self) -> None:
+        samples = self.log.scores
+        self.score_times = np.asarray([t for t, _ in samples], np.int64)
+        self.score_values = np.zeros((len(samples), len(TEAMS)), np.int64)
+        for k, (_, scores) in enumerate(samples):
+            for team in TEAMS:
+                self.score_values[k, team] = int(scores.get(team, 0))
+
+    def score_at(self, t_ns: int) -> dict[int, int]:
+        """Every team's score at t: the last sample at or before t (all 0 before the first)."""
+        k = int(np.searchsorted(self.score_times, int(t_ns), "right")) - 1
+        if k < 0:
+            return {team: 0 for team in TEAMS}
+        return {team: int(self.score_values[k, team]) for team in TEAMS}
+
+    @property
+    def final(self) -> dict | None:
+        """The file's final result ({"scores", "breakdown", "status", ...}) or None if absent."""
+        return self.log.result if isinstance(self.log.result, dict) else None
+
+    # -- vision records ----------------------------------------------------------------------
+
+    def _index_sees(self) -> None:
+        records = []
+        for t_ns, rec in self.log.other.get(SEE_TOPIC, []):
+            if not isinstance(rec, dict) or "zone" not in rec:
+                continue
+            t = int(rec.get("t_capture", t_ns))
+            records.append((t, rec))
+        records.sort(key=lambda tr: tr[0])
+        self.sees = [rec for _, rec in records]
+        self.see_times = np.asarray([t for t, _ in records], np.int64)
+        self.see_zones = np.asarray([int(rec["zone"]) for rec in self.sees], np.int64)
+        self._see_by_zone = {z: np.flatnonzero(self.see_zones == z) for z in set(self.see_zones.tolist())}
+
+    def latest_see(self, zone: int, t_ns: int, window_ns: int = SECOND_NS) -> dict | None:
+        """The robot's last see() captured at or before t and less than window_ns before it."""
+        idx = self._see_by_zone.get(zone)
+        if idx is None or not len(idx):
+            return None
+        k = int(np.searchsorted(self.see_times[idx], int(t_ns), "right")) - 1
+        if k < 0:
+            return None
+        i = int(idx[k])
+        return self.sees[i] if int(t_ns) - int(self.see_times[i]) < window_ns else None
+
+    def seen_recently(self, t_ns: int, window_ns: int = SECOND_NS) -> tuple[frozenset, frozenset]:
+        """(wall marker codes, token body indices) returned by any see() captured in
+        (t - window, t]."""
+        lo = int(np.searchsorted(self.see_times, int(t_ns) - window_ns, "right"))
+        hi = int(np.searchsorted(self.see_times, int(t_ns), "right"))
+        codes, bodies = set(), set()
+        for rec in self.sees[lo:hi]:
+            for m in rec.get("seen") or ():
+                if m.get("body") is None:
+                    codes.add(int(m["code"]))
+                else:
+                    bodies.add(int(m["body"]))
+        return frozenset(codes), frozenset(bodies)
+
+    # -- consoles and robot state ------------------------------------------------------------
+
+    def _index_console(self) -> None:
+        per_zone: dict[int, list[tuple[int, int, ConsoleLine]]] = {z: [] for z in self.zones}
+        for line in self.log.logs:
+            per_zone.setdefault(line.zone, []).append(
+                (line.t_ns, 0, ConsoleLine(line.t_ns, line.stream, line.text, _where(line.file, line.line))))
+        self._crashes: dict[int, Event] = {}
+        self._finishes: dict[int, Event] = {}
+        self.warnings: list[Event] = []
+        for e in self.log.events:
+            if e.kind == "warning":
+                self.warnings.append(e)
+            if e.zone is None or e.kind not in _CONSOLE_EVENTS:
+                continue
+            if e.kind == "crashed":
+                self._crashes.setdefault(e.zone, e)
+                entry = ConsoleLine(e.t_ns, "error", "program crashed: " + _error_detail(e.data.get("error")), "")
+            elif e.kind == "finished":
+                self._finishes.setdefault(e.zone, e)
+                code = e.data.get("exit_code", 0)
+                entry = ConsoleLine(e.t_ns, "status", f"program finished (exit code {code})", "")
+            elif e.kind == "dropped":
+                entry = ConsoleLine(e.t_ns, "error", f"{e.data.get('lines', '?')} printed lines were dropped "
+                                                     "(over the per-robot cap)", "")
+            elif e.kind == "aborted":
+                entry = ConsoleLine(e.t_ns, "error", "recording aborted: " + str(e.data.get("message", "")),
+                                    _where(e.data.get("file"), e.data.get("line")))
+            else:
+                entry = ConsoleLine(e.t_ns, "status", f"program started: {e.data.get('program', '')}", "")
+            # Lifecycle notes come after the lines printed at the same time (e.g. a traceback).
+            per_zone.setdefault(e.zone, []).append((e.t_ns, 1, entry))
+        self._console: dict[int, list[ConsoleLine]] = {}
+        self._console_times: dict[int, np.ndarray] = {}
+        for zone, entries in per_zone.items():
+            entries.sort(key=lambda x: (x[0], x[1]))
+            self._console[zone] = [c for _, _, c in entries]
+            self._console_times[zone] = np.asarray([t for t, _, _ in entries], np.int64)
+
+    def console_count(self, zone: int, t_ns: int) -> int:
+        """How many console lines robot `zone` has at time t (those at or before t)."""
+        times = self._console_times.get(zone)
+        return 0 if times is None else int(np.searchsorted(times, int(t_ns), "right"))
+
+    def console(self, zone: int, t_ns: int, limit: int = 200) -> tuple[list[ConsoleLine], int]:
+        """(the last `limit` console lines of robot `zone` at or before t, how many there are)."""
+        n = self.console_count(zone, t_ns)
+        lines = self._console.get(zone, [])
+        return lines[max(0, n - limit):n], n
+
+    def robot_state(self, zone: int, t_ns: int) -> RobotState:
+        program = next((str(r.get("program", "")) for r in self.robots if int(r["zone"]) == zone), "")
+        crash, finish = self._crashes.get(zone), self._finishes.get(zone)
+        if crash is not None and crash.t_ns <= t_ns:
+            err = crash.data.get("error")
+            return RobotState(zone, program, "crashed", _error_detail(err), err if isinstance(err, dict) else None,
+                              crash.t_ns)
+        if finish is not None and finish.t_ns <= t_ns:
+            return RobotState(zone, program, "finished", f"exit code {finish.data.get('exit_code', 0)}", None, None)
+        return RobotState(zone, program, "running" if t_ns >= self.start_ns else "waiting", "", None, None)
+
+    def crashes_upto(self, t_ns: int) -> list[Event]:
+        """The robots' crash events at or before t, in time order."""
+        return sorted((e for e in self._crashes.values() if e.t_ns <= t_ns), key=lambda e: (e.t_ns, e.zone))
+
+    # -- timeline marks ----------------------------------------------------------------------
+
+    def _index_marks(self) -> None:
+        t, zone, kind, src, idx = [], [], [], [], []
+
+        def add(t_ns, z, k, s, i):
+            t.append(int(t_ns)), zone.append(-1 if z is None else int(z)), kind.append(KINDS.index(k))
+            src.append(s), idx.append(i)
+
+        for i, line in enumerate(self.log.logs):
+            add(line.t_ns, line.zone, "error" if line.stream == "traceback" else "print", _SRC_LOG, i)
+        for i, e in enumerate(self.log.events):
+            if e.kind in ("crashed", "aborted"):
+                add(e.t_ns, e.zone, "error", _SRC_EVENT, i)
+        for i, rec in enumerate(self.sees):
+            add(self.see_times[i], rec["zone"], "see", _SRC_SEE, i)
+        previous = np.zeros(len(TEAMS), np.int64)
+        for k in range(len(self.score_times)):
+            for team in np.flatnonzero(self.score_values[k] != previous).tolist():
+                add(self.score_times[k], team, "score", _SRC_SCORE, k)
+            previous = self.score_values[k]
+        order = np.lexsort((np.asarray(src, np.int64), np.asarray(t, np.int64))) if t else np.zeros(0, np.int64)
+        self._mark_t = np.asarray(t, np.int64)[order]
+        self._mark_zone = np.asarray(zone, np.int64)[order]
+        self._mark_kind = np.asarray(kind, np.int64)[order]
+        self._mark_src = np.asarray(src, np.int64)[order]
+        self._mark_idx = np.asarray(idx, np.int64)[order]
+
+    def _mark_mask(self, zone: int | None, kind: str | None) -> np.ndarray:
+        mask = np.ones(len(self._mark_t), bool)
+        if zone is not None:
+            mask &= self._mark_zone == int(zone)
+        if kind is not None:
+            mask &= self._mark_kind == KINDS.index(kind)
+        return mask
+
+    def _mark_times(self, zone: int | None, kind: str | None) -> np.ndarray:
+        key = (zone, kind)
+        times = self._mark_cache.get(key)
+        if times is None:
+            times = np.unique(self._mark_t[self._mark_mask(zone, kind)])
+            self._mark_cache[key] = times
+        return times
+
+    def next_mark(self, t_ns: int, zone: int | None = None, kind: str | None = None) -> int | None:
+        """The time of the first event strictly after t, for robot `zone` (None: all) and of
+        `kind` (None: any of KINDS); None if there is none."""
+        times = self._mark_times(zone, kind)
+        k = int(np.searchsorted(times, int(t_ns), "right"))
+        return int(times[k]) if k < len(times) else None
+
+    def prev_mark(self, t_ns: int, zone: int | None = None, kind: str | None = None) -> int | None:
+        """The time of the last event strictly before t (same filters as next_mark)."""
+        times = self._mark_times(zone, kind)
+        k = int(np.searchsorted(times, int(t_ns), "left")) - 1
+        return int(times[k]) if k >= 0 else None
+
+    def marks_at(self, t_ns: int, zone: int | None = None, kind: str | None = None) -> list[Mark]:
+        """The events at exactly t (same filters as next_mark), described."""
+        lo = int(np.searchsorted(self._mark_t, int(t_ns), "left"))
+        hi = int(np.searchsorted(self._mark_t, int(t_ns), "right"))
+        sel = np.arange(lo, hi)
+        sel = sel[self._mark_mask(zone, kind)[lo:hi]]
+        return [self._describe(int(j)) for j in sel]
+
+    def _describe(self, j: int) -> Mark:
+        t, z, k = int(self._mark_t[j]), int(self._mark_zone[j]), KINDS[int(self._mark_kind[j])]
+        src, i = int(self._mark_src[j]), int(self._mark_idx[j])
+        zone = None if z < 0 else z
+        if src == _SRC_LOG:
+            line: LogLine = self.log.logs[i]
+            where = _where(line.file, line.line)
+            text = f"robot {z} {'printed' if line.stream != 'traceback' else 'traceback'}: " \
+                   f"{_short(line.text)}" + (f" ({where})" if where else "")
+        elif src == _SRC_EVENT:
+            e = self.log.events[i]
+            if e.kind == "crashed":
+                text = f"robot {z} crashed: {_error_detail(e.data.get('error'))}"
+            else:
+                text = f"recording aborted: {_short(e.data.get('message', ''))}"
+        elif src == _SRC_SEE:
+            rec = self.sees[i]
+            seen = [str(m.get("code")) for m in rec.get("seen") or ()]
+            text = f"robot {z} see(): {len(seen)} marker{'s' if len(seen) != 1 else ''}" + \
+                   (f" ({', '.join(seen)})" if seen else "") + \
+                   (f", {len(rec.get('rejected') or ())} rejected" if rec.get("rejected") else "")
+        else:
+            before = self.score_values[i - 1, z] if i > 0 else 0
+            after = self.score_values[i, z]
+            text = f"team {z} score {int(before)} \u2192 {int(after)}"
+        return Mark(t, zone, k, text)
+
+    # -- notices -----------------------------------------------------------------------------
+
+    def notices(self, cut_off: bool = True) -> list[str]:
+        """Plain-text notices about the file as a whole (cut off, aborted, interrupted...);
+        cut_off=False leaves out the cut-off notice (a file still being recorded)."""
+        out = []
+        log = self.log
+        if log.truncated and cut_off:
+            out.append(f"This match file is cut off: it shows the match up to {log.recorded_until:g} s "
+                       f"(of {self.duration:g} s), its last complete second.")
+        result = self.final
+        if result is not None and result.get("status") == "aborted":
+            abort = result.get("abort") or {}
+            where = _where(abort.get("file"), abort.get("line"))
+            out.append(f"The recording was aborted at {result.get('recorded_until', 0):g} s: "
+                       f"{abort.get('message', '')}" + (f" ({where})" if where else ""))
+        elif result is not None and result.get("status") == "interrupted":
+            out.append(f"The recording was interrupted at {result.get('recorded_until', 0):g} s.")
+        for e in self.warnings:
+            out.append(f"Warning: {e.data.get('message', '')}")
+        return out

@@ -1,0 +1,222 @@
+"""serve() and start_live(): the viewer's web server for `robocon replay` and `robocon run`.
+
+The port is checked with a plain socket bind before viser starts, because viser would otherwise
+move silently to the next free port; the URL handed to `ready` is always the one listening.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import io
+import os
+import socket
+import threading
+from pathlib import Path
+from typing import Callable
+
+import viser
+
+from robocon.formats.reader import MatchFileError, read_match
+
+from .app import ViewerApp
+from .model import MatchView
+
+POLL_SECONDS = 0.5
+
+
+class ViewerError(Exception):
+    """The viewer cannot start; str() is one line (a port in use, a bad match file...)."""
+
+
+def _in_use(host: str, port: int) -> ViewerError:
+    return ViewerError(f"port {port} on {host} is in use; choose another with --port "
+                       f"(or --port 0 for any free port)")
+
+
+def check_port(host: str, port: int) -> None:
+    """Raise ViewerError unless `port` on `host` can be listened on now (port 0 always can)."""
+    if not 0 <= int(port) <= 65535:
+        raise ViewerError(f"port {port} is not a port number (0-65535)")
+    if port == 0:
+        return
+    try:
+        infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)
+    except socket.gaierror as exc:
+        raise ViewerError(f"cannot listen on {host}: {exc.strerror or exc}") from None
+    for k, (family, kind, proto, _, address) in enumerate(infos):
+        with socket.socket(family, kind, proto) as sock:
+            # The same option asyncio's server sets, so that a port in TIME_WAIT counts as free.
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            try:
+                sock.bind(address)
+            except OSError as exc:
+                if exc.errno == errno.EADDRINUSE:
+                    raise _in_use(host, port) from None
+                if k == 0:
+                    raise ViewerError(f"cannot listen on {host} port {port}: {exc.strerror or exc}") from None
+
+
+def _url(host: str, port: int) -> str:
+    return f"http://[{host}]:{port}" if ":" in host else f"http://{host}:{port}"
+
+
+def _start_viser(host: str, port: int) -> viser.ViserServer:
+    """A started ViserServer on exactly (host, port); viser's own banner is not printed."""
+    check_port(host, port)
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):
+            server = viser.ViserServer(host=host, port=port, verbose=False)
+    except OSError as exc:
+        raise ViewerError(f"cannot listen on {host} port {port}: {exc.strerror or exc}") from None
+    if port and server.get_port() != port:  # taken between our check and viser's bind
+        _stop_viser(server)
+        raise _in_use(host, port)
+    return server
+
+
+def _stop_viser(server: viser.ViserServer) -> None:
+    with contextlib.redirect_stdout(io.StringIO()):
+        server.stop()
+
+
+def load_view(path) -> MatchView:
+    """The MatchView of a match file; ViewerError (one line) if it cannot be read."""
+    try:
+        return MatchView(read_match(path))
+    except MatchFileError as exc:
+        raise ViewerError(str(exc)) from None
+
+
+def serve(path, host: str = "127.0.0.1", port: int = 8080, *, ready: Callable[[str], object] = print,
+          stop: threading.Event | None = None) -> None:
+    """Serve the viewer of the match file `path` on host:port (0 = any free port), call
+    ready(url) once it listens, and block until Ctrl-C (KeyboardInterrupt) or stop.set(); then
+    shut down and return."""
+    view = load_view(path)
+    server = _start_viser(host, port)
+    app = None
+    try:
+        app = ViewerApp(server, Path(str(path)).name, view)
+        ready(_url(host, server.get_port()))
+        stop = stop if stop is not None else threading.Event()
+        try:
+            while not stop.wait(0.25):
+                pass
+        except KeyboardInterrupt:
+            pass
+    finally:
+        if app is not None:
+            app.close()
+        _stop_viser(server)
+
+
+def _identity(path: Path):
+    try:
+        st = path.stat()
+    except OSError:
+        return None
+    return (st.st_ino, st.st_mtime_ns, st.st_size)
+
+
+class LiveViewer:
+    """A viewer following a match file while it is recorded (see start_live)."""
+
+    def __init__(self, path, server: viser.ViserServer, app: ViewerApp, url: str):
+        self.path = Path(str(path))
+        self.partial = self.path.with_name(self.path.name + ".partial")
+        self.server = server
+        self.app = app
+        self.url = url
+        # A file of the final name from an earlier run is not this match until it is replaced.
+        self._stale = _identity(self.path)
+        self._seen = None
+        self._done = threading.Event()
+        self._closed = threading.Event()
+        self._thread = threading.Thread(target=self._follow, name="robocon-viewer-live", daemon=True)
+        self._thread.start()
+
+    @property
+    def finished(self) -> bool:
+        """Whether the final file has been read (the recording is over)."""
+        return self._done.is_set()
+
+    def poll(self) -> bool:
+        """Read the file again if it changed; True once the final (renamed) file has been read."""
+        final_id = _identity(self.path)
+        if self.partial.exists():
+            target, final = self.partial, False
+        elif final_id is not None and final_id != self._stale:
+            target, final = self.path, True
+        else:
+            return False
+        ident = _identity(target)
+        if ident is None or (target, ident) == self._seen:
+            return False
+        try:
+            view = MatchView(read_match(target))
+        except MatchFileError as exc:
+            if final:
+                self.app.set_status(f"cannot read the finished file: {exc.problem}")
+                self._seen = (target, ident)
+            return False  # a .partial before its first whole second, or mid-rename
+        self._seen = (target, ident)
+        self.app.set_view(view, final=final)
+        if final:
+            self.app.set_status("recording finished")
+        else:
+            self.app.set_status(f"recording\u2026 {view.end_ns / 1e9:.0f} s of {view.duration:g} s")
+        return final
+
+    def _follow(self) -> None:
+        while not self._closed.is_set():
+            try:
+                if self.poll():
+                    self._done.set()
+                    return
+            except Exception as exc:  # keep following: a read can race the writer
+                self.app.set_status(f"could not read the match file: {type(exc).__name__}: {exc}")
+            self._closed.wait(POLL_SECONDS)
+
+    def wait(self, stop: threading.Event | None = None) -> None:
+        """Block until Ctrl-C (KeyboardInterrupt) or stop.set(), then close (as serve() does)."""
+        stop = stop if stop is not None else threading.Event()
+        try:
+            while not stop.wait(0.25):
+                pass
+        except KeyboardInterrupt:
+            pass
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        """Stop following and shut the server down."""
+        if self._closed.is_set():
+            return
+        self._closed.set()
+        if threading.current_thread() is not self._thread:
+            self._thread.join(timeout=5.0)
+        self.app.close()
+        _stop_viser(self.server)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def start_live(path, host: str = "127.0.0.1", port: int = 8080, *,
+               ready: Callable[[str], object] = print) -> LiveViewer:
+    """Start a viewer that follows the match file `path` while it is being recorded (it reads
+    NAME.partial, then NAME once the recording renames it) and return at once; call .close()."""
+    server = _start_viser(host, port)
+    try:
+        app = ViewerApp(server, os.path.basename(str(path)), None, live=True)
+        url = _url(host, server.get_port())
+        live = LiveViewer(path, server, app, url)
+    except BaseException:
+        _stop_viser(server)
+        raise
+    ready(url)
+    return live
