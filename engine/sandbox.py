@@ -10,6 +10,7 @@ appear in its tracebacks, by paths relative to the match's base folder.
 from __future__ import annotations
 
 import builtins
+import gc
 import importlib.util
 import os
 import sys
@@ -189,6 +190,13 @@ class Program:
                 self._crashed(RuntimeError("the program was stopped from outside"))
         except BaseException as exc:
             self._crashed(exc)
+            # A crashed program's objects (its globals, its frames via the traceback) would stay
+            # alive with the module table: after a MemoryError they hold the memory the rest of
+            # the match needs.
+            exc.__traceback__ = None
+            for module in self.modules.values():
+                module.__dict__.clear()
+            gc.collect()
         finally:
             ctx.flush_output()
 

@@ -50,7 +50,9 @@ class Verdict:
     version_mismatch: bool
 
 
-class _Diff(NamedTuple):
+class Difference(NamedTuple):
+    """One difference between a recorded and a re-simulated match."""
+
     t_ns: int | None            # simulated time of the difference; None for the untimed inputs
     text: str
 
@@ -88,19 +90,23 @@ def verify(path, *, wall_limit: float = 10.0, memory_limit: int | None = None) -
     config = log.inputs.get("config")
     if not isinstance(config, dict):
         raise MatchFileError(name, "its /robocon/inputs record holds no match config")
-    span = _span(log, config)
+    span = _span(log)
     if span.ended:
         head.append(f"{name}: the file ends early ({span.ended}); re-simulated and compared up to "
                     f"{_secs(span.steps * STEP_NS)}")
 
     with tempfile.TemporaryDirectory(prefix="robocon-verify-") as tmp:
         base = _lay_out_sources(log, config, Path(tmp), name)
+        for program in _programs(config):
+            if posixpath.normpath(program) not in log.sources:
+                head.append(f"{name}: the file holds no source for {program}, so the re-simulation "
+                            "cannot run it")
         try:
             match = from_dict(config, base)
         except ConfigError as exc:
             if not mismatch:
                 raise MatchFileError(name, f"its embedded match config is invalid: {exc}") from None
-            return _cannot(head, f"its match config does not load in this version: {exc}")
+            return _cannot(name, head, f"its match config does not load in this version: {exc}")
         out = Path(tmp) / "out" / "verify.mcap"
         out.parent.mkdir()
         should_stop = None if span.steps is None else _stop_after(span.steps)
@@ -110,18 +116,18 @@ def verify(path, *, wall_limit: float = 10.0, memory_limit: int | None = None) -
         except Exception as exc:
             if not mismatch:
                 raise
-            return _cannot(head, f"the re-simulation failed: {type(exc).__name__}: {exc}")
+            return _cannot(name, head, f"the re-simulation failed: {type(exc).__name__}: {exc}")
         again = outcome.path.read_bytes()
 
     if again == data:
-        return _verdict(head, [], span, mismatch, sim_abort=None)
+        return _verdict(name, head, [], span, mismatch, sim_abort=None)
     sim = read_match_bytes(again, "re-simulation")
     diffs = compare(log, sim, span.steps, ignore_version=mismatch)
     sim_abort = outcome.abort if outcome.status == "aborted" else None
-    return _verdict(head, diffs, span, mismatch, sim_abort)
+    return _verdict(name, head, diffs, span, mismatch, sim_abort)
 
 
-def compare(rec: MatchLog, sim: MatchLog, steps: int | None = None, *, ignore_version: bool = False) -> list[_Diff]:
+def compare(rec: MatchLog, sim: MatchLog, steps: int | None = None, *, ignore_version: bool = False) -> list[Difference]:
     """Every difference between a recorded and a re-simulated match, earliest first.
 
     steps: compare only the first `steps` physics steps (a file that ended early): poses, scores
@@ -129,7 +135,7 @@ def compare(rec: MatchLog, sim: MatchLog, steps: int | None = None, *, ignore_ve
     recording flushes is not part of the match), and not the result.
     """
     cut = None if steps is None else steps * STEP_NS
-    diffs: list[_Diff] = []
+    diffs: list[Difference] = []
     a_in, b_in = dict(rec.inputs), dict(sim.inputs)
     if ignore_version:
         a_in.pop("version", None)
@@ -145,8 +151,7 @@ def compare(rec: MatchLog, sim: MatchLog, steps: int | None = None, *, ignore_ve
                     [(t, s) for t, s in sim.scores if _upto(t, cut)])
     _compare_hashes(diffs, rec.hashes, sim.hashes, cut)
     for topic in sorted(set(rec.other) | set(sim.other)):
-        _compare_series(diffs, topic, [m for m in rec.other.get(topic, []) if _before(m[0], cut)],
-                        [m for m in sim.other.get(topic, []) if _before(m[0], cut)])
+        _compare_other(diffs, topic, rec.other.get(topic, []), sim.other.get(topic, []), cut)
     if cut is None:
         end = _result_time(rec)
         _json_item(diffs, end, "result", rec.result, sim.result)
@@ -158,7 +163,7 @@ def compare(rec: MatchLog, sim: MatchLog, steps: int | None = None, *, ignore_ve
 # Re-simulation set-up
 
 
-def _span(log: MatchLog, config: dict) -> _Span:
+def _span(log: MatchLog) -> _Span:
     """How much of the match the file holds: all of it, or how many physics steps."""
     result = log.result if isinstance(log.result, dict) else {}
     status = result.get("status")
@@ -207,11 +212,18 @@ def _windows() -> bool:
     return sys.platform == "win32"
 
 
+def _programs(config: dict) -> list:
+    """The program paths the config's robot rows name (validated later, by from_dict)."""
+    rows = config.get("robots")
+    if not isinstance(rows, list):
+        return []
+    return [r["program"] for r in rows if isinstance(r, dict) and "program" in r]
+
+
 def _lay_out_sources(log: MatchLog, config: dict, tmp: Path, name: str) -> Path:
     """Write every embedded source into a fresh tree under `tmp`; return the match's base folder
     inside it, nested deep enough that paths starting with "../" stay in the tree."""
-    rows = config.get("robots")
-    programs = [r["program"] for r in rows if isinstance(r, dict) and "program" in r] if isinstance(rows, list) else []
+    programs = _programs(config)
     up = 0
     for program in programs:
         up = max(up, _ups(program, name, "program path"))
@@ -276,12 +288,12 @@ def _memory_capped(extra: int | None):
 # Verdicts
 
 
-def _verdict(head: list[str], diffs: list[_Diff], span: _Span, mismatch: bool, sim_abort) -> Verdict:
+def _verdict(name: str, head: list[str], diffs: list[Difference], span: _Span, mismatch: bool, sim_abort) -> Verdict:
     lines = list(head)
     over = "every record matches" if span.steps is None else "every record in that span matches"
     if not diffs:
         apart = " apart from the version" if mismatch else ""
-        lines.append(f"identical: re-simulated from the file's own inputs alone, {over}{apart}")
+        lines.append(f"{name}: identical: re-simulated from the file's own inputs alone, {over}{apart}")
         return Verdict(True, "\n".join(lines), None, [], mismatch)
     timed = [d for d in diffs if d.t_ns is not None]
     first_second = min(_second(d.t_ns) for d in timed) if timed else None
@@ -294,7 +306,7 @@ def _verdict(head: list[str], diffs: list[_Diff], span: _Span, mismatch: bool, s
     else:
         where = (f"the re-simulation first diverges in second {first_second} "
                  f"({first_second - 1}-{first_second} s)")
-    lines.append(f"DIFFERENT: {where}: {(untimed[0] if untimed else first).text}")
+    lines.append(f"{name}: DIFFERENT: {where}: {(untimed[0] if untimed else first).text}")
     if sim_abort:
         lines.append(f"the re-simulation was aborted by the wall-clock backstop: {sim_abort.get('message')}")
     if sys.flags.hash_randomization:
@@ -306,8 +318,8 @@ def _verdict(head: list[str], diffs: list[_Diff], span: _Span, mismatch: bool, s
     return Verdict(False, "\n".join(lines), first_second, texts, mismatch)
 
 
-def _cannot(head: list[str], why: str) -> Verdict:
-    return Verdict(False, "\n".join([*head, f"DIFFERENT: cannot re-simulate: {why}"]), None, [why], True)
+def _cannot(name: str, head: list[str], why: str) -> Verdict:
+    return Verdict(False, "\n".join([*head, f"{name}: DIFFERENT: cannot re-simulate: {why}"]), None, [why], True)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -321,6 +333,15 @@ def _second(t_ns: int) -> int:
 
 def _secs(t_ns: int) -> str:
     return f"{t_ns / NS:.3f} s"
+
+
+def _times(a_ns: int, b_ns: int) -> tuple[str, str]:
+    """Two different moments, shown with enough decimals to tell them apart."""
+    for digits in (3, 6, 9):
+        x, y = f"{a_ns / NS:.{digits}f} s", f"{b_ns / NS:.{digits}f} s"
+        if x != y:
+            return x, y
+    return f"{a_ns} ns", f"{b_ns} ns"
 
 
 def _upto(t_ns: int, cut: int | None) -> bool:
@@ -373,26 +394,26 @@ def _json_diff(a: Any, b: Any, where: str = "") -> tuple[str, Any, Any] | None:
     return None if a == b else (where, a, b)
 
 
-def _json_item(diffs: list[_Diff], t_ns, what: str, a: Any, b: Any) -> None:
+def _json_item(diffs: list[Difference], t_ns, what: str, a: Any, b: Any) -> None:
     found = _json_diff(a, b)
     if found:
         path, x, y = found
         where = f"{what}.{path}" if path else what
-        diffs.append(_Diff(t_ns, f"{where}: recorded {_short(x)}, re-simulated {_short(y)}"))
+        diffs.append(Difference(t_ns, f"{where}: recorded {_short(x)}, re-simulated {_short(y)}"))
 
 
-def _compare_sources(diffs: list[_Diff], a: dict, b: dict, partial: bool) -> None:
+def _compare_sources(diffs: list[Difference], a: dict, b: dict, partial: bool) -> None:
     for path in sorted(set(a) | set(b)):
         if path in a and path in b:
             if a[path] != b[path]:
                 la, lb = a[path].splitlines(), b[path].splitlines()
                 n = next((i for i, (x, y) in enumerate(zip(la, lb)) if x != y), min(len(la), len(lb)))
-                diffs.append(_Diff(None, f"source {path} differs at line {n + 1}: recorded "
+                diffs.append(Difference(None, f"source {path} differs at line {n + 1}: recorded "
                                          f"{_short(la[n] if n < len(la) else '<end>')}, re-simulated "
                                          f"{_short(lb[n] if n < len(lb) else '<end>')}"))
         elif not partial:
             side = "recorded only" if path in a else "re-simulated only"
-            diffs.append(_Diff(None, f"source {path}: {side} (the programs imported different modules)"))
+            diffs.append(Difference(None, f"source {path}: {side} (the programs imported different modules)"))
 
 
 def _bodies(log: MatchLog) -> list[str]:
@@ -409,10 +430,29 @@ def _bodies(log: MatchLog) -> list[str]:
 def _pose_text(p) -> str:
     if np.isnan(p).any():
         return "absent"
-    return f"(x {p[0]:.4f} m, y {p[1]:.4f} m, heading {math.degrees(p[2]):.2f} deg)"
+    return f"(x {p[0]:.5f} m, y {p[1]:.5f} m, heading {math.degrees(p[2]):.3f} deg)"
 
 
-def _compare_poses(diffs: list[_Diff], rec: MatchLog, sim: MatchLog, names: list[str], steps: int | None) -> None:
+def _mm(metres: float) -> str:
+    mm = metres * 1000
+    return f"{mm:.1f} mm" if mm >= 1 else f"{mm:.3g} mm"
+
+
+def _apart(p, q) -> str:
+    """How far apart two poses are: distance, and heading if it differs."""
+    if np.isnan(p).any() or np.isnan(q).any():
+        return "absent in one of them"
+    parts = []
+    gap = math.hypot(float(p[0]) - float(q[0]), float(p[1]) - float(q[1]))
+    if gap:
+        parts.append(f"{_mm(gap)} apart")
+    turn = math.degrees(math.remainder(float(p[2]) - float(q[2]), math.tau))
+    if turn:
+        parts.append(f"heading {abs(turn):.3g} deg apart")
+    return ", ".join(parts) or "apart by less than float32 resolution"
+
+
+def _compare_poses(diffs: list[Difference], rec: MatchLog, sim: MatchLog, names: list[str], steps: int | None) -> None:
     """Per body, the first step where its pose differs, where it is in each file, and the largest
     gap; and any difference in how many steps there are."""
     sa, sb = rec.pose_steps, sim.pose_steps
@@ -423,11 +463,11 @@ def _compare_poses(diffs: list[_Diff], rec: MatchLog, sim: MatchLog, names: list
     if len(same_steps):
         i = int(same_steps[0])
         n = i
-        diffs.append(_Diff(int(rec.pose_times[i]), f"pose step numbers differ: recorded step {int(sa[i])}, "
+        diffs.append(Difference(int(rec.pose_times[i]), f"pose step numbers differ: recorded step {int(sa[i])}, "
                                                     f"re-simulated step {int(sb[i])}"))
-    if len(sa) != len(sb) and not len(same_steps):
+    elif len(sa) != len(sb):
         longer, which = (rec, "recorded") if len(sa) > len(sb) else (sim, "re-simulated")
-        diffs.append(_Diff(int(longer.pose_times[n]),
+        diffs.append(Difference(int(longer.pose_times[n]),
                            f"poses: recorded {len(sa)} steps, re-simulated {len(sb)}; the {which} "
                            f"match goes on to step {int(max(len(sa), len(sb)) - 1)}"))
     if n == 0:
@@ -439,15 +479,13 @@ def _compare_poses(diffs: list[_Diff], rec: MatchLog, sim: MatchLog, names: list
     for j in np.flatnonzero(moved.any(axis=0)):
         k = int(np.argmax(moved[:, j]))
         gap = np.hypot(a[:, j, 0] - b[:, j, 0], a[:, j, 1] - b[:, j, 1]).astype(np.float64)
-        gap_k = np.nan_to_num(gap, nan=-1.0)
-        worst = int(np.argmax(gap_k))
-        here = gap[k]
-        apart = f"{here * 1000:.1f} mm apart" if np.isfinite(here) else "one of them absent"
+        gap = np.nan_to_num(gap, nan=-1.0)
+        worst = int(np.argmax(gap))
         text = (f"{names[j]} first differs at step {int(sa[k])}: recorded {_pose_text(a[k, j])}, "
-                f"re-simulated {_pose_text(b[k, j])}, {apart}")
-        if gap_k[worst] > 0 and worst != k:
-            text += f"; at most {gap_k[worst] * 1000:.1f} mm apart (at {_secs(int(rec.pose_times[worst]))})"
-        diffs.append(_Diff(int(rec.pose_times[k]), text))
+                f"re-simulated {_pose_text(b[k, j])}: {_apart(a[k, j], b[k, j])}")
+        if gap[worst] > max(gap[k], 0):
+            text += f"; at most {_mm(gap[worst])} apart (at {_secs(int(rec.pose_times[worst]))})"
+        diffs.append(Difference(int(rec.pose_times[k]), text))
 
 
 def _by_zone(items, cut):
@@ -471,7 +509,7 @@ def _line_text(line) -> str:
     return f"{line.stream} {_short(line.text)}{where}"
 
 
-def _compare_logs(diffs: list[_Diff], a_lines, b_lines, cut) -> None:
+def _compare_logs(diffs: list[Difference], a_lines, b_lines, cut) -> None:
     """Per robot, the first line of its output that differs (text, stream, time or source line)."""
     a, b = _by_zone(a_lines, cut), _by_zone(b_lines, cut)
     for zone in _zones(a, b):
@@ -480,14 +518,15 @@ def _compare_logs(diffs: list[_Diff], a_lines, b_lines, cut) -> None:
         if i is not None:
             x, y = la[i], lb[i]
             if (x.stream, x.text, x.file, x.line) == (y.stream, y.text, y.file, y.line):
-                what = f"printed at {_secs(x.t_ns)} in the recording, at {_secs(y.t_ns)} re-simulated: {_line_text(x)}"
+                tx, ty = _times(x.t_ns, y.t_ns)
+                what = f"printed at {tx} in the recording, at {ty} re-simulated: {_line_text(x)}"
             else:
                 what = f"recorded {_line_text(x)}, re-simulated {_line_text(y)}"
-            diffs.append(_Diff(min(x.t_ns, y.t_ns), f"{_who(zone)}'s output differs at line {i + 1}: {what}"))
+            diffs.append(Difference(min(x.t_ns, y.t_ns), f"{_who(zone)}'s output differs at line {i + 1}: {what}"))
         elif len(la) != len(lb):
             longer, side = (la, "recorded") if len(la) > len(lb) else (lb, "re-simulated")
             extra = longer[min(len(la), len(lb))]
-            diffs.append(_Diff(extra.t_ns, f"{_who(zone)}'s output: recorded {len(la)} lines, re-simulated "
+            diffs.append(Difference(extra.t_ns, f"{_who(zone)}'s output: recorded {len(la)} lines, re-simulated "
                                            f"{len(lb)}; the first {side} only: {_line_text(extra)}"))
 
 
@@ -496,7 +535,7 @@ def _event_text(e) -> str:
     return f"{e.kind} {fields}".rstrip()
 
 
-def _compare_events(diffs: list[_Diff], a_events, b_events, cut) -> None:
+def _compare_events(diffs: list[Difference], a_events, b_events, cut) -> None:
     """Per robot (and the match's own events), the first event that differs."""
     a, b = _by_zone(a_events, cut), _by_zone(b_events, cut)
     for zone in _zones(a, b):
@@ -509,36 +548,63 @@ def _compare_events(diffs: list[_Diff], a_events, b_events, cut) -> None:
                 path, u, v = found if found else ("", x.data, y.data)
                 what = f"{x.kind} {path}: recorded {_short(u)}, re-simulated {_short(v)}"
             elif (x.kind, x.data) == (y.kind, y.data):
-                what = f"{_event_text(x)} at {_secs(x.t_ns)} in the recording, at {_secs(y.t_ns)} re-simulated"
+                tx, ty = _times(x.t_ns, y.t_ns)
+                what = f"{_event_text(x)} at {tx} in the recording, at {ty} re-simulated"
             else:
-                what = (f"recorded {_event_text(x)} at {_secs(x.t_ns)}, re-simulated {_event_text(y)} "
-                        f"at {_secs(y.t_ns)}")
-            diffs.append(_Diff(min(x.t_ns, y.t_ns), f"{_who(zone)}'s events differ at event {i + 1}: {what}"))
+                tx, ty = _times(x.t_ns, y.t_ns) if x.t_ns != y.t_ns else (_secs(x.t_ns),) * 2
+                what = f"recorded {_event_text(x)} at {tx}, re-simulated {_event_text(y)} at {ty}"
+            diffs.append(Difference(min(x.t_ns, y.t_ns), f"{_who(zone)}'s events differ at event {i + 1}: {what}"))
         elif len(ea) != len(eb):
             longer, side = (ea, "recorded") if len(ea) > len(eb) else (eb, "re-simulated")
             extra = longer[min(len(ea), len(eb))]
-            diffs.append(_Diff(extra.t_ns, f"{_who(zone)}'s events: recorded {len(ea)}, re-simulated {len(eb)}; "
+            diffs.append(Difference(extra.t_ns, f"{_who(zone)}'s events: recorded {len(ea)}, re-simulated {len(eb)}; "
                                            f"the first {side} only: {_event_text(extra)}"))
 
 
-def _compare_series(diffs: list[_Diff], what: str, a: list, b: list) -> None:
+def _compare_series(diffs: list[Difference], what: str, a: list, b: list) -> None:
     """Two time series of (t_ns, value): the first sample that differs, or the first extra one."""
     i = next((i for i, (x, y) in enumerate(zip(a, b)) if x != y), None)
     if i is not None:
         (ta, va), (tb, vb) = a[i], b[i]
         if ta != tb:
-            text = f"{what} sample {i + 1}: recorded at {_secs(ta)}, re-simulated at {_secs(tb)}"
+            tx, ty = _times(ta, tb)
+            text = f"{what} sample {i + 1}: recorded at {tx}, re-simulated at {ty}"
         else:
             text = f"{what} at {_secs(ta)}: recorded {_short(va)}, re-simulated {_short(vb)}"
-        diffs.append(_Diff(min(ta, tb), text))
+        diffs.append(Difference(min(ta, tb), text))
     elif len(a) != len(b):
         t, v = (a if len(a) > len(b) else b)[min(len(a), len(b))]
         side = "recorded" if len(a) > len(b) else "re-simulated"
-        diffs.append(_Diff(t, f"{what}: recorded {len(a)} samples, re-simulated {len(b)}; the first {side} "
+        diffs.append(Difference(t, f"{what}: recorded {len(a)} samples, re-simulated {len(b)}; the first {side} "
                               f"only: {_short(v)}"))
 
 
-def _compare_hashes(diffs: list[_Diff], a: list, b: list, cut) -> None:
+def _compare_other(diffs: list[Difference], topic: str, a: list, b: list, cut) -> None:
+    """Records of a further channel (e.g. /robocon/see), per robot when they name one."""
+    def zone_of(obj):
+        zone = obj.get("zone") if isinstance(obj, dict) else None
+        return zone if isinstance(zone, int) and not isinstance(zone, bool) else None
+
+    ga: dict[Any, list] = {}
+    gb: dict[Any, list] = {}
+    for records, groups in ((a, ga), (b, gb)):
+        for t, obj in records:
+            if _before(t, cut):
+                groups.setdefault(zone_of(obj), []).append((t, obj))
+    for zone in _zones(ga, gb):
+        sa, sb = ga.get(zone, []), gb.get(zone, [])
+        i = next((i for i, (x, y) in enumerate(zip(sa, sb)) if x != y), None)
+        if i is not None and sa[i][0] == sb[i][0] and isinstance(sa[i][1], dict):
+            found = _json_diff(sa[i][1], sb[i][1])
+            if found:
+                path, u, v = found
+                diffs.append(Difference(sa[i][0], f"{_who(zone)}'s {topic} record {i + 1}: {path}: recorded "
+                                             f"{_short(u)}, re-simulated {_short(v)}"))
+                continue
+        _compare_series(diffs, f"{_who(zone)}'s {topic}", sa, sb)
+
+
+def _compare_hashes(diffs: list[Difference], a: list, b: list, cut) -> None:
     """The first simulated second whose state hash differs (or that only one file has)."""
     ha = {s: (t, h) for t, s, h in a if _upto(t, cut)}
     hb = {s: (t, h) for t, s, h in b if _upto(t, cut)}
@@ -552,5 +618,5 @@ def _compare_hashes(diffs: list[_Diff], a: list, b: list, cut) -> None:
         else:
             text = (f"state hash of second {second} differs: the physics state, a robot's clock or its "
                     f"motors first differ within {second - 1}-{second} s")
-        diffs.append(_Diff(t, text))
+        diffs.append(Difference(t, text))
         return

@@ -1,29 +1,55 @@
 """read_match: opens a match file, whole or damaged, up to its last complete simulated second.
 
 Records are read in file order with mcap's StreamReader; each chunk is checked (declared sizes against
-the file size, zstd frame size, CRC) before it is decoded. Reading stops at the first damaged record;
-in a file that ends early everything after the last /robocon/hash record is dropped, so what is
-returned always ends on a whole second.
+the file size, zstd frame size, CRC) before it is decoded, and all chunks together may not expand to
+more than _MAX_RATIO times the file. Reading stops at the first damaged record (a record of a type
+that has no place there counts as damaged, so a chunk is never silently skipped); in a file that ends
+early, or whose state hashes skip a second, everything after the last hash before the break is
+dropped, so what is returned always ends on a whole second. Each record returned has its documented
+shape (types included); one that does not is skipped and counted in the notes.
 """
 
 from __future__ import annotations
 
 import io
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import zstandard
-from mcap.records import Channel, Chunk, DataEnd, Message
+from mcap.records import Attachment, Channel, Chunk, DataEnd, Header, Message, MessageIndex, Metadata, Schema
 from mcap.stream_reader import StreamReader, breakup_chunk
 
 from . import schema as S
 
 _MAGIC = b"\x89MCAP0\r\n"
-# A zstd chunk this much larger than its compressed size is taken as a damaged size field.
+# A zstd chunk this much larger than its compressed size is taken as a damaged size field; all
+# chunks together may not expand to more than this ratio of the whole file (plus _SLACK).
 _MAX_RATIO = 4096
+_SLACK = 1 << 20
+# No match has more than a few dozen bodies (4 robots, tokens 32-53); a scene naming more is
+# damaged, and the dense pose array (steps x bodies) is capped: a 3600 s match of 26 bodies needs 6M.
+MAX_BODIES = 1024
+MAX_POSES = 1 << 23
+# The records that may stand in the data section of a chunked file before DataEnd; anything else
+# there (or a Schema, Channel or Message outside a chunk once chunks have begun) is damage, such as
+# a flipped record type, not something to skip over.
+_DATA_RECORDS = (Header, Chunk, MessageIndex, Attachment, Metadata, DataEnd)
+_LOOSE_RECORDS = (Schema, Channel, Message)
+
+
+class _StrictReader(StreamReader):
+    """A StreamReader that reports a record of unknown type instead of skipping it: no robocon file
+    has one, so in the data section it means damage (a skipped chunk would leave a silent gap)."""
+
+    def _read_record(self, opcode: int, length: int):
+        record = super()._read_record(opcode, length)
+        if record is None:
+            raise ValueError(f"a record of unknown type 0x{opcode:02x}")
+        return record
 
 
 class MatchFileError(Exception):
@@ -98,10 +124,11 @@ def _scan(data: bytes, path: str) -> tuple[list, bool, bool, list[str]]:
     if len(data) < len(_MAGIC) or data[: len(_MAGIC)] != _MAGIC:
         raise MatchFileError(path, "not an MCAP file (no MCAP magic at the start)")
     stream = io.BytesIO(data)
-    reader = StreamReader(stream, emit_chunks=True, record_size_limit=len(data))
+    reader = _StrictReader(stream, emit_chunks=True, record_size_limit=len(data))
     channels: dict[int, Channel] = {}
     messages: list = []
-    data_end = whole = False
+    data_end = whole = chunked = False
+    budget = _MAX_RATIO * len(data) + _SLACK  # bytes all chunks may expand to
 
     def take(record) -> None:
         if isinstance(record, Channel):
@@ -123,11 +150,22 @@ def _scan(data: bytes, path: str) -> tuple[list, bool, bool, list[str]]:
             notes.append(f"file damaged or cut off after byte {stream.tell()}: "
                          f"{type(exc).__name__}: {exc}"[:300])
             break
+        chunked = chunked or isinstance(record, Chunk)
+        if not data_end and not (isinstance(record, _DATA_RECORDS)
+                                 or (isinstance(record, _LOOSE_RECORDS) and not chunked)):
+            notes.append(f"unexpected {type(record).__name__} record in the data section before byte "
+                         f"{stream.tell()}: the file is damaged there")
+            break
         if isinstance(record, Chunk):
-            if data_end:
-                continue
+            if data_end:  # no chunk follows the end of the data section: that "end" was damage
+                notes.append(f"a chunk after the end of the data section, before byte {stream.tell()}: "
+                             "the file is damaged there")
+                break
             try:
                 _check_chunk(record, len(data))
+                budget -= record.uncompressed_size
+                if budget < 0:
+                    raise ValueError("the chunks expand to more data than a file of this size can hold")
                 inner = breakup_chunk(record, validate_crc=True)
                 before = len(messages)
                 try:
@@ -152,7 +190,115 @@ def _scan(data: bytes, path: str) -> tuple[list, bool, bool, list[str]]:
 
 
 def _json(payload: bytes) -> Any:
-    return json.loads(payload.decode("utf-8"))
+    try:
+        return json.loads(payload.decode("utf-8"))
+    except RecursionError:  # nested deeper than the interpreter's stack
+        raise ValueError("JSON nested too deeply") from None
+
+
+# Record shapes. The reader returns only records of their documented shape, so that everything
+# downstream (summary, info, viewer, verify) may rely on the types; a record that does not fit is
+# skipped (and counted in the notes) like one that does not decode.
+
+
+def _is_int(x: Any) -> bool:
+    return isinstance(x, int) and not isinstance(x, bool)
+
+
+def _is_num(x: Any) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _opt(x: Any, test) -> bool:
+    return x is None or test(x)
+
+
+def _is_str(x: Any) -> bool:
+    return isinstance(x, str)
+
+
+def _require(ok: bool, what: str) -> None:
+    if not ok:
+        raise ValueError(what)
+
+
+def _check_error(err: Any) -> None:
+    """An error record of SPEC 8 (type, message, file, line, traceback)."""
+    _require(isinstance(err, dict) and all(k in err for k in ("type", "message", "file", "line", "traceback"))
+             and _is_str(err["type"]) and _is_str(err["message"]) and _opt(err["file"], _is_str)
+             and _opt(err["line"], _is_int) and _is_str(err["traceback"]), "malformed error record")
+
+
+def _check_robot(robot: Any) -> None:
+    _require(isinstance(robot, dict) and _is_int(robot.get("zone")) and "program" in robot
+             and _opt(robot["program"], _is_str)
+             and robot.get("status", "running") in ("running", "finished", "crashed")
+             and _opt(robot.get("exit_code"), _is_int), "malformed robot entry")
+    if robot.get("error") is not None:
+        _check_error(robot["error"])
+
+
+def _check_inputs(obj: Any) -> None:
+    _require(isinstance(obj, dict), "inputs are not an object")
+    config = obj.get("config", {})
+    _require(isinstance(config, dict), "inputs.config is not an object")
+    _require(_opt(obj.get("version"), _is_str), "inputs.version is not text")
+    for where in (obj, config):
+        _require("seed" not in where or _is_int(where["seed"]), "seed is not an integer")
+    _require("duration" not in config or (_is_num(config["duration"]) and config["duration"] > 0),
+             "config.duration is not a positive number")
+
+
+def _check_scene(obj: Any) -> None:
+    _require(isinstance(obj, dict) and isinstance(obj.get("bodies"), list), "no body list")
+    _require(len(obj["bodies"]) <= MAX_BODIES, f"{len(obj['bodies'])} bodies, more than any match has")
+    _require(isinstance(obj.get("arena", {}), dict), "arena is not an object")
+    for body in obj["bodies"]:
+        _require(isinstance(body, dict) and _is_str(body.get("kind")) and _is_int(body.get("ident"))
+                 and all(_is_num(body.get(k)) and body[k] >= 0 for k in ("length", "width", "height")),
+                 "malformed body")
+    robots = obj.get("robots", [])
+    _require(isinstance(robots, list), "robots is not a list")
+    for robot in robots:
+        _require(isinstance(robot, dict) and _is_int(robot.get("zone")) and "program" in robot
+             and _opt(robot["program"], _is_str),
+                 "malformed robot")
+
+
+def _check_result(obj: Any) -> None:
+    _require(isinstance(obj, dict) and obj.get("status") in ("complete", "interrupted", "aborted")
+             and _is_num(obj.get("recorded_until")) and obj["recorded_until"] >= 0, "malformed result")
+    scores = obj.get("scores")
+    _require(isinstance(scores, dict) and all(_is_int(v) for v in scores.values()), "malformed scores")
+    for k in scores:
+        int(k)
+    breakdown, robots = obj.get("breakdown"), obj.get("robots")
+    _require(isinstance(breakdown, list) and isinstance(robots, list), "malformed result")
+    for item in breakdown:
+        _require(isinstance(item, dict) and "code" in item and "team" in item and _opt(item["code"], _is_int)
+                 and _opt(item["team"], _is_int) and _is_int(item.get("points")) and _is_str(item.get("for")),
+                 "malformed breakdown item")
+    for robot in robots:
+        _check_robot(robot)
+    _require(obj.get("abort") is None or isinstance(obj["abort"], dict), "malformed abort")
+
+
+def _hash_cut(messages: list) -> int | None:
+    """Where the run of state hashes 1, 2, 3, ... first breaks (a whole second's chunk went
+    missing, e.g. its record type was damaged into one that is skipped): the index just after the
+    last hash before the gap, or None if they run on without a gap."""
+    expected, last = 1, -1
+    for k, (topic, encoding, _, payload) in enumerate(messages):
+        if topic != S.HASH:
+            continue
+        try:
+            second = _json(payload)["second"]
+        except (ValueError, KeyError, TypeError, UnicodeDecodeError):
+            second = expected  # an unreadable hash record is skipped later; it is no gap
+        if _is_int(second) and second != expected:
+            return last + 1
+        expected, last = expected + 1, k
+    return None
 
 
 def _decode_poses(pose_msgs: list[tuple[int, bytes]], n_bodies: int, notes: list[str]):
@@ -178,7 +324,7 @@ def _decode_poses(pose_msgs: list[tuple[int, bytes]], n_bodies: int, notes: list
     raw = np.full((n_steps, n_bodies, 3), np.nan, np.float32)
     raw[which, recs["i"]] = recs["p"]
     # Forward-fill each body from the last step that carried it.
-    have = np.zeros((n_steps, n_bodies), np.int64) - 1
+    have = np.full((n_steps, n_bodies), -1, np.int32)
     have[which, recs["i"]] = which
     np.maximum.accumulate(have, axis=0, out=have)
     dense = raw[np.maximum(have, 0), np.arange(n_bodies)[None, :]]
@@ -207,7 +353,15 @@ def read_match_bytes(data: bytes, name: str = "<bytes>") -> MatchLog:
         else:
             messages = messages[: last_hash + 1]
 
+    cut = _hash_cut(messages)
+    if cut is not None:
+        gap = sum(1 for m in messages[:cut] if m[0] == S.HASH) + 1
+        notes.append(f"the records of second {gap} are missing (damaged); read up to the second before")
+        messages = messages[:cut]
+        truncated = True
+
     inputs = scene = result = None
+    malformed: list[str] = []
     sources: dict[str, str] = {}
     pose_msgs: list[tuple[int, bytes]] = []
     logs: list[LogLine] = []
@@ -225,23 +379,48 @@ def read_match_bytes(data: bytes, name: str = "<bytes>") -> MatchLog:
         try:
             obj = _json(payload)
             if topic == S.FOX_LOG:
-                zone = int(obj["name"][len("robot"):])
-                logs.append(LogLine(t_ns, zone, S.LOG_STREAMS.get(obj["level"], "stdout"), obj["message"],
+                name_field, level = obj["name"], obj["level"]
+                _require(_is_str(name_field) and name_field.startswith("robot") and _is_int(level)
+                         and _is_str(obj["message"]) and _is_str(obj["file"]) and _is_int(obj["line"]),
+                         "malformed log line")
+                zone = int(name_field[len("robot"):])
+                logs.append(LogLine(t_ns, zone, S.LOG_STREAMS.get(level, "stdout"), obj["message"],
                                     obj["file"] or None, obj["line"] or None))
             elif topic == S.EVENTS:
+                _require(isinstance(obj, dict) and _opt(obj["zone"], _is_int) and _is_str(obj["kind"]),
+                         "malformed event")
+                if obj["kind"] == "crashed":
+                    _check_error(obj.get("error"))
+                elif obj["kind"] == "finished":
+                    _require(_opt(obj.get("exit_code"), _is_int), "malformed exit code")
                 rest = {k: v for k, v in obj.items() if k not in ("zone", "kind")}
                 events.append(Event(t_ns, obj["zone"], obj["kind"], rest))
             elif topic == S.SCORE:
-                scores.append((t_ns, {int(k): int(v) for k, v in obj["scores"].items()}))
+                _require(isinstance(obj["scores"], dict) and all(_is_int(v) for v in obj["scores"].values()),
+                         "malformed score")
+                scores.append((t_ns, {int(k): v for k, v in obj["scores"].items()}))
             elif topic == S.HASH:
-                hashes.append((t_ns, int(obj["second"]), obj["sha256"]))
+                _require(_is_int(obj["second"]) and _is_str(obj["sha256"]), "malformed hash")
+                hashes.append((t_ns, obj["second"], obj["sha256"]))
             elif topic == S.SOURCE:
+                _require(_is_str(obj["path"]) and _is_str(obj["text"]), "malformed source")
                 sources[obj["path"]] = obj["text"]
             elif topic == S.INPUTS:
+                try:
+                    _check_inputs(obj)
+                except ValueError as exc:
+                    malformed.append(f"/robocon/inputs ({exc})")
+                    raise
                 inputs = obj
             elif topic == S.SCENE:
+                try:
+                    _check_scene(obj)
+                except ValueError as exc:
+                    malformed.append(f"/robocon/scene ({exc})")
+                    raise
                 scene = obj
             elif topic == S.RESULT:
+                _check_result(obj)
                 result = obj
             else:
                 other.setdefault(topic, []).append((t_ns, obj))
@@ -250,13 +429,22 @@ def read_match_bytes(data: bytes, name: str = "<bytes>") -> MatchLog:
     if bad:
         notes.append(f"{bad} messages could not be decoded and were skipped")
     if not isinstance(inputs, dict):
+        if malformed and malformed[0].startswith("/robocon/inputs"):
+            raise MatchFileError(name, f"its {malformed[0]} record is malformed")
         raise MatchFileError(name, "no /robocon/inputs record (not a robocon match file, or cut off "
                                    "before its first second)")
-    if not isinstance(scene, dict) or not isinstance(scene.get("bodies"), list):
+    if not isinstance(scene, dict):
+        if any(m.startswith("/robocon/scene") for m in malformed):
+            raise MatchFileError(name, f"its {next(m for m in malformed if m.startswith('/robocon/scene'))} "
+                                       "record is malformed")
         raise MatchFileError(name, "no /robocon/scene record with a body list")
+    n_bodies = len(scene["bodies"])
+    if len(pose_msgs) * n_bodies > MAX_POSES:
+        raise MatchFileError(name, f"{len(pose_msgs)} pose steps of {n_bodies} bodies: more than a "
+                                   f"match file can hold ({MAX_POSES} poses)")
 
-    pose_times, pose_steps, poses = _decode_poses(pose_msgs, len(scene["bodies"]), notes)
-    if isinstance(result, dict) and isinstance(result.get("recorded_until"), (int, float)):
+    pose_times, pose_steps, poses = _decode_poses(pose_msgs, n_bodies, notes)
+    if isinstance(result, dict):
         recorded_until = float(result["recorded_until"])
     elif hashes:
         recorded_until = hashes[-1][0] / 1e9

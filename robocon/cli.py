@@ -125,7 +125,10 @@ def cli():
 
     \b
     robocon record my_robot.py      simulate a 180 s match, write match.mcap
+    robocon replay match.mcap       watch it in the browser
+    robocon run my_robot.py         record at real-time pace, watching live
     robocon info match.mcap         what happened in a match file
+    robocon verify match.mcap       re-simulate it from the file alone and compare
     """
 
 
@@ -298,6 +301,33 @@ def info(file, as_json):
             what = f"token {item['code']}" if item["code"] is not None else "robot"
             team = "nobody" if item["team"] is None else f"team {item['team']}"
             click.echo(f"  {what:<10} {item['points']:+d} to {team} ({item['for']})")
+
+
+@cli.command()
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("--wall-limit", default=10.0, show_default=True, type=click.FloatRange(min=0.1),
+              help="Real seconds one robot turn may take (as for record).")
+@click.option("--memory-limit", default=2048, show_default=True, type=click.IntRange(min=64),
+              help="Megabytes the match may allocate (as for record).")
+def verify(file, wall_limit, memory_limit):
+    """Re-simulate a match from its file's own inputs and compare it, record by record.
+
+    Exit status 0 if identical, 1 if not (naming the first divergent second and what differs).
+    """
+    from robocon.engine.verify import verify as verify_file
+    from robocon.formats.reader import MatchFileError
+
+    try:
+        verdict = verify_file(file, wall_limit=wall_limit, memory_limit=memory_limit * 1024**2)
+    except MatchFileError as exc:
+        raise BadInput(str(exc)) from None
+    except KeyboardInterrupt:
+        click.echo("robocon: verify interrupted", err=True)
+        sys.exit(130)
+    click.echo(verdict.message)
+    for line in verdict.differences:
+        click.echo(f"  {line}")
+    sys.exit(0 if verdict.identical else 1)
 
 
 def main():
