@@ -334,23 +334,25 @@ tricky = st.sampled_from([None, True, False, 0, -1, 2**70, 1.5, float("inf"), fl
                           [], {}, [None], {"": None}, [[1]], {"zone": []}])
 
 
-def mutate(draw, value):
-    """`value` with one place in it (usually deep) replaced by a tricky or any JSON value, or a
-    key deleted."""
-    if isinstance(value, (dict, list)) and value and draw(st.integers(0, 3)) > 0:
+def mutate(draw, value, leaves=None, depth=3):
+    """`value` with one place in it (usually deep) replaced by a value drawn from `leaves` (by
+    default a tricky or any JSON value), or a key deleted; it goes one level deeper with odds
+    depth : 1."""
+    leaves = tricky | json_values if leaves is None else leaves
+    if isinstance(value, (dict, list)) and value and draw(st.integers(0, depth)) > 0:
         if isinstance(value, dict):
             key = draw(st.sampled_from(sorted(value)))
             out = dict(value)
             if draw(st.integers(0, 5)) == 0:
                 del out[key]
             else:
-                out[key] = mutate(draw, value[key])
+                out[key] = mutate(draw, value[key], leaves, depth)
             return out
         i = draw(st.integers(0, len(value) - 1))
         out = list(value)
-        out[i] = mutate(draw, value[i])
+        out[i] = mutate(draw, value[i], leaves, depth)
         return out
-    return draw(tricky | json_values)
+    return draw(leaves)
 
 
 @settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])

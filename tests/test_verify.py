@@ -563,20 +563,9 @@ _tricky = st.sampled_from([None, True, 0, -1, 2**70, 1.5, float("inf"), float("n
 
 
 def _mutate(draw, value):
-    if isinstance(value, (dict, list)) and value and draw(st.integers(0, 4)) > 0:
-        if isinstance(value, dict):
-            key = draw(st.sampled_from(sorted(value)))
-            out = dict(value)
-            if draw(st.integers(0, 5)) == 0:
-                del out[key]
-            else:
-                out[key] = _mutate(draw, value[key])
-            return out
-        i = draw(st.integers(0, len(value) - 1))
-        out = list(value)
-        out[i] = _mutate(draw, value[i])
-        return out
-    return draw(_tricky)
+    from test_fuzz_reader import mutate
+
+    return mutate(draw, value, _tricky, depth=4)
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow,

@@ -99,16 +99,21 @@ def serve(path, host: str = "127.0.0.1", port: int = 8080, *, ready: Callable[[s
     try:
         app = ViewerApp(server, Path(str(path)).name, view)
         ready(_url(host, server.get_port()))
-        stop = stop if stop is not None else threading.Event()
-        try:
-            while not stop.wait(0.25):
-                pass
-        except KeyboardInterrupt:
-            pass
+        _block(stop)
     finally:
         if app is not None:
             app.close()
         _stop_viser(server)
+
+
+def _block(stop: threading.Event | None) -> None:
+    """Wait until stop is set or Ctrl-C is pressed (waking often, so Ctrl-C is seen at once)."""
+    stop = stop if stop is not None else threading.Event()
+    try:
+        while not stop.wait(0.25):
+            pass
+    except KeyboardInterrupt:
+        pass
 
 
 def _identity(path: Path):
@@ -180,12 +185,8 @@ class LiveViewer:
 
     def wait(self, stop: threading.Event | None = None) -> None:
         """Block until Ctrl-C (KeyboardInterrupt) or stop.set(), then close (as serve() does)."""
-        stop = stop if stop is not None else threading.Event()
         try:
-            while not stop.wait(0.25):
-                pass
-        except KeyboardInterrupt:
-            pass
+            _block(stop)
         finally:
             self.close()
 
