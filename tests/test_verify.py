@@ -38,6 +38,7 @@ from robocon.engine.verify import verify
 from robocon.formats import schema as S
 from robocon.formats.reader import MatchFileError, read_match, read_match_bytes
 from robocon.formats.writer import MatchWriter
+from test_fuzz_reader import mutate
 
 STEP_NS = 15_625_000
 
@@ -563,8 +564,6 @@ _tricky = st.sampled_from([None, True, 0, -1, 2**70, 1.5, float("inf"), float("n
 
 
 def _mutate(draw, value):
-    from test_fuzz_reader import mutate
-
     return mutate(draw, value, _tricky, depth=4)
 
 
