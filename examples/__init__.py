@@ -1,4 +1,5 @@
-"""Example robot programs, shipped with robocon; the demo match runs four of them."""
+"""Example robot programs, shipped with robocon: the demo match (demo.toml) runs prospector.py in
+all four zones; square.py (with drive.py) is the smallest program that moves."""
 
 from importlib import resources
 from pathlib import Path

@@ -80,8 +80,8 @@ def test_no_arguments_records_the_demo(tmp_path):
     result = run(["record", "-q", "--duration", "20"], tmp_path)
     assert result.exit_code == 0, result.output
     summary = json.loads(run(["info", "match.mcap", "--json"], tmp_path).stdout)
-    assert [r["program"] for r in summary["robots"]] == ["sprinter.py", "square.py", "zigzag.py", "spiral.py"]
-    # Each example robot leaves its zone for its point within the first 20 s.
+    assert [r["program"] for r in summary["robots"]] == ["prospector.py"] * 4
+    # Each demo robot leaves its zone for its point within the first 20 s.
     left = {b["team"] for b in summary["breakdown"] if b["for"] == "left zone"}
     assert left == {0, 1, 2, 3}
 

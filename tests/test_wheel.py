@@ -28,7 +28,7 @@ def test_wheel_contents(venv):
     _, wheel, _ = venv
     names = zipfile.ZipFile(wheel).namelist()
     assert "robocon/configs/goldrush.toml" in names and "robocon/configs/minibot.toml" in names
-    assert "robocon/examples/demo.toml" in names and "robocon/examples/sprinter.py" in names
+    assert "robocon/examples/demo.toml" in names and "robocon/examples/prospector.py" in names
     assert "robocon/robot/__init__.py" in names and "robocon/engine/match.py" in names
     tops = {name.split("/")[0] for name in names}
     assert tops <= {"robocon"} | {n for n in tops if n.endswith(".dist-info")}
