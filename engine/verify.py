@@ -80,7 +80,7 @@ def verify(path, *, wall_limit: float = 10.0, memory_limit: int | None = None) -
         data = Path(path).read_bytes()
     except OSError as exc:
         raise MatchFileError(name, f"cannot read: {exc.strerror or exc}") from None
-    log = read_match_bytes(data, name)
+    log = read_match_bytes(data, name, essentials_only=True)
     recorded_version = str(log.inputs.get("version", "unknown"))
     mismatch = recorded_version != robocon.__version__
     head = []
@@ -121,6 +121,7 @@ def verify(path, *, wall_limit: float = 10.0, memory_limit: int | None = None) -
 
     if again == data:
         return _verdict(name, head, [], span, mismatch, sim_abort=None)
+    log = read_match_bytes(data, name)
     sim = read_match_bytes(again, "re-simulation")
     diffs = compare(log, sim, span.steps, ignore_version=mismatch)
     sim_abort = outcome.abort if outcome.status == "aborted" else None

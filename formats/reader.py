@@ -341,8 +341,14 @@ def read_match(path) -> MatchLog:
     return read_match_bytes(data, str(path))
 
 
-def read_match_bytes(data: bytes, name: str = "<bytes>") -> MatchLog:
-    """read_match for the bytes of a match file; name stands for the file in messages."""
+_ESSENTIALS = frozenset({S.INPUTS, S.SOURCE, S.SCENE, S.HASH, S.RESULT})
+
+
+def read_match_bytes(data: bytes, name: str = "<bytes>", *, essentials_only: bool = False) -> MatchLog:
+    """read_match for the bytes of a match file; name stands for the file in messages.
+
+    essentials_only: decode only the inputs, sources, scene, state hashes and result (what a
+    re-simulation needs), leaving poses, logs, events, scores and other channels empty."""
     messages, data_end, whole, notes = _scan(bytes(data), name)
     truncated = not whole
     if truncated and not data_end:
@@ -371,6 +377,8 @@ def read_match_bytes(data: bytes, name: str = "<bytes>") -> MatchLog:
     other: dict[str, list[tuple[int, Any]]] = {}
     bad = 0
     for topic, encoding, t_ns, payload in messages:
+        if essentials_only and topic not in _ESSENTIALS:
+            continue
         if topic == S.POSES:
             pose_msgs.append((t_ns, payload))
             continue

@@ -607,3 +607,18 @@ def test_full_match_size_and_speed(tmp_path):
     print(f"read_match of the full match: {clock() - t0:.3f} s")
     assert log.complete and np.array_equal(log.poses, poses.astype(np.float32))
     assert [h[1] for h in log.hashes] == list(range(1, 180))
+
+
+def test_essentials_only_read(tmp_path):
+    from robocon import examples
+    from robocon.engine.config import load_match, with_overrides
+    from robocon.engine.match import run_match
+    from robocon.formats.reader import read_match_bytes
+
+    match = with_overrides(load_match(examples.path("demo.toml")), duration=3)
+    data = run_match(match, tmp_path / "m.mcap").path.read_bytes()
+    full, light = read_match_bytes(data), read_match_bytes(data, essentials_only=True)
+    assert (light.inputs, light.sources, light.scene, light.hashes, light.result) == (
+        full.inputs, full.sources, full.scene, full.hashes, full.result)
+    assert len(full.hashes) == 3 and len(full.logs) > 0 and len(full.pose_times) == 3 * 64 + 1
+    assert (light.logs, light.events, light.scores, light.other, len(light.pose_times)) == ([], [], [], {}, 0)
