@@ -99,8 +99,11 @@ def main() -> int:
         print(f"seek to a random time: median {statistics.median(seek_ms):.2f} ms, "
               f"p95 {percentile(seek_ms, 0.95):.2f} ms, max {max(seek_ms):.2f} ms  [target < 20 ms]")
 
+        # Drive the playback ticks by hand: stop the playback thread, then play at 16x.
+        app._stop.set()
+        app._thread.join()
         with app._lock:
-            app.playing = False  # drive ticks by hand, not by the playback thread
+            app.playing = True
             app.speed = 16.0
             app.loop = True
             app.cursor = view.start_ns

@@ -511,6 +511,7 @@ class ViewerApp:
         # Vision beams: one line-segment node, rebuilt when the see() records shown change.
         self._beams = None
         self._reject_labels: list = []
+        self._reject_shown: list = []  # (text, position) each label shows, None when hidden
 
     def _render(self) -> None:
         """Show the state at the cursor: send only what changed since the last render."""
@@ -582,7 +583,10 @@ class ViewerApp:
         # In a robot's own camera view its own beams would start at the eye: leave them out.
         own = self._camera_mode[1] if self._camera_mode[0] == "robot" else None
         recs = [r for r in (v.latest_see(z, t) for z in v.zones if z != own) if r is not None] if on else []
-        key = tuple(id(r) for r in recs)
+        # Playing faster than 2x, a robot's see() records follow each other faster than anyone can
+        # read their rejection labels: show the beams and crosses, and the labels when slow or paused.
+        readable = not (self.playing and self.speed > 2)
+        key = (tuple(id(r) for r in recs), readable)
         if key != self._beam_key:
             self._beam_key = key
             segs, cols = G.beam_segments(recs)
@@ -590,17 +594,27 @@ class ViewerApp:
                 self._beams = self.server.scene.add_line_segments("/beams/lines", segs, cols, thickness=0.008)
             elif self._beams is not None:
                 self._beams.visible = False
-            labels = G.rejected_labels(recs, v.bodies)
+            labels = G.rejected_labels(recs, v.bodies) if readable else []
             while len(self._reject_labels) < len(labels):
                 self._reject_labels.append(self.server.scene.add_label(
                     f"/beams/rejected/{len(self._reject_labels)}", "", font_screen_scale=0.6,
                     anchor="bottom-center", visible=False))
-            for handle, (text, pos) in zip(self._reject_labels, labels):
-                handle.text = "\u2717 " + text
-                handle.position = pos
-                handle.visible = True
-            for handle in self._reject_labels[len(labels):]:
-                handle.visible = False
+                self._reject_shown.append(None)
+            for k, (text, pos) in enumerate(labels):
+                shown = ("\u2717 " + text, tuple(pos))
+                if self._reject_shown[k] != shown:
+                    handle = self._reject_labels[k]
+                    if self._reject_shown[k] is None or self._reject_shown[k][0] != shown[0]:
+                        handle.text = shown[0]
+                    if self._reject_shown[k] is None or self._reject_shown[k][1] != shown[1]:
+                        handle.position = pos
+                    if self._reject_shown[k] is None:
+                        handle.visible = True
+                    self._reject_shown[k] = shown
+            for k in range(len(labels), len(self._reject_labels)):
+                if self._reject_shown[k] is not None:
+                    self._reject_labels[k].visible = False
+                    self._reject_shown[k] = None
         codes, bodies = v.seen_recently(t) if on else (frozenset(), frozenset())
         if (codes, bodies) != self._highlight_key:
             self._highlight_key = (codes, bodies)

@@ -260,15 +260,20 @@ def beam_segments(records: list[dict]) -> tuple[np.ndarray, np.ndarray]:
         segs.append(f)
         cols.append(np.tile(np.array(colour, np.uint8), (len(f), 2, 1)))
         pos = np.asarray(cam["position"], np.float32)
-        for m in rec.get("seen") or ():
-            if m.get("world") is not None:
-                segs.append(np.asarray([(pos, m["world"])], np.float32))
-                cols.append(np.tile(np.array(_rgb8(SEEN_COLOUR), np.uint8), (1, 2, 1)))
-        for m in rec.get("rejected") or ():
-            if m.get("world") is not None:
-                x = cross_segments(m["world"])
-                segs.append(x)
-                cols.append(np.tile(np.array(_rgb8(REJECTED_COLOUR), np.uint8), (len(x), 2, 1)))
+        seen = [m["world"] for m in rec.get("seen") or () if m.get("world") is not None]
+        if seen:
+            ends = np.asarray(seen, np.float32).reshape(-1, 1, 3)
+            segs.append(np.concatenate([np.broadcast_to(pos, ends.shape), ends], axis=1))
+            cols.append(np.tile(np.array(_rgb8(SEEN_COLOUR), np.uint8), (len(seen), 2, 1)))
+        rejected = [m["world"] for m in rec.get("rejected") or () if m.get("world") is not None]
+        if rejected:
+            # The same X as cross_segments(), for every rejected marker at once.
+            c = np.asarray(rejected, np.float64)[:, None, None, :]
+            d = 0.06 / 2
+            arms = np.array([[(-d, -d, -d), (d, d, d)], [(-d, d, d), (d, -d, -d)]])
+            x = (c + arms).reshape(-1, 2, 3).astype(np.float32)
+            segs.append(x)
+            cols.append(np.tile(np.array(_rgb8(REJECTED_COLOUR), np.uint8), (len(x), 2, 1)))
     if not segs:
         return np.zeros((0, 2, 3), np.float32), np.zeros((0, 2, 3), np.uint8)
     return np.concatenate(segs).astype(np.float32), np.concatenate(cols).astype(np.uint8)
