@@ -456,10 +456,12 @@ def capture(
     pyl = [math.degrees(math.atan2(x, z)) + 0.0 for x, z in zip(mxl, mzl)]
     fl = seen_idx.tolist()
     # Marker centres in the world frame, for the viewer's beams; the log rounds to 0.1 mm / 0.01 px.
-    wx, wy, wz = X[:, _CENTRE].tolist(), Y[:, _CENTRE].tolist(), Z[:, _CENTRE].tolist()
+    listed_idx = np.flatnonzero(listed)
+    centres = np.round(np.stack([X[listed_idx, _CENTRE], Y[listed_idx, _CENTRE], Z[listed_idx, _CENTRE]], axis=1), 4)
+    world_of = dict(zip(listed_idx.tolist(), centres.tolist()))
 
     def world(f):
-        return [round(wx[f], 4), round(wy[f], 4), round(wz[f], 4)]
+        return world_of[f]
 
     for k in order.tolist():
         f = fl[k]
