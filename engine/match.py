@@ -83,12 +83,13 @@ def source_name(match: MatchConfig, program_path: Path) -> str:
 
 
 def robot_streams(seed: int, zone: int):
-    """A robot's two independent seeded streams: its program's `random`, and the simulator's
-    noise (motor offsets, pixel noise). Derived from the seed and zone only, so adding a robot
-    never changes another's."""
+    """A robot's independent seeded streams: its program's `random`, the simulator's noise
+    (motor offsets, pixel noise), and the entropy of its program's numpy.random. Derived from
+    the seed and zone only, so adding a robot never changes another's."""
     program = random.Random(f"robocon:{seed}:zone{zone}:program")
     noise = np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed % 2**64, zone, 0x5EED])))
-    return program, noise
+    numpy_seed = (seed % 2**64, zone, 0xA11CE)
+    return program, noise, numpy_seed
 
 
 @contextlib.contextmanager
@@ -195,10 +196,11 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
 
     contexts, offsets = [], []
     for entry in match.robots:
-        program_rng, noise = robot_streams(match.seed, entry.zone)
+        program_rng, noise, numpy_seed = robot_streams(match.seed, entry.zone)
         noise_level = entry.config.drive.motor_noise
         offsets.append(tuple(noise.uniform(-noise_level, noise_level, size=2)) if noise_level else (0.0, 0.0))
-        ctx = RobotContext(entry.zone, entry.program, entry.config, match.mode, costs, program_rng, noise, recorder)
+        ctx = RobotContext(entry.zone, entry.program, entry.config, match.mode, costs, program_rng, noise, recorder,
+                           numpy_seed=numpy_seed)
         contexts.append(ctx)
     scheduler = Scheduler(contexts, wall_limit=wall_limit, heartbeat=heartbeat)
     for entry, ctx in zip(match.robots, contexts):

@@ -130,6 +130,44 @@ def _make_random_functions(inst):
     return {name: dispatch(name) for name in _RANDOM_FUNCS if hasattr(inst, name)}
 
 
+def _patch_numpy_random(replace):
+    """numpy.random's global functions and an unseeded default_rng() draw, in robot code, from
+    streams of the robot's own, seeded from the match seed (numpy otherwise seeds from the OS)."""
+    npr = sys.modules.get("numpy.random")
+    if npr is None:
+        return
+    inst = npr.mtrand._rand
+
+    def own_state(ctx):
+        if ctx.numpy_state is None:
+            ctx.numpy_state = npr.RandomState(npr.SeedSequence(ctx.numpy_seed).generate_state(4))
+        return ctx.numpy_state
+
+    def dispatch(name):
+        default = getattr(inst, name)
+
+        def f(*args, **kwargs):
+            ctx = _ctx()
+            return default(*args, **kwargs) if ctx is None else getattr(own_state(ctx), name)(*args, **kwargs)
+
+        f.__name__, f.__doc__ = name, default.__doc__
+        return f
+
+    for name in dir(inst):
+        if not name.startswith("_") and callable(getattr(inst, name)) and hasattr(npr, name):
+            replace(npr, name, dispatch(name))
+    real_default_rng = npr.default_rng
+
+    def default_rng(seed=None):
+        ctx = _ctx()
+        if ctx is None or seed is not None:
+            return real_default_rng(seed)
+        ctx.numpy_generators += 1
+        return real_default_rng(npr.SeedSequence([*ctx.numpy_seed, ctx.numpy_generators]))
+
+    replace(npr, "default_rng", default_rng)
+
+
 class _SeededRandom(random.Random):
     """`random.Random()` without a seed draws its seed from the robot's own stream."""
 
@@ -252,6 +290,7 @@ def patched():
     for name, func in _make_random_functions(random._inst).items():
         replace(random, name, func)
     replace(random, "Random", _SeededRandom)
+    _patch_numpy_random(replace)
     urandom = os.urandom
 
     def f_urandom(n):

@@ -65,7 +65,8 @@ class Backstop(Exception):
 class RobotContext:
     """Everything one robot's program can reach: its clock, actuators, streams and output."""
 
-    def __init__(self, zone, program, config, mode, costs: Costs, rng: random.Random, noise, sink):
+    def __init__(self, zone, program, config, mode, costs: Costs, rng: random.Random, noise, sink,
+                 numpy_seed=(0,)):
         self.zone = zone
         self.program = program
         self.config = config
@@ -73,6 +74,9 @@ class RobotContext:
         self.costs = costs
         self.random = rng
         self.noise = noise
+        self.numpy_seed = list(numpy_seed)  # entropy of this robot's numpy.random streams
+        self.numpy_state = None      # numpy.random's global functions, for this robot (made on use)
+        self.numpy_generators = 0    # unseeded default_rng() calls so far
         self.sink = sink
         self.clock = 0
         self.deadline = 0

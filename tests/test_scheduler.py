@@ -177,3 +177,23 @@ def test_sleep_rejects_negative(simulate):
     log, _ = simulate({"s.py": "import time\nimport robot\nR = robot.Robot()\ntime.sleep(-1)\n"}, duration=1)
     (crash,) = events(log, "crashed")
     assert crash.data["error"]["type"] == "ValueError"
+
+
+def test_numpy_random_is_seeded_per_robot(simulate):
+    program = """
+        import numpy as np
+        import robot
+        R = robot.Robot()
+        print(np.random.random(), np.random.randint(0, 10**6), np.random.default_rng().random(),
+              np.random.default_rng().random(), np.random.default_rng(5).random())
+    """
+    one, _ = simulate({"a.py": program}, duration=1, seed=3)
+    again, _ = simulate({"a.py": program}, duration=1, seed=3)
+    two, _ = simulate({"a.py": program, "b.py": program}, duration=1, seed=3)
+    other, _ = simulate({"a.py": program}, duration=1, seed=4)
+    assert prints(one, 0) == prints(again, 0) == prints(two, 0)
+    assert prints(one, 0) != prints(other, 0) and prints(two, 0) != prints(two, 1)
+    values = prints(one, 0)[0].split()
+    assert values[2] != values[3]                     # each unseeded generator is a new stream
+    import numpy as np
+    assert float(values[4]) == np.random.default_rng(5).random()   # a seeded one is numpy's own
