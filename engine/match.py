@@ -31,13 +31,13 @@ from robocon.engine.patches import patched
 from robocon.engine.physics import World
 from robocon.engine.sandbox import Program
 from robocon.engine.scheduler import NS, Backstop, Costs, RobotContext, Scheduler
+from robocon.formats.schema import TEAM_NAMES
 from robocon.formats.writer import MatchWriter
 
 _wall, _sleep = time.perf_counter, time.sleep   # real time, for pacing only: bound before patching
 STEP_NS = NS // 64                 # 1/64 s exactly: 15,625,000 ns
 STEPS_PER_SECOND = 64
 SCORE_EVERY = 16                   # steps: the live score every 0.25 s
-TEAM_COLOURS = {0: "yellow", 1: "green", 2: "red", 3: "blue"}
 
 
 @dataclass
@@ -116,7 +116,7 @@ def scene_description(match: MatchConfig, world: World) -> dict:
         "arena": {
             "size": a.size,
             "zones": [
-                {"zone": z, "rect": list(arena_geometry.zone_rect(a, z)), "colour": TEAM_COLOURS[z]}
+                {"zone": z, "rect": list(arena_geometry.zone_rect(a, z)), "colour": TEAM_NAMES[z]}
                 for z in range(4)
             ],
             "wall_markers": [

@@ -49,7 +49,8 @@ LOG_STREAMS = {level: stream for stream, level in LOG_LEVELS.items()}
 
 ARENA_FRAME = "arena"
 
-# Team colours (r, g, b) by zone: 0 yellow, 1 green, 2 red, 3 blue.
+# Team colours by zone, by name and as (r, g, b).
+TEAM_NAMES = {0: "yellow", 1: "green", 2: "red", 3: "blue"}
 ZONE_COLOURS = {
     0: (1.0, 0.84, 0.0),
     1: (0.1, 0.65, 0.2),

@@ -14,8 +14,8 @@ from pathlib import Path
 import click
 
 import robocon
+from robocon.formats.schema import TEAM_NAMES
 
-TEAM_COLOURS = {0: "yellow", 1: "green", 2: "red", 3: "blue"}
 HASH_SEED_COMMANDS = {"verify"}
 
 
@@ -83,7 +83,7 @@ def _print_line(to_stderr: bool, colour: bool):
     def on_print(t_ns, zone, stream, text):
         prefix = f"[{zone} {t_ns / 1e9:7.3f}]"
         if colour:
-            prefix = click.style(prefix, fg=TEAM_COLOURS[zone], bold=True)
+            prefix = click.style(prefix, fg=TEAM_NAMES[zone], bold=True)
             if stream == "traceback":
                 text = click.style(text, fg="red")
         click.echo(f"{prefix} {text}", err=to_stderr)
@@ -106,7 +106,7 @@ def _score_table(summary: dict) -> str:
                 err = robot["error"]
                 status += f": {err['type']} at {err['file']}:{err['line']}"
             who = f"{robot['program']}  {status}"
-        rows.append(f"{team} {TEAM_COLOURS[team]:<6}{summary['scores'][str(team)]:>6}  {who}")
+        rows.append(f"{team} {TEAM_NAMES[team]:<6}{summary['scores'][str(team)]:>6}  {who}")
     return "\n".join(rows)
 
 
