@@ -10,6 +10,18 @@ from robocon.engine.match import run_match
 from robocon.formats.reader import read_match
 
 
+# The standard layout of SPEC 2, transcribed by hand: token code -> (x, y).
+STANDARD = {
+    32: (-0.75, 0.75), 33: (0, 0.75), 34: (0.75, 0.75),
+    35: (-0.75, 0), 36: (0, 0), 37: (0.75, 0),
+    38: (-0.75, -0.75), 39: (0, -0.75), 40: (0.75, -0.75),
+    42: (1.625, 0), 43: (0.75, 1.625), 44: (0.75, -1.625),
+    45: (-1.625, -0.75), 46: (1.625, -0.75), 47: (0, -1.625),
+    48: (-1.625, 0), 49: (-0.75, 1.625), 50: (-0.75, -1.625),
+    51: (-1.625, 0.75), 52: (1.625, 0.75), 53: (0, 1.625),
+}
+
+
 def write_match(folder: Path, programs: dict, *, files=None, duration=5, seed=0, extra="", robots=None):
     """Write `programs` ({"name.py": source}) and a match.toml giving one robot to each program
     in zone order (or the [[robots]] TOML in `robots`); return the match file's path."""

@@ -1,6 +1,5 @@
 """`robocon replay` and `robocon run` as a user types them (SPEC 8 and 9)."""
 
-import json
 import re
 import signal
 import socket

@@ -12,6 +12,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from conftest import STANDARD
 from robocon.engine.config import (
     ArenaConfig,
     ConfigError,
@@ -99,16 +100,6 @@ def test_match_file_defaults(tmp_path, bot):
     assert m.warnings == ()  # the default start (0.05..0.45 m deep, +-0.15 m) lies inside the zone
 
 
-# The standard layout transcribed from SPEC section 2.
-STANDARD = {
-    32: (-0.75, 0.75), 33: (0, 0.75), 34: (0.75, 0.75),
-    35: (-0.75, 0), 36: (0, 0), 37: (0.75, 0),
-    38: (-0.75, -0.75), 39: (0, -0.75), 40: (0.75, -0.75),
-    42: (1.625, 0), 43: (0.75, 1.625), 44: (0.75, -1.625),
-    45: (-1.625, -0.75), 46: (1.625, -0.75), 47: (0, -1.625),
-    48: (-1.625, 0), 49: (-0.75, 1.625), 50: (-0.75, -1.625),
-    51: (-1.625, 0.75), 52: (1.625, 0.75), 53: (0, 1.625),
-}
 
 
 def test_standard_layout():

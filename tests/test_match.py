@@ -8,7 +8,7 @@ import textwrap
 
 import numpy as np
 
-from conftest import events, prints, write_match
+from conftest import prints, write_match
 
 DRIVE = """
 import time

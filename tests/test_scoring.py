@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from conftest import STANDARD
 from robocon.engine.scoring import (
     Candidate,
     RobotState,
@@ -35,16 +36,6 @@ ROBOT_LENGTH, ROBOT_WIDTH = 0.40, 0.30
 # The spec's owner list, written out rather than computed: 42-44 team 0, 45-47 team 1, ...
 OWNER = {42: 0, 43: 0, 44: 0, 45: 1, 46: 1, 47: 1, 48: 2, 49: 2, 50: 2, 51: 3, 52: 3, 53: 3}
 
-# Standard layout (SPEC 2).
-STANDARD = {
-    32: (-0.75, 0.75), 33: (0, 0.75), 34: (0.75, 0.75),
-    35: (-0.75, 0), 36: (0, 0), 37: (0.75, 0),
-    38: (-0.75, -0.75), 39: (0, -0.75), 40: (0.75, -0.75),
-    42: (1.625, 0), 43: (0.75, 1.625), 44: (0.75, -1.625),
-    45: (-1.625, -0.75), 46: (1.625, -0.75), 47: (0, -1.625),
-    48: (-1.625, 0), 49: (-0.75, 1.625), 50: (-0.75, -1.625),
-    51: (-1.625, 0.75), 52: (1.625, 0.75), 53: (0, 1.625),
-}
 
 
 def box(cx, cy, length, width, heading_deg=0.0):

@@ -11,7 +11,6 @@ Tampered copies are made by re-writing the recorded messages, in file order, wit
 
 from __future__ import annotations
 
-import io
 import json
 import os
 import shutil
@@ -26,9 +25,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
-from mcap.records import Channel, Chunk, Message
 from mcap.reader import make_reader
-from mcap.stream_reader import StreamReader, breakup_chunk
 
 import robocon
 from robocon import examples
@@ -38,7 +35,7 @@ from robocon.engine.verify import verify
 from robocon.formats import schema as S
 from robocon.formats.reader import MatchFileError, read_match, read_match_bytes
 from robocon.formats.writer import MatchWriter
-from test_fuzz_reader import mutate
+from test_fuzz_reader import messages as fuzz_messages, mutate
 
 STEP_NS = 15_625_000
 
@@ -112,15 +109,7 @@ def recorded(tmp_path_factory):
 
 def messages(path):
     """(topic, log_time, payload) of every message, in file order."""
-    reader = StreamReader(io.BytesIO(Path(path).read_bytes()), emit_chunks=True)
-    topics, out = {}, []
-    for record in reader.records:
-        for r in breakup_chunk(record) if isinstance(record, Chunk) else [record]:
-            if isinstance(r, Channel):
-                topics[r.id] = r.topic
-            elif isinstance(r, Message):
-                out.append((topics[r.channel_id], r.log_time, r.data))
-    return out
+    return fuzz_messages(Path(path).read_bytes())
 
 
 def rewrite(src, dst, edit=None):
