@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import os
+import platform
 import random
 import struct
 import sys
@@ -19,6 +20,7 @@ from pathlib import Path
 from typing import Callable
 
 import numpy as np
+import pymunk
 
 import robocon
 import robocon.robot
@@ -185,6 +187,8 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
     recorder = _Recorder(writer, on_print)
     writer.inputs({
         "version": robocon.__version__,
+        # What else decides the numbers: a file re-simulated under other versions may differ.
+        "runtime": {"python": platform.python_version(), "pymunk": pymunk.version, "numpy": np.__version__},
         "seed": match.seed,
         "config": to_dict(match),
         "files": dict(match.files),

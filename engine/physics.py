@@ -50,6 +50,31 @@ _POSE_FIELDS = pymunk.batch.BodyFields.POSITION | pymunk.batch.BodyFields.ANGLE
 _VELOCITY_FIELDS = pymunk.batch.BodyFields.VELOCITY | pymunk.batch.BodyFields.ANGULAR_VELOCITY
 
 
+def _batch_columns(fields, set_body) -> list[int]:
+    """Where pymunk.batch puts (vector x, vector y, scalar) for `fields` in each record: pymunk 7.3
+    packs the vector first, 7.4 the scalar first. Found by reading back a probe body."""
+    space = pymunk.Space()
+    body = pymunk.Body(1.0, 1.0)
+    set_body(body)
+    space.add(body, pymunk.Circle(body, 1.0))
+    buffer = pymunk.batch.Buffer()
+    pymunk.batch.get_space_bodies(space, fields, buffer)
+    row = np.frombuffer(buffer.float_buf(), dtype=np.float64).tolist()
+    return [row.index(1.0), row.index(2.0), row.index(3.0)]
+
+
+def _probe_pose(body):
+    body.position, body.angle = (1.0, 2.0), 3.0
+
+
+def _probe_velocity(body):
+    body.velocity, body.angular_velocity = (1.0, 2.0), 3.0
+
+
+_POSE_COLUMNS = _batch_columns(_POSE_FIELDS, _probe_pose)
+_VELOCITY_COLUMNS = _batch_columns(_VELOCITY_FIELDS, _probe_velocity)
+
+
 class BodyInfo(NamedTuple):
     """What a moving body is: kind 'robot' or 'token', ident (zone for robots, marker code for
     tokens) and its box: length (along its heading), width, height in metres, mass in kg."""
@@ -191,7 +216,7 @@ class World:
         buffer = self._buffer
         buffer.clear()
         pymunk.batch.get_space_bodies(self._space, _VELOCITY_FIELDS, buffer)
-        return np.frombuffer(buffer.float_buf(), dtype=np.float64).reshape(-1, 3)[: self._n].copy()
+        return np.frombuffer(buffer.float_buf(), dtype=np.float64).reshape(-1, 3)[: self._n, _VELOCITY_COLUMNS]
 
     def touching(self) -> list[tuple[int, int]]:
         """Sorted (robot_index, token_index) body-index pairs whose boxes overlap or are less
@@ -232,7 +257,7 @@ class World:
             buffer.clear()
             pymunk.batch.get_space_bodies(self._space, _POSE_FIELDS, buffer)
             rows = np.frombuffer(buffer.float_buf(), dtype=np.float64).reshape(-1, 3)
-            self._poses = rows[: self._n].copy()
+            self._poses = rows[: self._n, _POSE_COLUMNS]
         return self._poses
 
 

@@ -126,6 +126,12 @@ def test_match_file_contents(simulate):
     """}, files={"helper.py": "def greeting():\n    return 'hi'\n"}, duration=3)
     # Inputs embedded: config, seed, version, and every source read.
     assert log.inputs["seed"] == 0 and log.inputs["config"]["duration"] == 3
+    import platform
+
+    import pymunk
+
+    assert log.inputs["runtime"] == {"python": platform.python_version(), "pymunk": pymunk.version,
+                                     "numpy": np.__version__}
     assert set(log.sources) == {"main.py", "helper.py"}
     # Poses every step: 3 s at 64 Hz, plus the pose at t = 0.
     assert len(log.pose_times) == 3 * 64 + 1
