@@ -292,6 +292,9 @@ def info(file, as_json):
         click.echo(json.dumps(summary))
         return
     click.echo(_headline(summary, file))
+    abort = summary.get("abort")
+    if isinstance(abort, dict) and abort.get("message"):
+        click.echo(f"aborted: {abort['message']}")
     for note in log.notes:
         click.echo(f"note: {note}")
     click.echo(_score_table(summary))

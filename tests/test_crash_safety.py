@@ -106,3 +106,11 @@ def test_everything_killed_leaves_a_partial_that_opens(tmp_path):
     summary = info(partial)
     assert summary["complete"] is False and summary["recorded_until"] >= 1
     assert summary["status"] == "truncated"
+
+
+def test_info_says_why_a_recording_was_aborted(tmp_path):
+    (tmp_path / "stuck.py").write_text("import itertools\nimport robot\nR = robot.Robot()\nsum(itertools.count())\n")
+    assert robocon(["record", "stuck.py", "--wall-limit", "1", "-q"], tmp_path).returncode == 1
+    shown = robocon(["info", "match.mcap"], tmp_path)
+    assert shown.returncode == 0
+    assert "aborted: robot 0's turn ran over 1 s of real time at stuck.py:4" in shown.stdout
