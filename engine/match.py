@@ -231,6 +231,9 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
         return _score(world, match, token_zone_rects, left_zone)
 
     writer.poses(0, 0, world.poses())
+    # On disk before any program runs: a recording that dies in its first second still leaves a
+    # file with its inputs, which can be finished and opened.
+    writer.flush()
     wall_start = _wall()
     with patched(), _robot_module_installed():
         try:

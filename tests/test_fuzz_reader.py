@@ -255,7 +255,7 @@ def test_damaged_record_type_of_a_chunk():
     # a chunk's opcode damaged into any other record type (known ones parse as something else,
     # unknown ones are skipped by MCAP readers): the file reads up to the second before, no gap
     real = Real.get()
-    start, _ = real.chunks[2]  # seconds 2-3
+    start, _ = real.chunks[3]  # seconds 2-3 (chunk 0 holds what is written before the match starts)
     assert real.data[start] == 0x06
     for opcode in range(256):
         if opcode == 0x06:

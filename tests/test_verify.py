@@ -113,8 +113,8 @@ def messages(path):
 
 
 def rewrite(src, dst, edit=None):
-    """Copy a match file message by message (a chunk per second, as recorded), passing each
-    through edit(topic, t_ns, payload) -> payload."""
+    """Copy a match file message by message (chunks as recorded: one for what is written before
+    the match starts, then one per second), passing each through edit(topic, t_ns, payload)."""
     w = MatchWriter(dst)
     for topic, t, payload in messages(src):
         if edit is not None:
@@ -123,7 +123,7 @@ def rewrite(src, dst, edit=None):
             w.scene(json.loads(payload))
         elif topic != S.FOX_SCENE:  # scene() writes it
             w.raw(topic, t, payload)
-        if topic == S.HASH:
+        if topic == S.HASH or (topic == S.FOX_TF and t == 0):
             w.flush()
     return w.finish()
 
@@ -380,9 +380,10 @@ def chunk_ends(path):
 def test_truncated_file(recorded, tmp_path):
     data = recorded.read_bytes()
     ends = chunk_ends(recorded)
-    # cut through the chunk after second 3: what a kill in the middle of second 4 leaves
+    # cut through the chunk after second 3: what a kill in the middle of second 4 leaves (chunk 0
+    # holds what is written before the match starts, chunk k second k)
     cut = tmp_path / "cut.mcap.partial"
-    cut.write_bytes(data[: ends[2] + (ends[3] - ends[2]) // 2])
+    cut.write_bytes(data[: ends[3] + (ends[4] - ends[3]) // 2])
     log = read_match(cut)
     assert log.truncated and log.recorded_until == 3.0
     v = verify(cut)
@@ -401,7 +402,7 @@ def test_truncated_file(recorded, tmp_path):
         return S.encode_poses(step, keyframe, recs)
 
     bad = rewrite(recorded, tmp_path / "bad.mcap", edit)
-    cut.write_bytes(bad.read_bytes()[: chunk_ends(bad)[2] + 10])
+    cut.write_bytes(bad.read_bytes()[: chunk_ends(bad)[3] + 10])
     v = verify(cut)
     assert not v.identical and v.first_second == 1
     assert v.differences[0].startswith("1.000 s: robot 2 first differs at step 64")
