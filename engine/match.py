@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import math
 import os
 import platform
 import random
@@ -207,8 +208,9 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
                            numpy_seed=numpy_seed)
         contexts.append(ctx)
     scheduler = Scheduler(contexts, wall_limit=wall_limit, heartbeat=heartbeat)
+    code_cache: dict = {}
     for entry, ctx in zip(match.robots, contexts):
-        program = Program(ctx, match.base_dir, source_name(match, entry.program_path), robocon.robot)
+        program = Program(ctx, match.base_dir, source_name(match, entry.program_path), robocon.robot, code_cache)
         scheduler.start(ctx, program.run)
 
     vision_scene = vision.build_scene(
@@ -230,6 +232,7 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
     def sample_scores():
         return _score(world, match, token_zone_rects, left_zone)
 
+    wheels_set = [[0.0, 0.0] for _ in contexts]   # the motor values each robot's wheels were set from
     writer.poses(0, 0, world.poses())
     # On disk before any program runs: a recording that dies in its first second still leaves a
     # file with its inputs, which can be finished and opened.
@@ -245,9 +248,11 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
                 scheduler.run_until(t)
                 if recorder.pending:
                     recorder.deliver()
-                for i, (ctx, (off_l, off_r)) in enumerate(zip(contexts, offsets)):
-                    base = ctx.config.drive.base_speed / 100.0
-                    world.set_wheels(i, base * ctx.motors[0] * (1 + off_l), base * ctx.motors[1] * (1 + off_r))
+                for i, ctx in enumerate(contexts):
+                    if ctx.motors != wheels_set[i]:
+                        wheels_set[i] = list(ctx.motors)
+                        (off_l, off_r), base = offsets[i], ctx.config.drive.base_speed / 100.0
+                        world.set_wheels(i, base * ctx.motors[0] * (1 + off_l), base * ctx.motors[1] * (1 + off_r))
                 world.step()
                 poses = world.poses()
                 writer.poses(t, step, poses)
@@ -337,6 +342,18 @@ def _check_left_zone(poses, contexts, robot_sizes, zone_rects, left_zone):
 WALL_ALLOWANCE = 0.05
 
 
+def _square_corners(poses, size):
+    """(n, 4, 2) footprint corners of squares of side `size` at poses (n, 3), in the order
+    arena.rect_corners gives them (anticlockwise from front-right), all at once."""
+    theta = poses[:, 2].tolist()
+    cos = np.array([math.cos(t) for t in theta])[:, None]
+    sin = np.array([math.sin(t) for t in theta])[:, None]
+    h = size / 2
+    lx = np.array([h, h, -h, -h])[None, :]
+    ly = np.array([-h, h, h, -h])[None, :]
+    return np.stack([poses[:, :1] + cos * lx - sin * ly, poses[:, 1:2] + sin * lx + cos * ly], axis=2)
+
+
 def _through_the_wall(rect, zone):
     xmin, ymin, xmax, ymax = rect
     if zone == 0:
@@ -352,11 +369,8 @@ def _through_the_wall(rect, zone):
 
 def _score(world, match, zone_rects, left_zone):
     poses = world.poses()
-    size = match.arena.token_size
-    tokens = [
-        scoring.TokenState(b.ident, arena_geometry.rect_corners(*poses[i], size, size))
-        for i, b in enumerate(world.bodies)
-        if b.kind == "token"
-    ]
+    first = sum(1 for b in world.bodies if b.kind == "robot")
+    corners = _square_corners(poses[first:], match.arena.token_size)
+    tokens = [scoring.TokenState(b.ident, c) for b, c in zip(world.bodies[first:], corners)]
     touching = [(world.bodies[r].ident, world.bodies[k].ident) for r, k in world.touching()]
     return scoring.score(tokens, zone_rects, touching, left_zone)

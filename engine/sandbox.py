@@ -40,8 +40,10 @@ def _no_breakpoint(*args, **kwargs):
 class Program:
     """One robot's program: its builtins, import hook and private module table."""
 
-    def __init__(self, ctx, base_dir: Path, main: str, robot_module):
-        """`main`: the program's path relative to `base_dir`, in POSIX form (as logged)."""
+    def __init__(self, ctx, base_dir: Path, main: str, robot_module, code_cache: dict | None = None):
+        """`main`: the program's path relative to `base_dir`, in POSIX form (as logged).
+        code_cache: compiled code by (path, source), shared by the robots of a match so that
+        four robots running one program compile it once (code objects hold no robot state)."""
         self.ctx = ctx
         self.base_dir = Path(base_dir)
         self.main = main
@@ -56,6 +58,7 @@ class Program:
         b.update(__import__=self._import, print=self._print, input=_no_input, breakpoint=_no_breakpoint)
         self.builtins = b
         self._iter = _make_tick_iter(ctx)
+        self._code_cache = {} if code_cache is None else code_cache
 
     # -- sources --------------------------------------------------------------------------
     def _rel(self, *parts) -> str:
@@ -109,7 +112,7 @@ class Program:
         if found is None:
             raise ModuleNotFoundError(f"No module named {dotted!r}", name=dotted)
         rel, is_package = found
-        code = compile_program(self._read(rel), rel)
+        code = self._compile(rel)
         module = types.ModuleType(dotted)
         package = dotted if is_package else parent
         module.__dict__.update(self._globals(dotted, rel, package))
@@ -124,6 +127,14 @@ class Program:
         if parent:
             setattr(self.modules[parent], child, module)
         return module
+
+    def _compile(self, rel: str):
+        text = self._read(rel)
+        key = (rel, text)
+        code = self._code_cache.get(key)
+        if code is None:
+            code = self._code_cache[key] = compile_program(text, rel)
+        return code
 
     # -- builtins ---------------------------------------------------------------------------
     def _import(self, name, globals=None, locals=None, fromlist=(), level=0):
@@ -169,7 +180,7 @@ class Program:
         ctx = self.ctx
         ctx.event("started", program=ctx.program)
         try:
-            code = compile_program(self._read(self.main), self.main)
+            code = self._compile(self.main)
             module = types.ModuleType("__main__")
             module.__dict__.update(self._globals("__main__", self.main, None))
             self.modules["__main__"] = module
