@@ -183,15 +183,16 @@ class RobotContext:
         *lines, rest = buffered.split("\n")
         file, line = self.where()
         for text_line in lines:
-            while len(text_line) > MAX_LINE:
-                self._emit(stream, text_line[:MAX_LINE] + CUT, file, line)
-                text_line = text_line[MAX_LINE:]
-            self._emit(stream, text_line, file, line)
-        # A line that goes on and on without ending is kept in pieces of MAX_LINE.
-        while len(rest) > MAX_LINE:
-            self._emit(stream, rest[:MAX_LINE] + CUT, file, line)
-            rest = rest[MAX_LINE:]
-        self._partial[stream] = rest
+            self._emit(stream, self._emit_pieces(stream, text_line, file, line), file, line)
+        # A line that goes on and on without ending is kept in pieces of MAX_LINE too.
+        self._partial[stream] = self._emit_pieces(stream, rest, file, line)
+
+    def _emit_pieces(self, stream, text, file, line):
+        """Log `text` in MAX_LINE pieces, each marked as cut; return the rest (<= MAX_LINE)."""
+        while len(text) > MAX_LINE:
+            self._emit(stream, text[:MAX_LINE] + CUT, file, line)
+            text = text[MAX_LINE:]
+        return text
 
     def _emit(self, stream, text, file, line):
         size = len(text.encode("utf-8", "replace"))

@@ -224,10 +224,6 @@ def record(programs, match_file, seed, duration, output, as_json, quiet, wall_li
     sys.exit(_record(match, output, as_json, quiet, wall_limit, memory_limit))
 
 
-def _viewer_error(exc) -> BadInput:
-    return BadInput(str(exc))
-
-
 @cli.command()
 @_match_options
 @click.option("--speed", default=1.0, show_default=True, type=click.FloatRange(min=0.1, max=16),
@@ -246,7 +242,7 @@ def run(programs, match_file, seed, duration, output, as_json, quiet, wall_limit
     try:
         live = start_live(output, host, port, ready=lambda url: click.echo(f"robocon: viewer at {url}", err=True))
     except ViewerError as exc:
-        raise _viewer_error(exc) from None
+        raise BadInput(str(exc)) from None
     status = 1
     try:
         status = _record(match, output, as_json, quiet, wall_limit, memory_limit, pace=speed, progress_bar=False)
@@ -272,7 +268,7 @@ def replay(file, host, port):
     try:
         serve(file, host, port, ready=lambda url: click.echo(f"robocon: viewer at {url} (Ctrl-C to stop)"))
     except ViewerError as exc:
-        raise _viewer_error(exc) from None
+        raise BadInput(str(exc)) from None
 
 
 @cli.command()

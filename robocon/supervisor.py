@@ -127,6 +127,20 @@ def _relay(child, read_fd, heartbeat, wall_limit, interrupts, on_print, on_progr
     buffer = b""
     done = None
     last_count, since = -1, time.monotonic()
+
+    def deliver(lines):
+        nonlocal done
+        for raw in lines:
+            if not raw.strip():
+                continue
+            message = json.loads(raw)
+            if "prints" in message and on_print is not None:
+                on_print([tuple(item) for item in message["prints"]])
+            elif "progress" in message and on_progress is not None:
+                on_progress(*message["progress"])
+            elif "done" in message:
+                done = message["done"]
+
     while True:
         ready, _, _ = select.select([read_fd], [], [], 0.2)
         if ready:
@@ -136,14 +150,7 @@ def _relay(child, read_fd, heartbeat, wall_limit, interrupts, on_print, on_progr
                 return done, None
             buffer += chunk
             *lines, buffer = buffer.split(b"\n")
-            for raw in lines:
-                message = json.loads(raw)
-                if "prints" in message and on_print is not None:
-                    on_print([tuple(item) for item in message["prints"]])
-                elif "progress" in message and on_progress is not None:
-                    on_progress(*message["progress"])
-                elif "done" in message:
-                    done = message["done"]
+            deliver(lines)
         now = time.monotonic()
         count, zone = heartbeat[0], heartbeat[1]
         if count != last_count or zone == 0:
@@ -159,18 +166,9 @@ def _relay(child, read_fd, heartbeat, wall_limit, interrupts, on_print, on_progr
             child.kill()
         if child.poll() is not None and not ready:
             # Drain whatever is left, then stop.
-            while True:
-                chunk = os.read(read_fd, 1 << 16)
-                if not chunk:
-                    break
+            while chunk := os.read(read_fd, 1 << 16):
                 buffer += chunk
-            for raw in buffer.split(b"\n"):
-                if raw.strip():
-                    message = json.loads(raw)
-                    if "done" in message:
-                        done = message["done"]
-                    elif "prints" in message and on_print is not None:
-                        on_print([tuple(item) for item in message["prints"]])
+            deliver(buffer.split(b"\n"))
             return done, None
 
 
