@@ -326,14 +326,9 @@ def _camera(index, ctx, world, scene, writer):
 
 def _check_left_zone(poses, contexts, robot_sizes, zone_rects, left_zone):
     """A team earns its point once its robot has been entirely outside its own zone."""
-    for i, ctx in enumerate(contexts):
-        if ctx.zone in left_zone:
-            continue
-        x, y, theta = poses[i]
-        length, width = robot_sizes[i]
-        corners = arena_geometry.rect_corners(x, y, theta, length, width)
-        if scoring.outside_zone(corners, zone_rects[ctx.zone]):
-            left_zone.add(ctx.zone)
+    robots = [scoring.RobotState(ctx.zone, arena_geometry.rect_corners(*poses[i], *robot_sizes[i]))
+              for i, ctx in enumerate(contexts) if ctx.zone not in left_zone]
+    left_zone.update(scoring.teams_outside(robots, zone_rects))
 
 
 # A token pushed hard against a wall sinks a few millimetres into it for a moment (the solver
