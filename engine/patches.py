@@ -115,19 +115,21 @@ def _make_time_functions(orig):
     return funcs
 
 
+def _robot_aware(inst, name, own):
+    """inst.<name> outside robots; inside one, the same method of own(ctx), the robot's stream."""
+    default = getattr(inst, name)
+
+    def f(*args, **kwargs):
+        ctx = _ctx()
+        return default(*args, **kwargs) if ctx is None else getattr(own(ctx), name)(*args, **kwargs)
+
+    f.__name__, f.__doc__ = name, default.__doc__
+    return f
+
+
 def _make_random_functions(inst):
-    def dispatch(name):
-        default = getattr(inst, name)
-
-        def f(*args, **kwargs):
-            ctx = _ctx()
-            return default(*args, **kwargs) if ctx is None else getattr(ctx.random, name)(*args, **kwargs)
-
-        f.__name__ = name
-        f.__doc__ = default.__doc__
-        return f
-
-    return {name: dispatch(name) for name in _RANDOM_FUNCS if hasattr(inst, name)}
+    own = lambda ctx: ctx.random  # noqa: E731
+    return {name: _robot_aware(inst, name, own) for name in _RANDOM_FUNCS if hasattr(inst, name)}
 
 
 def _patch_numpy_random(replace):
@@ -143,19 +145,9 @@ def _patch_numpy_random(replace):
             ctx.numpy_state = npr.RandomState(npr.SeedSequence(ctx.numpy_seed).generate_state(4))
         return ctx.numpy_state
 
-    def dispatch(name):
-        default = getattr(inst, name)
-
-        def f(*args, **kwargs):
-            ctx = _ctx()
-            return default(*args, **kwargs) if ctx is None else getattr(own_state(ctx), name)(*args, **kwargs)
-
-        f.__name__, f.__doc__ = name, default.__doc__
-        return f
-
     for name in dir(inst):
         if not name.startswith("_") and callable(getattr(inst, name)) and hasattr(npr, name):
-            replace(npr, name, dispatch(name))
+            replace(npr, name, _robot_aware(inst, name, own_state))
     real_default_rng = npr.default_rng
 
     def default_rng(seed=None):
