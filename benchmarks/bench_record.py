@@ -24,15 +24,16 @@ from robocon import examples
 from robocon.engine.config import load_match
 from robocon.engine.match import run_match
 from robocon.engine.physics import World
+from robocon.formats.units import STEPS_PER_SECOND
 
 
 def physics_floor(match) -> float:
     world = World(match.arena, [(r.zone, r.config) for r in match.robots])
     n = len(match.robots)
-    steps = round(match.duration * 64)
+    steps = round(match.duration * STEPS_PER_SECOND)
     start = time.perf_counter()
     for step in range(steps):
-        phase = step / 64.0
+        phase = step / STEPS_PER_SECOND
         for i in range(n):
             left = 0.4 * math.sin(phase * 0.7 + i)
             world.set_wheels(i, left, 0.4 * math.cos(phase * 0.5 + i))

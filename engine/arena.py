@@ -12,13 +12,12 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
+from robocon.formats.units import TEAMS
+
 if TYPE_CHECKING:
     from robocon.engine.config import ArenaConfig, Start
 
-NUM_ZONES = 4
 MARKERS_PER_WALL = 6
-ORE_CODES = range(32, 42)
-GOLD_CODES = range(42, 54)
 
 # Unit vector pointing from each zone's wall into the arena, as exact integers so that
 # positions on the axes come out exact (cos(pi/2) is not 0 in floating point).
@@ -103,22 +102,6 @@ def wall_markers(arena: ArenaConfig) -> list[WallMarker]:
     return markers
 
 
-def token_kind(code: int) -> str:
-    """'ore' for codes 32-41, 'gold' for 42-53; ValueError for anything else."""
-    if code in ORE_CODES:
-        return "ore"
-    if code in GOLD_CODES:
-        return "gold"
-    raise ValueError(f"not a token code: {code!r} (ore is 32-41, gold 42-53)")
-
-
-def token_owner(code: int) -> int | None:
-    """The team (zone) owning gold token ``code``, None for ore; ValueError for non-tokens."""
-    if token_kind(code) == "ore":
-        return None
-    return (code - 42) // 3
-
-
 def rect_corners(x: float, y: float, theta: float, length: float, width: float) -> np.ndarray:
     """Corners ``(4, 2)`` of a ``length`` (along heading ``theta``) by ``width`` rectangle
     centred on (x, y), anticlockwise from front-right: front-right, front-left, rear-left,
@@ -172,5 +155,5 @@ def overlaps_rect(corners: np.ndarray, rect: tuple[float, float, float, float]) 
 
 
 def _check_zone(zone: int) -> None:
-    if zone not in range(NUM_ZONES):
+    if zone not in TEAMS:
         raise ValueError(f"zone must be 0-3, not {zone!r}")

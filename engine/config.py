@@ -26,6 +26,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from robocon.formats.units import MATCH_SECONDS, TEAMS, TOKEN_CODES, TOKEN_CODES_TEXT
+
 # --------------------------------------------------------------------------------------------------
 # The resolved configuration (plain frozen dataclasses shared with the rest of the engine)
 
@@ -259,7 +261,7 @@ ROBOT_SCHEMA: dict = {
 }
 
 TOKEN_SCHEMA: dict = {
-    "code": F(int, "[32, 53]", desc="marker code: ore 32-41, gold 42-53"),
+    "code": F(int, f"[{TOKEN_CODES.start}, {TOKEN_CODES.stop - 1}]", desc=f"marker code: {TOKEN_CODES_TEXT}"),
     "x": F(float, "[-50, 50]", "m", "east of the arena centre"),
     "y": F(float, "[-50, 50]", "m", "north of the arena centre"),
     "heading": F(float, "[-360, 360]", "degrees", "anticlockwise from +x", default=0.0),
@@ -295,7 +297,7 @@ ROBOT_ENTRY_SCHEMA: dict = {
 
 MATCH_SCHEMA: dict = {
     "seed": F(int, f"[0, {2**63 - 1}]", desc="the match seed", default=0),
-    "duration": F(float, "(0, 3600]", "s", "match length", default=180.0),
+    "duration": F(float, "(0, 3600]", "s", "match length", default=MATCH_SECONDS),
     "mode": F(str, desc="R.mode", choices=("dev", "comp"), default="dev"),
     "arena": F(str, desc="arena file", allowed=_PATH + " to an arena file"),
     "cpu": CPU_SCHEMA,
@@ -319,7 +321,7 @@ _DICT_SCHEMA: dict = {
     "warnings": F(list, desc="warnings", allowed="a list of texts"),
 }
 
-MAX_ROBOTS = 4
+MAX_ROBOTS = len(TEAMS)
 _ARENA_FILE = "goldrush.toml"
 _ROBOT_FILE = "minibot.toml"
 
@@ -683,7 +685,7 @@ def _resolve_arena(layers: Sequence[tuple[_Src, dict]]) -> ArenaConfig:
         row = _Src(tok_src.name, f"{tok_prefix}[[tokens]] {i + 1}: ")
         if t.code in seen:
             raise _fail(row, ("code",), f"{t.code} is already used by [[tokens]] {seen[t.code] + 1}",
-                        "allowed: each code 32-53 at most once")
+                        f"allowed: each code {TOKEN_CODES.start}-{TOKEN_CODES.stop - 1} at most once")
         seen[t.code] = i
         th = math.radians(t.heading)
         reach = arena.token_size / 2 * (abs(math.cos(th)) + abs(math.sin(th)))

@@ -28,18 +28,15 @@ import robocon.robot
 import robocon.robot.vision
 from robocon.engine import arena as arena_geometry
 from robocon.engine import scoring, vision
-from robocon.engine.patches import EPOCH_NS
 from robocon.engine.config import MatchConfig, to_dict
 from robocon.engine.patches import patched
 from robocon.engine.physics import World
 from robocon.engine.sandbox import Program
-from robocon.engine.scheduler import NS, Backstop, Costs, RobotContext, Scheduler
-from robocon.formats.schema import TEAM_NAMES
+from robocon.engine.scheduler import Backstop, Costs, RobotContext, Scheduler
+from robocon.formats.units import EPOCH_NS, NS, STEP_NS, STEPS_PER_SECOND, TEAM_NAMES, TEAMS
 from robocon.formats.writer import MatchWriter
 
 _wall, _sleep = time.perf_counter, time.sleep   # real time, for pacing only: bound before patching
-STEP_NS = NS // 64                 # 1/64 s exactly: 15,625,000 ns
-STEPS_PER_SECOND = 64
 SCORE_EVERY = 16                   # steps: the live score every 0.25 s
 
 
@@ -120,7 +117,7 @@ def scene_description(match: MatchConfig, world: World) -> dict:
             "size": a.size,
             "zones": [
                 {"zone": z, "rect": list(arena_geometry.zone_rect(a, z)), "colour": TEAM_NAMES[z]}
-                for z in range(4)
+                for z in TEAMS
             ],
             "wall_markers": [
                 {"code": m.code, "centre": list(m.centre), "normal": list(m.normal), "size": m.size}
@@ -221,7 +218,7 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
         ctx.camera = _camera(index, ctx, world, vision_scene, writer)
 
     a = match.arena
-    zone_rects = [arena_geometry.zone_rect(a, z) for z in range(4)]
+    zone_rects = [arena_geometry.zone_rect(a, z) for z in TEAMS]
     token_zone_rects = [_through_the_wall(rect, z) for z, rect in enumerate(zone_rects)]
     robot_sizes = [(r.config.body.length, r.config.body.width) for r in match.robots]
     n_robots = len(contexts)

@@ -22,10 +22,7 @@ import types
 from greenlet import getcurrent
 
 from robocon.engine.scheduler import ProgramExit
-
-NS = 1_000_000_000
-# time.time() in a match: 2019-03-16 10:00:00 UTC (the Gold Rush competition) plus match time.
-EPOCH_NS = 1_552_730_400 * NS
+from robocon.formats.units import EPOCH_NS, NS
 
 _RANDOM_FUNCS = (
     "seed random uniform triangular randint choice randrange sample shuffle choices normalvariate "

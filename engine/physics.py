@@ -19,6 +19,7 @@ import pymunk
 import pymunk.batch
 
 from robocon.engine.arena import start_pose
+from robocon.formats.units import STEP
 
 if TYPE_CHECKING:
     from robocon.engine.config import ArenaConfig, RobotConfig
@@ -94,7 +95,7 @@ class World:
     given, which is zone order), then tokens in arena order.
     """
 
-    DT = 1 / 64
+    DT = STEP
 
     def __init__(self, arena: ArenaConfig, robots: Sequence[tuple[int, RobotConfig]]):
         space = pymunk.Space()

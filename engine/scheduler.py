@@ -16,9 +16,10 @@ from dataclasses import dataclass
 
 from greenlet import GreenletExit, getcurrent, greenlet
 
+from robocon.formats.units import NS
+
 _wall = time.perf_counter  # bound before any patching: the backstop measures real time
 
-NS = 1_000_000_000
 MAX_LINE = 10_000   # characters of a printed line kept in one log line
 CUT = f" [robocon: line cut at {MAX_LINE} characters]"
 LINE_CAP, BYTE_CAP = 1_000_000, 50_000_000   # per robot; past either, lines are counted, not kept

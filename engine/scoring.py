@@ -19,9 +19,9 @@ from typing import Collection, Iterable, NamedTuple, Sequence
 
 import numpy as np
 
-NUM_TEAMS = 4
-ORE_CODES = range(32, 42)
-GOLD_CODES = range(42, 54)
+from robocon.formats.units import TEAMS, token_owner
+
+NUM_TEAMS = len(TEAMS)
 EPS = 1e-9
 
 # Values of ScoreResult.breakdown[i]["for"] and Candidate.kind.
@@ -69,15 +69,6 @@ class ScoreResult(NamedTuple):
     breakdown: list[dict]
 
 
-def gold_owner(code: int) -> int | None:
-    """The team owning gold token ``code``, or None for ore. Raises ValueError for non-tokens."""
-    if code in ORE_CODES:
-        return None
-    if code in GOLD_CODES:
-        return (code - 42) // 3
-    raise ValueError(f"not a token code: {code!r} (ore is 32-41, gold 42-53)")
-
-
 def token_points(code: int, team: int, kind: str) -> int:
     """Points ``team`` gets for token ``code`` by ``kind`` ("control" or "zone"), per the table."""
     _check_team(team, "team")
@@ -85,7 +76,7 @@ def token_points(code: int, team: int, kind: str) -> int:
         ore, own, fools = _POINTS[kind]
     except KeyError:
         raise ValueError(f"kind must be {CONTROL!r} or {ZONE!r}, not {kind!r}") from None
-    owner = gold_owner(code)
+    owner = token_owner(code)
     if owner is None:
         return ore
     return own if owner == team else fools
@@ -213,7 +204,7 @@ def score(
     """
     codes = [t.code for t in tokens]
     for code in codes:
-        gold_owner(code)  # validates the code
+        token_owner(code)  # validates the code
     if len(set(codes)) != len(codes):
         dupes = sorted({c for c in codes if codes.count(c) > 1})
         raise ValueError(f"token codes must be unique; repeated: {dupes}")
@@ -228,7 +219,7 @@ def score(
 
     left = sorted({_check_team(team, "team in left_zone") for team in left_zone})
 
-    scores = {team: 0 for team in range(NUM_TEAMS)}
+    scores = {team: 0 for team in TEAMS}
     breakdown = []
     holding = zones_holding(tokens, zone_rects)
     for code, in_zone in sorted(zip(codes, holding), key=lambda pair: pair[0]):

@@ -30,10 +30,9 @@ import numpy as np
 
 import robocon
 from robocon.engine.config import ConfigError, from_dict
-from robocon.engine.match import STEP_NS, STEPS_PER_SECOND, run_match
+from robocon.engine.match import run_match
 from robocon.formats.reader import MatchFileError, MatchLog, read_match_bytes
-
-NS = 1_000_000_000
+from robocon.formats.units import NS, STEP_NS, STEPS_PER_SECOND
 MAX_UP = 32            # "../" levels a source path may climb above the match's folder
 MAX_LISTED = 20        # differences listed in a verdict; the rest are counted
 

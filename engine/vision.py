@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from robocon.engine.arena import token_kind, token_owner
+from robocon.formats.units import TEAMS, TOKEN_CODES, token_kind, token_owner
 from robocon.robot.vision import (
     MARKER_ARENA,
     MARKER_TOKEN,
@@ -185,10 +185,10 @@ def build_scene(
     wall_size = [wm.size * BLACK_FRACTION for wm in wall_markers]
     token_size = arena.token_marker * BLACK_FRACTION
     infos = []
-    for zone in range(4):
+    for zone in TEAMS:
         per_face = [MarkerInfo(c, MARKER_ARENA, TOKEN_NONE, c, sz) for c, sz in zip(codes, wall_size)]
         for code in token_codes:
-            info = MarkerInfo(code, MARKER_TOKEN, _token_type(code, zone), code - 32, token_size)
+            info = MarkerInfo(code, MARKER_TOKEN, _token_type(code, zone), code - TOKEN_CODES.start, token_size)
             per_face += [info] * len(TOKEN_FACES)
         infos.append(tuple(per_face))
 

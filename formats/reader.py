@@ -24,6 +24,7 @@ from mcap.records import Attachment, Channel, Chunk, DataEnd, Header, Message, M
 from mcap.stream_reader import StreamReader, breakup_chunk
 
 from . import schema as S
+from .units import NS
 
 _MAGIC = b"\x89MCAP0\r\n"
 # A zstd chunk this much larger than its compressed size is taken as a damaged size field; all
@@ -455,9 +456,9 @@ def read_match_bytes(data: bytes, name: str = "<bytes>", *, essentials_only: boo
     if isinstance(result, dict):
         recorded_until = float(result["recorded_until"])
     elif hashes:
-        recorded_until = hashes[-1][0] / 1e9
+        recorded_until = hashes[-1][0] / NS
     elif not truncated and len(pose_times):
-        recorded_until = float(pose_times[-1]) / 1e9
+        recorded_until = float(pose_times[-1]) / NS
     else:
         recorded_until = 0.0
     if truncated:

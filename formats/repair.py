@@ -13,6 +13,7 @@ from pathlib import Path
 from robocon.formats import schema as S
 from robocon.formats.reader import MatchFileError, _scan, read_match_bytes
 from robocon.formats.summary import summarize
+from robocon.formats.units import NS
 from robocon.formats.writer import MatchWriter
 
 
@@ -26,7 +27,7 @@ def finish_partial(partial: str | Path, path: str | Path, status: str, abort: di
         raise MatchFileError(str(partial), f"cannot read: {exc.strerror or exc}") from None
     log = read_match_bytes(data, str(partial))
     messages, _, _, _ = _scan(data, str(partial))
-    end_ns = round(log.recorded_until * 1e9)
+    end_ns = round(log.recorded_until * NS)
     keep = [m for m in messages if m[2] <= end_ns and m[0] != S.RESULT]
     summary = summarize(log)
     robots = summary["robots"]

@@ -13,6 +13,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from .units import STEPS_PER_SECOND
+
 PROFILE = ""
 LIBRARY = "robocon.formats/1"
 
@@ -34,10 +36,10 @@ JSON_ENCODING = "json"
 POSES_ENCODING = "robocon.poses.v1"
 
 # Pose stream: keyframes every KEYFRAME_STEPS steps; /tf every TF_STEPS steps, all bodies every
-# TF_FULL_STEPS steps (one simulated second at 1/64 s).
-KEYFRAME_STEPS = 64
+# TF_FULL_STEPS steps (both one simulated second).
+KEYFRAME_STEPS = STEPS_PER_SECOND
 TF_STEPS = 4
-TF_FULL_STEPS = 64
+TF_FULL_STEPS = STEPS_PER_SECOND
 FLAG_KEYFRAME = 1
 
 POSE_HEADER = struct.Struct("<IBH")  # step, flags, count
@@ -48,18 +50,6 @@ LOG_LEVELS = {"stdout": 2, "stderr": 3, "traceback": 4}
 LOG_STREAMS = {level: stream for stream, level in LOG_LEVELS.items()}
 
 ARENA_FRAME = "arena"
-
-# Team colours by zone, by name and as (r, g, b).
-TEAM_NAMES = {0: "yellow", 1: "green", 2: "red", 3: "blue"}
-ZONE_COLOURS = {
-    0: (1.0, 0.84, 0.0),
-    1: (0.1, 0.65, 0.2),
-    2: (0.85, 0.1, 0.1),
-    3: (0.1, 0.3, 0.9),
-}
-ORE_COLOUR = (0.55, 0.55, 0.58)
-GOLD_COLOUR = (0.95, 0.72, 0.15)
-FIRST_GOLD_CODE = 42
 
 
 def _plain(obj: Any) -> Any:

@@ -5,9 +5,7 @@ from __future__ import annotations
 from typing import Any, Mapping
 
 from .reader import MatchLog
-
-TEAMS = (0, 1, 2, 3)
-DEFAULT_DURATION = 180.0
+from .units import MATCH_SECONDS, TEAMS
 
 
 def _scores(scores: Mapping[Any, Any]) -> dict[str, int]:
@@ -51,7 +49,7 @@ def summarize(log: MatchLog) -> dict:
     seed = log.inputs.get("seed", config.get("seed", 0))
     out: dict[str, Any] = {
         "seed": int(seed),
-        "duration": float(config.get("duration", DEFAULT_DURATION)),
+        "duration": float(config.get("duration", MATCH_SECONDS)),
     }
     result = log.result
     if isinstance(result, dict):

@@ -16,6 +16,7 @@ import numpy as np
 from mcap.writer import CompressionType, IndexType, Writer
 
 from . import schema as S
+from .units import NS, TEAMS, team_colour, token_colour
 
 # Chunks end only where flush() (every simulated second) or finish() ends them.
 _CHUNK_SIZE = 1 << 40
@@ -25,7 +26,7 @@ _INDEXES = IndexType.CHUNK | IndexType.ATTACHMENT | IndexType.METADATA
 
 
 def _stamp(t_ns: int) -> dict:
-    sec, nsec = divmod(int(t_ns), 1_000_000_000)
+    sec, nsec = divmod(int(t_ns), NS)
     return {"sec": sec, "nsec": nsec}
 
 
@@ -50,9 +51,7 @@ def _entity(frame: str, ident: str, cubes: list, texts: list = (), locked: bool 
 
 def body_colour(kind: str, ident: int) -> tuple[float, float, float]:
     """Display colour of a body: robots in team colours, ore grey, gold gold."""
-    if kind == "robot":
-        return S.ZONE_COLOURS.get(int(ident), (0.5, 0.5, 0.5))
-    return S.GOLD_COLOUR if int(ident) >= S.FIRST_GOLD_CODE else S.ORE_COLOUR
+    return team_colour(int(ident)) if kind == "robot" else token_colour(int(ident))
 
 
 def foxglove_scene(scene: Mapping[str, Any]) -> dict:
@@ -71,9 +70,9 @@ def foxglove_scene(scene: Mapping[str, Any]) -> dict:
         cubes.append(_cube((sx, sy, wall_h), (0.8, 0.8, 0.8), at=(x, y, wall_h / 2)))
     zone_boxes = {0: (-half + zd / 2, 0.0, zd, zw), 1: (0.0, half - zd / 2, zw, zd),
                   2: (half - zd / 2, 0.0, zd, zw), 3: (0.0, -half + zd / 2, zw, zd)}
-    for zone in range(4):
+    for zone in TEAMS:
         x, y, sx, sy = zone_boxes[zone]
-        cubes.append(_cube((sx, sy, 0.002), S.ZONE_COLOURS[zone], 0.8, at=(x, y, 0.001)))
+        cubes.append(_cube((sx, sy, 0.002), team_colour(zone), 0.8, at=(x, y, 0.001)))
     entities = [_entity(S.ARENA_FRAME, "arena", cubes)]
     for body in scene.get("bodies", []):
         frame = S.body_frame(body["kind"], body["ident"])
@@ -202,7 +201,7 @@ class MatchWriter:
             sel = cur[moved]
             tf_last[moved] = sel
             rows = sel.tolist()
-        sec, nsec = divmod(int(t_ns), 1_000_000_000)
+        sec, nsec = divmod(int(t_ns), NS)
         stamp = '{"nsec":%d,"sec":%d}' % (nsec, sec)
         parts = self._tf_parts
         cos, sin = math.cos, math.sin

@@ -14,7 +14,7 @@ from pathlib import Path
 import click
 
 import robocon
-from robocon.formats.schema import TEAM_NAMES
+from robocon.formats.units import NS, TEAM_NAMES, TEAMS
 
 HASH_SEED_COMMANDS = {"verify"}
 
@@ -81,7 +81,7 @@ class _Progress:
 
 def _print_line(to_stderr: bool, colour: bool):
     def on_print(t_ns, zone, stream, text):
-        prefix = f"[{zone} {t_ns / 1e9:7.3f}]"
+        prefix = f"[{zone} {t_ns / NS:7.3f}]"
         if colour:
             prefix = click.style(prefix, fg=TEAM_NAMES[zone], bold=True)
             if stream == "traceback":
@@ -94,7 +94,7 @@ def _print_line(to_stderr: bool, colour: bool):
 def _score_table(summary: dict) -> str:
     rows = [f"{'team':<8}{'score':>6}  robot"]
     robots = {r["zone"]: r for r in summary["robots"]}
-    for team in range(4):
+    for team in TEAMS:
         robot = robots.get(team)
         if robot is None:
             who = "-"

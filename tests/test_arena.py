@@ -10,8 +10,6 @@ from robocon.engine.arena import (
     overlaps_rect,
     rect_corners,
     start_pose,
-    token_kind,
-    token_owner,
     wall_markers,
     wrap_angle,
     zone_rect,
@@ -150,24 +148,6 @@ def test_wall_markers_face_into_the_arena():
         x, y, _ = m.centre
         inward = np.add((x, y), np.multiply(m.normal, 0.1))
         assert max(abs(inward[0]), abs(inward[1])) < 3.0
-
-
-# --- tokens ----------------------------------------------------------------------------------
-
-
-def test_token_kind_and_owner():
-    assert [token_kind(c) for c in (32, 40, 41)] == ["ore"] * 3
-    assert [token_kind(c) for c in (42, 47, 53)] == ["gold"] * 3
-    assert [token_owner(c) for c in (32, 41)] == [None, None]
-    assert [token_owner(c) for c in range(42, 54)] == [0, 0, 0, 1, 1, 1, 2, 2, 2, 3, 3, 3]
-
-
-@pytest.mark.parametrize("code", [0, 23, 31, 54, 100])
-def test_non_token_codes_are_refused(code):
-    with pytest.raises(ValueError):
-        token_kind(code)
-    with pytest.raises(ValueError):
-        token_owner(code)
 
 
 # --- rectangles ------------------------------------------------------------------------------

@@ -8,12 +8,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import STANDARD
+from robocon.formats.units import token_owner
 from robocon.engine.scoring import (
     Candidate,
     RobotState,
     TokenState,
     fully_in_zone,
-    gold_owner,
     outside_zone,
     resolve_token,
     score,
@@ -123,7 +123,7 @@ def test_ore(team, code):
 def test_gold(team, code):
     # Own gold: +3 controlled, +7 in zone; another team's (fool's) gold: -1 controlled, -2 in zone.
     own = OWNER[code] == team
-    assert gold_owner(code) == OWNER[code]
+    assert token_owner(code) == OWNER[code]
     ctrl, zone = (3, 7) if own else (-1, -2)
     assert token_points(code, team, "control") == ctrl
     assert token_points(code, team, "zone") == zone
@@ -135,12 +135,7 @@ def test_gold(team, code):
     assert zoned.breakdown == [entry(code, team, zone, "zone")]
 
 
-def test_gold_owner_and_bad_codes():
-    assert gold_owner(32) is None and gold_owner(41) is None
-    assert [gold_owner(c) for c in (42, 44, 45, 47, 48, 50, 51, 53)] == [0, 0, 1, 1, 2, 2, 3, 3]
-    for bad in (0, 23, 31, 54):
-        with pytest.raises(ValueError):
-            gold_owner(bad)
+def test_bad_codes_do_not_score():
     with pytest.raises(ValueError):
         score([tok(23, 0, 0)], ZONES, [], [])
 

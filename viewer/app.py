@@ -16,13 +16,15 @@ import time
 import numpy as np
 import viser
 
+from robocon.formats.units import NS
+
 from . import geometry as G
-from .model import SECOND_NS, MatchView
+from .model import MatchView
 
 SPEEDS = (0.1, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
 FPS = 30.0
 CONSOLE_LINES = 200
-LIVE_LAG_NS = 2 * SECOND_NS  # a following cursor further behind the newest data catches up
+LIVE_LAG_NS = 2 * NS  # a following cursor further behind the newest data catches up
 DEFAULT_FOV = math.radians(75.0)  # viser's default vertical field of view
 KIND_LABELS = {"any event": None, "print": "print", "see()": "see", "error": "error", "score change": "score"}
 STREAM_STYLE = {
@@ -43,7 +45,7 @@ def _css_rgb(rgb) -> str:
 
 
 def _seconds(t_ns: int) -> str:
-    return f"{t_ns / 1e9:.3f}"
+    return f"{t_ns / NS:.3f}"
 
 
 class ViewerApp:
@@ -106,7 +108,7 @@ class ViewerApp:
                 if self.live:
                     self.playing = True
             elif self.following and view.end_ns - self.cursor > LIVE_LAG_NS:
-                self.cursor = view.end_ns - SECOND_NS
+                self.cursor = view.end_ns - NS
             self.cursor = view.clamp(self.cursor)
             self.status_text = ""
             self._reset_caches(keep_scene=True)
@@ -230,7 +232,7 @@ class ViewerApp:
     def _on_slider(self, event) -> None:
         if not self._user(event):
             return
-        self.seek(round(float(event.target.value) * 1e9))
+        self.seek(round(float(event.target.value) * NS))
 
     def _on_step(self, event) -> None:
         value = event.target.value
@@ -429,7 +431,7 @@ class ViewerApp:
             v = self.view
             if v is None:
                 return
-            t = self.cursor + round(wall_seconds * self.speed * SECOND_NS)
+            t = self.cursor + round(wall_seconds * self.speed * NS)
             if t >= v.end_ns:
                 if self.live:
                     t = v.end_ns
@@ -633,13 +635,13 @@ class ViewerApp:
             live = (" &nbsp;<span style='color:#e03131;font-weight:bold'>\u25cf LIVE</span>" if self.following
                     else " &nbsp;<span style='color:#888'>live (not following)</span>")
         self.time_html.content = (
-            f"<div style='font-size:1.05em'><b>{t / 1e9:.2f} s</b> / {v.end_ns / 1e9:.2f} s"
+            f"<div style='font-size:1.05em'><b>{t / NS:.2f} s</b> / {v.end_ns / NS:.2f} s"
             f" &nbsp;<span style='color:#888'>frame {v.frame_at(t)} \u00b7 {state} \u00b7 "
             f"{_speed_label(self.speed)}</span>{live}</div>")
-        self.slider.value = round(t / 1e9, 2)
+        self.slider.value = round(t / NS, 2)
 
     def _update_timeline_range(self, v: MatchView) -> None:
-        lo, hi = v.start_ns / 1e9, max(v.end_ns / 1e9, v.start_ns / 1e9 + 0.01)
+        lo, hi = v.start_ns / NS, max(v.end_ns / NS, v.start_ns / NS + 0.01)
         self.slider.min = lo
         self.slider.max = hi
         step = 30 if hi > 60 else 10 if hi > 20 else 1 if hi > 1 else 0.1

@@ -14,7 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robocon.formats import schema as S
+from robocon.formats import units
+from robocon.formats.units import GOLD_CODES, token_owner
 
 HIDDEN_Z = -50.0  # where instances of bodies with no pose yet are put
 HALO_COLOUR = (0.0, 0.95, 1.0)
@@ -56,14 +57,14 @@ def yaw_quaternions(yaw: np.ndarray, out: np.ndarray | None = None) -> np.ndarra
 
 
 def token_colour(code: int) -> tuple[float, float, float]:
-    """Body colour of a token: ore grey, gold gold (SPEC 2: codes 42-53 are gold)."""
-    return S.GOLD_COLOUR if int(code) >= S.FIRST_GOLD_CODE else S.ORE_COLOUR
+    """Body colour of a token: ore grey, gold gold."""
+    return units.token_colour(int(code))
 
 
 def token_team(code: int) -> int | None:
-    """Owner team of a gold token ((code - 42) // 3), None for ore."""
+    """Owner team of a gold token, None for ore (or any other code a file may hold)."""
     code = int(code)
-    return (code - S.FIRST_GOLD_CODE) // 3 if S.FIRST_GOLD_CODE <= code <= 53 else None
+    return token_owner(code) if code in GOLD_CODES else None
 
 
 def token_kind(code: int) -> str:
@@ -72,7 +73,7 @@ def token_kind(code: int) -> str:
 
 
 def team_colour(zone: int) -> tuple[float, float, float]:
-    return S.ZONE_COLOURS.get(int(zone), (0.5, 0.5, 0.5))
+    return units.team_colour(int(zone))
 
 
 @dataclass

@@ -13,12 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from robocon.formats.reader import Event, LogLine, MatchLog
+from robocon.formats.schema import SEE
+from robocon.formats.units import MATCH_SECONDS, NS, TEAMS
 
-STEP_NS = 15_625_000  # one physics step, 1/64 s
-SECOND_NS = 1_000_000_000
-SEE_TOPIC = "/robocon/see"
 KINDS = ("print", "see", "error", "score")
-TEAMS = (0, 1, 2, 3)
 # Where a timeline mark points back to.
 _SRC_LOG, _SRC_EVENT, _SRC_SEE, _SRC_SCORE = 0, 1, 2, 3
 # Lifecycle events shown in a robot's console besides its printed lines.
@@ -94,7 +92,7 @@ class MatchView:
         self.n_frames = len(self.times)
         self.start_ns = int(self.times[0]) if self.n_frames else 0
         self.end_ns = int(self.times[-1]) if self.n_frames else 0
-        self.duration = float((log.inputs.get("config") or {}).get("duration", 180.0))
+        self.duration = float((log.inputs.get("config") or {}).get("duration", MATCH_SECONDS))
         self._index_scores()
         self._index_sees()
         self._index_console()
@@ -124,7 +122,7 @@ class MatchView:
         return int(self.times[min(max(i + n, 0), self.n_frames - 1)])
 
     def step_seconds(self, t_ns: int, seconds: float) -> int:
-        return self.clamp(int(t_ns) + round(seconds * SECOND_NS))
+        return self.clamp(int(t_ns) + round(seconds * NS))
 
     # -- scores ------------------------------------------------------------------------------
 
@@ -152,7 +150,7 @@ class MatchView:
 
     def _index_sees(self) -> None:
         records = []
-        for t_ns, rec in self.log.other.get(SEE_TOPIC, []):
+        for t_ns, rec in self.log.other.get(SEE, []):
             if not isinstance(rec, dict) or "zone" not in rec:
                 continue
             t = int(rec.get("t_capture", t_ns))
@@ -163,7 +161,7 @@ class MatchView:
         self.see_zones = np.asarray([int(rec["zone"]) for rec in self.sees], np.int64)
         self._see_by_zone = {z: np.flatnonzero(self.see_zones == z) for z in set(self.see_zones.tolist())}
 
-    def latest_see(self, zone: int, t_ns: int, window_ns: int = SECOND_NS) -> dict | None:
+    def latest_see(self, zone: int, t_ns: int, window_ns: int = NS) -> dict | None:
         """The robot's last see() captured at or before t and less than window_ns before it."""
         idx = self._see_by_zone.get(zone)
         if idx is None or not len(idx):
@@ -174,7 +172,7 @@ class MatchView:
         i = int(idx[k])
         return self.sees[i] if int(t_ns) - int(self.see_times[i]) < window_ns else None
 
-    def seen_recently(self, t_ns: int, window_ns: int = SECOND_NS) -> tuple[frozenset, frozenset]:
+    def seen_recently(self, t_ns: int, window_ns: int = NS) -> tuple[frozenset, frozenset]:
         """(wall marker codes, token body indices) returned by any see() captured in
         (t - window, t]."""
         lo = int(np.searchsorted(self.see_times, int(t_ns) - window_ns, "right"))

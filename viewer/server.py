@@ -18,6 +18,7 @@ from typing import Callable
 import viser
 
 from robocon.formats.reader import MatchFileError, read_match
+from robocon.formats.units import NS
 
 from .app import ViewerApp
 from .model import MatchView
@@ -170,7 +171,7 @@ class LiveViewer:
         if final:
             self.app.set_status("recording finished")
         else:
-            self.app.set_status(f"recording\u2026 {view.end_ns / 1e9:.0f} s of {view.duration:g} s")
+            self.app.set_status(f"recording\u2026 {view.end_ns / NS:.0f} s of {view.duration:g} s")
         return final
 
     def _follow(self) -> None:
