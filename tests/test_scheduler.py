@@ -1,5 +1,10 @@
 """Simulated time and the CPU-cost charging of SPEC 5/6, worked out by hand."""
 
+import math
+
+import numpy as np
+import pytest
+
 from conftest import events, prints
 
 EPOCH = 1_552_730_400  # time.time() at match start: 2019-03-16 10:00:00 UTC
@@ -197,3 +202,65 @@ def test_numpy_random_is_seeded_per_robot(simulate):
     assert values[2] != values[3]                     # each unseeded generator is a new stream
     import numpy as np
     assert float(values[4]) == np.random.default_rng(5).random()   # a seeded one is numpy's own
+
+
+# -- exactly on a step boundary ---------------------------------------------------------------------
+# time.sleep() lands a robot's clock exactly on the end of a physics step all the time. That moment
+# belongs to the next step: the robot must hand over there, so that the world is stepped to that
+# instant before the robot does anything at it.
+
+STEP = 15_625_000  # ns: 1/64 s
+
+
+def test_see_exactly_on_a_step_boundary_sees_that_steps_world(simulate):
+    """Catches a scheduler that lets a robot run on at clock == deadline (`>` for `>=` in charge,
+    or in run_until's skip): see() would capture the world one step old."""
+    log, _ = simulate({"eye.py": """
+        import time
+        import robot
+        R = robot.Robot()                 # 20 us
+        R.motors[1] = R.motors[2] = 100   # 2 x 20 us: the clock reads 60 us
+        time.sleep(0.25)                  # 250.06 ms, inside step 17 (250 .. 265.625 ms)
+        time.sleep(0.015565)              # exactly 265.625 ms, the end of step 17: on the deadline
+        R.see()                           # returns 0.64 s later, at 905.625 ms
+        time.sleep(0.094375)              # exactly 1 s (step 64), over several steps at once
+        R.see()
+    """}, duration=2)
+    records = [r for _, r in log.other["/robocon/see"]]
+    assert [r["t_capture"] for r in records] == [17 * STEP, 64 * STEP]
+    for record in records:
+        step = record["t_capture"] // STEP
+        assert log.pose_steps[step] == step
+        x, y, theta = (float(v) for v in log.poses[step, 0])
+        # The camera sits 0.2 m ahead of the robot's centre (its front face), 0.2 m up.
+        expected = [x + 0.2 * math.cos(theta), y + 0.2 * math.sin(theta), 0.2]
+        assert record["camera"]["position"] == pytest.approx(expected, abs=1e-5)
+        assert record["camera"]["heading"] == pytest.approx(theta, abs=1e-6)
+        # The robot is driving (about 7.8 mm a step), so the step before is clearly another pose.
+        assert math.dist(log.poses[step - 1, 0, :2], log.poses[step, 0, :2]) > 0.005
+
+
+def test_motor_write_exactly_on_a_step_boundary_acts_from_the_next_step(simulate):
+    """Catches `>` for `>=` in charge: a motor write at exactly the end of step 16 would drive the
+    robot during step 16 instead of from step 17, a step early, like a write before the boundary."""
+    program = """
+        import time
+        import robot
+        R = robot.Robot()                 # 20 us
+        time.sleep({sleep})
+        R.motors[1] = R.motors[2] = 100   # the left motor is written after one more 20 us call
+        time.sleep(1)
+    """
+    # The left motor is written at 20 us + sleep + 20 us: exactly 0.25 s (the end of step 16),
+    # 20 us after it, and 20 us before it.
+    runs = {}
+    for name, sleep in (("on", 0.24996), ("after", 0.24998), ("before", 0.24994)):
+        log, _ = simulate({"go.py": program.format(sleep=sleep)}, duration=1)
+        runs[name] = log
+    left = [e.t_ns for e in events(runs["on"], "motor") if e.data["index"] == 1]
+    assert left == [250_000_000]
+    # On the boundary is the same as just after it; just before it is a step earlier.
+    assert np.array_equal(runs["on"].poses, runs["after"].poses)
+    assert not np.array_equal(runs["on"].poses, runs["before"].poses)
+    # Nothing moved before the motors were written.
+    assert np.array_equal(runs["on"].poses[16], runs["on"].poses[0])
