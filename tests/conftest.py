@@ -1,9 +1,11 @@
 """Shared helpers: write robot programs and a match file into a temporary folder, run it."""
 
+import json
 import textwrap
 from pathlib import Path
 
 import pytest
+from mcap.reader import make_reader
 
 from robocon.engine.config import load_match
 from robocon.engine.match import run_match
@@ -58,3 +60,9 @@ def prints(log, zone):
 
 def events(log, kind, zone=None):
     return [e for e in log.events if e.kind == kind and (zone is None or e.zone == zone)]
+
+
+def json_records(path, topic):
+    """The JSON messages on `topic` exactly as the file holds them (no reader in between)."""
+    with open(path, "rb") as f:
+        return [json.loads(m.data) for _, _, m in make_reader(f).iter_messages(topics=[topic])]

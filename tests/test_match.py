@@ -8,7 +8,7 @@ import textwrap
 
 import numpy as np
 
-from conftest import prints, write_match
+from conftest import json_records, prints, write_match
 
 DRIVE = """
 import time
@@ -183,3 +183,129 @@ def test_token_corners_all_at_once_equal_rect_corners():
     together = _square_corners(poses, 0.11)
     for pose, corners in zip(poses, together):
         assert np.array_equal(corners, rect_corners(*pose, 0.11, 0.11))
+
+
+# -- what match.py hands to scoring and to the records, against hand-worked numbers ----------------
+
+
+def test_result_record_exact(simulate):
+    """Catches a field dropped from (or mis-wired into) the result record, such as the seed: the
+    whole record is compared, key by key, with what this match must give."""
+    _, outcome = simulate({
+        "out.py": """
+            import time
+            import robot
+            R = robot.Robot()
+            R.motors[1] = R.motors[2] = 100
+            time.sleep(1.5)
+        """,
+        "crash.py": """
+            import time
+            import robot
+            R = robot.Robot()
+            time.sleep(0.5)
+            raise ValueError("no gold here")
+        """,
+        "wait.py": """
+            import time
+            import robot
+            R = robot.Robot()
+            while True:
+                time.sleep(1)
+        """}, duration=2, seed=7)
+    (result,) = json_records(outcome.path, "/robocon/result")
+    traceback = ('Traceback (most recent call last):\n  File "crash.py", line 6, in <module>\n'
+                 '    raise ValueError("no gold here")\nValueError: no gold here\n')
+    # Robot 0 drives 1.5 s at about 0.5 m/s: some 0.75 m east, its rear face 0.3 m clear of its
+    # zone (x < -2.5) and its front face short of token 48's (x = -1.68). No token is in a zone or
+    # touched, so the only point is team 0's for leaving its zone. Robot 1 crashes on line 6 (the
+    # programs start with a blank line); robot 2 is still running at the end.
+    assert result == {
+        "status": "complete",
+        "recorded_until": 2.0,
+        "duration": 2.0,
+        "seed": 7,
+        "scores": {"0": 1, "1": 0, "2": 0, "3": 0},
+        "breakdown": [{"code": None, "team": 0, "points": 1, "for": "left zone"}],
+        "robots": [
+            {"zone": 0, "program": "out.py", "status": "finished", "exit_code": 0, "error": None},
+            {"zone": 1, "program": "crash.py", "status": "crashed", "exit_code": None,
+             "error": {"type": "ValueError", "message": "no gold here", "file": "crash.py", "line": 6,
+                       "traceback": traceback}},
+            {"zone": 2, "program": "wait.py", "status": "running", "exit_code": None, "error": None},
+        ],
+        "abort": None,
+    }
+
+
+def test_state_hash_sees_a_velocity_change_alone(simulate):
+    """Catches a state hash that leaves out the velocities: two robots identical but for their top
+    speed, both just switched on, stand at the same pose at the end of second 1 but move at
+    different speeds; their hashes of second 1 must differ."""
+    program = {"go.py": """
+        import time
+        import robot
+        R = robot.Robot()
+        time.sleep(0.99)
+        R.motors[1] = R.motors[2] = 100   # written in step 64's turn (984.375 .. 1000 ms)
+        time.sleep(1)
+    """}
+    # Both speeds are within what the wheels' traction gives in one step (1.0 * 9.81 N per kg for
+    # 1/64 s: 0.153 m/s), so the two bodies really do move at different speeds after step 64. A
+    # body moves from the step after it is first driven: at the end of second 1 both still stand
+    # at their start.
+    logs = []
+    for speed in (0.10, 0.12):
+        log, _ = simulate(program, duration=2, robots=f"""
+            [[robots]]
+            program = "go.py"
+            [robots.drive]
+            motor_noise = 0
+            base_speed = {speed}
+        """)
+        logs.append(log)
+    slow, fast = logs
+    # Same clocks, same motor values, same poses through step 64; only the velocities differ.
+    assert [(e.t_ns, e.data) for e in slow.events] == [(e.t_ns, e.data) for e in fast.events]
+    assert np.array_equal(slow.poses[:65], fast.poses[:65])
+    assert not np.array_equal(slow.poses[65], fast.poses[65])
+    assert [second for _, second, _ in slow.hashes] == [1, 2]
+    assert slow.hashes[0][2] != fast.hashes[0][2]
+
+
+def test_left_zone_point_from_three_steps_outside(simulate):
+    """Catches a left-zone check that runs only now and then (say with the 16-step live score):
+    a robot entirely outside its zone for steps 53, 54 and 55 alone must earn the point."""
+    # Robot 0 starts 0.66 m from the west wall (centre x = -2.34, 0.16 m beyond the zone's edge at
+    # x = -2.5) and turns on the spot at 0.5 / 0.26 = 1.923 rad/s for 1 s. Its footprint reaches
+    # 0.2 |cos h| + 0.15 |sin h| back along x: under 0.16 m only within
+    # asin(0.16 / 0.25) - atan(0.15 / 0.2) = 0.051 rad of h = pi/2.
+    log, outcome = simulate({"spin.py": """
+        import time
+        import robot
+        R = robot.Robot()
+        R.motors[1] = -50
+        R.motors[2] = 50
+        time.sleep(1)
+        R.motors.stop()
+        time.sleep(1)
+    """}, duration=2, robots="""
+        [[robots]]
+        program = "spin.py"
+        [robots.start]
+        x = 0.66
+        [robots.drive]
+        motor_noise = 0
+    """)
+    x, y, heading = (log.poses[:, 0, k].astype(float) for k in range(3))
+    assert np.all(np.abs(x + 2.34) < 1e-6) and np.all(np.abs(y) < 1e-6)   # on the spot
+    reach = 0.2 * np.abs(np.cos(heading)) + 0.15 * np.abs(np.sin(heading))
+    outside = np.flatnonzero(x - reach > -2.5).tolist()
+    assert outside == [53, 54, 55]                 # headings 1.547, 1.577 and 1.607 rad
+    assert heading[52] < math.pi / 2 - 0.051 and heading[56] > math.pi / 2 + 0.051
+    (result,) = json_records(outcome.path, "/robocon/result")
+    assert result["scores"] == {"0": 1, "1": 0, "2": 0, "3": 0}
+    assert result["breakdown"] == [{"code": None, "team": 0, "points": 1, "for": "left zone"}]
+    # The live score (every 16 steps) has it from the first sample after step 53: 1.0 s.
+    scores = [s["scores"]["0"] for s in json_records(outcome.path, "/robocon/score")]
+    assert scores == [0, 0, 0, 1, 1, 1, 1, 1]
