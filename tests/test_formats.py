@@ -622,3 +622,61 @@ def test_essentials_only_read(tmp_path):
         full.inputs, full.sources, full.scene, full.hashes, full.result)
     assert len(full.hashes) == 3 and len(full.logs) > 0 and len(full.pose_times) == 3 * 64 + 1
     assert (light.logs, light.events, light.scores, light.other, len(light.pose_times)) == ([], [], [], {}, 0)
+
+
+# -- the edges of the pose stream -------------------------------------------------------------------
+
+TWO_BODIES = {"arena": {"size": 6.0, "zone_width": 2.0, "zone_depth": 0.5},
+              "bodies": [{"kind": "robot", "ident": 0, "length": 0.4, "width": 0.3, "height": 0.3},
+                         {"kind": "token", "ident": 32, "length": 0.11, "width": 0.11, "height": 0.11}],
+              "robots": [{"zone": 0, "program": "robot0.py"}]}
+
+
+def test_a_body_that_only_turns_is_written(tmp_path):
+    """Catches pose change detection that ignores the heading: a robot turning on the spot (x and
+    y unchanged) must be in every change message and every /tf message while it turns."""
+    path = tmp_path / "turn.mcap"
+    w = MatchWriter(path)
+    w.inputs(INPUTS)
+    w.scene(TWO_BODIES)
+    headings = [0.0, 0.25, 0.25, 0.5, 1.5]        # exact in float32; steps 0 .. 4
+    for step, theta in enumerate(headings):
+        w.poses(step * STEP_NS, step, np.array([[-2.75, 0.0, theta], [0.0, 0.0, 0.0]]))
+    w.finish()
+    changed = [list(S.decode_poses(m.data)[2]["i"]) for _, m in raw_messages(path, S.POSES)]
+    # Step 0 is a keyframe (both bodies); then only the robot, and only when it turned.
+    assert changed == [[0, 1], [0], [], [0], [0]]
+    log = read_match(path)
+    assert log.poses[:, 0, 2].tolist() == headings
+    assert log.poses[:, 0, :2].tolist() == [[-2.75, 0.0]] * 5
+    # /tf every 4 steps: at step 4 the robot alone has turned since step 0, to 1.5 rad.
+    _, (_, m4) = raw_messages(path, S.FOX_TF)
+    (tf,) = json.loads(m4.data)["transforms"]
+    assert tf["child_frame_id"] == "robot0"
+    assert tf["rotation"]["z"] == pytest.approx(math.sin(0.75), abs=1e-6)
+
+
+def test_pose_record_naming_one_past_the_last_body(tmp_path):
+    """Catches an off-by-one in the reader's body-index check: index len(bodies) must be dropped
+    with a note (not crash with IndexError), and index len(bodies) - 1 must still be read."""
+    path = tmp_path / "edge.mcap"
+    w = MatchWriter(path)
+    w.inputs(INPUTS)
+    w.scene(TWO_BODIES)
+
+    def records(*rows):
+        out = np.zeros(len(rows), S.POSE_RECORD)
+        for k, (i, pose) in enumerate(rows):
+            out[k] = (i, pose)
+        return out
+
+    w.raw(S.POSES, 0, S.encode_poses(0, True, records((0, (-2.75, 0.0, 0.0)), (1, (0.0, 0.0, 0.0)))))
+    # Step 1 moves body 1, the last one, and names body 2, which does not exist.
+    w.raw(S.POSES, STEP_NS, S.encode_poses(1, False, records((1, (0.5, 0.25, 1.0)), (2, (9.0, 9.0, 9.0)))))
+    w.result(STEP_NS, RESULT)
+    w.finish()
+    log = read_match(path)
+    assert log.poses.shape == (2, 2, 3)
+    assert log.poses[1].tolist() == [[-2.75, 0.0, 0.0], [0.5, 0.25, 1.0]]
+    (note,) = log.notes
+    assert note.startswith("1 pose records") and "beyond the 2 bodies" in note
