@@ -512,3 +512,72 @@ def test_one_reason_in_spec_order():
     cap = shoot(tokens=edge, cam=camera(height=0.055, min_pixels=200.0), velocities=moving)
     assert rejected(cap, 33, "-x")["reason"] == "outside image"
     assert rejected(cap, 34, "-x")["reason"] == "too small"
+
+
+# ------------------------------------------------------------------------------------------------
+# Vertex order of every face kind, from several viewpoints
+
+
+def _black_corners(code, face, tokens):
+    """The four black-body corners (world, metres) of one face, from SPEC 2 and 4 alone: the
+    principal corner first, then clockwise as seen from outside the face."""
+    if face == "wall":
+        side, k = divmod(code, 6)             # 6 markers a wall, 1 m apart from 0.5 m in
+        along = -2.5 + k
+        (x, y), (nx, ny) = [((-3.0, along), (1, 0)), ((along, 3.0), (0, -1)),
+                            ((3.0, -along), (-1, 0)), ((-along, -3.0), (0, 1))][side]
+        centre, h = (x, y, 0.05 + 0.125), BLACK_WALL / 2
+    else:
+        (tx, ty, t), h = [tok[1:] for tok in tokens if tok[0] == code][0], BLACK_TOKEN / 2
+        ex, ey = (math.cos(t), math.sin(t)), (-math.sin(t), math.cos(t))   # local +x, +y
+        if face == "top":
+            # Principal corner at local (-x, +y), then clockwise seen from above.
+            return [(tx + h * (a * ex[0] + b * ey[0]), ty + h * (a * ex[1] + b * ey[1]), 0.11)
+                    for a, b in ((-1, 1), (1, 1), (1, -1), (-1, -1))]
+        sign, axis = (1 if face[0] == "+" else -1), (ex if face[1] == "x" else ey)
+        nx, ny = sign * axis[0], sign * axis[1]
+        centre = (tx + 0.055 * nx, ty + 0.055 * ny, 0.055)
+    # Upright: up is world +z; seen from outside (looking along -n), right is up x n = (-ny, nx).
+    rx, ry = -ny, nx
+    return [(centre[0] + a * h * rx, centre[1] + a * h * ry, centre[2] + b * h)
+            for a, b in ((-1, 1), (1, 1), (1, -1), (-1, -1))]
+
+
+VIEWS = [  # (viewer pose, camera height, pitch, tokens (code, x, y, heading))
+    ((0.0, 0.0, 0.0), 0.4, -25.0,
+     [(33, 0.9, 0.0, 0.0), (34, 1.0, 0.45, math.radians(30)), (35, 1.1, -0.45, math.radians(-60)),
+      (36, 1.6, 0.1, math.radians(135))]),
+    ((0.5, -0.5, 3 * math.pi / 4), 0.2, 0.0,
+     [(37, -0.3, 0.4, math.radians(20)), (38, 0.0, 0.6, math.radians(-100)), (39, -0.5, -0.1, math.radians(200))]),
+    ((-1.0, 1.0, -math.pi / 2), 0.3, -15.0,
+     [(40, -1.0, 0.2, 0.7), (42, -0.7, -0.1, 2.0), (43, -1.4, 0.0, -2.5)]),
+    ((1.0, 0.5, math.radians(10)), 0.15, 5.0, []),
+]
+
+
+def test_vertex_order_of_every_face_kind():
+    """Catches a face whose vertices come in the wrong order (reversed, mirrored or started from
+    another corner): every marker seen from four viewpoints, walls, token sides and token tops, has
+    its vertices' image points exactly where SPEC 4 puts the principal corner and its clockwise
+    successors."""
+    kinds = {}
+    for pose, height, pitch, tokens in VIEWS:
+        cap = shoot(robots=[pose], tokens=tokens, cam=camera(height=height, pitch=pitch, min_pixels=10.0))
+        cam = (pose[0] + 0.2 * math.cos(pose[2]), pose[1] + 0.2 * math.sin(pose[2]), height)
+        for marker, rec in zip(cap.markers, cap.record["seen"]):
+            corners = [_to_camera(p, cam, pose[2], math.radians(pitch))
+                       for p in _black_corners(rec["code"], rec["face"], tokens)]
+            expected = [(960 + 1393 * x / z, 720 - 1395 * y / z) for x, y, z in corners]
+            image = [tuple(v.image) for v in marker.vertices]
+            for got, want in zip(image, expected):
+                assert got == pytest.approx(want, abs=1e-6), (pose, rec["code"], rec["face"])
+            # Clockwise in the image (y down): the shoelace sum is positive.
+            assert sum(u0 * v1 - u1 * v0 for (u0, v0), (u1, v1) in zip(image, image[1:] + image[:1])) > 0
+            if rec["face"] != "top":
+                # Upright and seen without roll: top-left, top-right, bottom-right, bottom-left.
+                (u0, v0), (u1, v1), (u2, v2), (u3, v3) = image
+                assert u0 < u1 and u3 < u2 and max(v0, v1) < min(v2, v3)
+            kinds.setdefault(rec["face"], set()).add(pose)
+    # Every kind of face was seen, each from at least two of the viewpoints.
+    assert set(kinds) == {"wall", "top", "+x", "+y", "-x", "-y"}
+    assert all(len(views) >= 2 for views in kinds.values()), kinds
