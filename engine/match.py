@@ -31,6 +31,7 @@ from robocon.engine import scoring, vision
 from robocon.engine.config import MatchConfig, to_dict
 from robocon.engine.patches import patched
 from robocon.engine.physics import World
+from robocon.engine.process import DataFiles
 from robocon.engine.sandbox import Program
 from robocon.engine.scheduler import Backstop, Costs, RobotContext, Scheduler
 from robocon.formats.units import EPOCH_NS, NS, STEP_NS, STEPS_PER_SECOND, TEAM_NAMES, TEAMS
@@ -75,6 +76,9 @@ class _Recorder:
 
     def source(self, t, zone, path, text):
         self.writer.source(t, zone, path, text)
+
+    def file(self, t, zone, path, value):
+        self.writer.file(t, zone, path, value)
 
 
 def source_name(match: MatchConfig, program_path: Path) -> str:
@@ -163,6 +167,7 @@ def run_match(
     wall_limit: float = 10.0,
     heartbeat=None,
     pace: float | None = None,
+    recorded_files: dict | None = None,
 ) -> MatchOutcome:
     """Simulate `match` and write its file to `output` (through `output.partial`).
 
@@ -170,16 +175,19 @@ def run_match(
     between turns; on_progress(done, total) is called every simulated second; should_stop() is
     polled every step (Ctrl-C). heartbeat: see Scheduler. pace: run at this many times real
     time instead of as fast as possible (the live viewer); it never changes the file.
+    recorded_files: the data files a match file holds (path -> bytes, or a folder's names), for a
+    re-simulation: the programs then read those, never the disk.
     """
     writer = MatchWriter(output)
     try:
-        return _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbeat, pace)
+        return _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbeat, pace,
+                    recorded_files)
     except BaseException:
         writer.close_partial()
         raise
 
 
-def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbeat, pace):
+def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbeat, pace, recorded_files):
     c = match.cpu
     costs = Costs.from_microseconds(c.loop, c.clock, c.print, c.api, c.sleep)
     recorder = _Recorder(writer, on_print)
@@ -206,8 +214,12 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
         contexts.append(ctx)
     scheduler = Scheduler(contexts, wall_limit=wall_limit, heartbeat=heartbeat)
     code_cache: dict = {}
+    files = DataFiles(match.base_dir, recorder, recorded_files)
+    programs = []
     for entry, ctx in zip(match.robots, contexts):
-        program = Program(ctx, match.base_dir, source_name(match, entry.program_path), robocon.robot, code_cache)
+        program = Program(ctx, match.base_dir, source_name(match, entry.program_path), robocon.robot, code_cache,
+                          files)
+        programs.append(program)
         scheduler.start(ctx, program.run)
 
     vision_scene = vision.build_scene(
@@ -274,6 +286,8 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
             writer.event(t, exc.zone, "aborted", **{k: v for k, v in abort.items() if k != "zone"})
         finally:
             scheduler.stop_all()
+            for program in programs:
+                program.close()
         for ctx in contexts:
             ctx.flush_output()
         if recorder.pending:

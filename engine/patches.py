@@ -8,9 +8,11 @@ random stream and its log; anywhere else (the engine, the CLI) they call the ori
 
 from __future__ import annotations
 
+import builtins
 import calendar
 import contextlib
 import datetime as _datetime
+import io
 import os
 import random
 import signal
@@ -18,6 +20,7 @@ import sys
 import threading
 import time
 import types
+from collections.abc import MutableMapping
 
 from greenlet import getcurrent
 
@@ -229,6 +232,148 @@ class _RobotStdin:
         return getattr(self._real, name)
 
 
+def _view():
+    """The running robot's ProcessView, or None outside robots."""
+    ctx = _ctx()
+    return None if ctx is None else ctx.process
+
+
+def _in_folder(real, method_name, default_path=None):
+    """real(path, ...) outside robots and for paths elsewhere on the machine; inside a robot, for a
+    path in its folder, the same operation of its Folder."""
+
+    def f(path=default_path, *args, **kwargs):
+        view = _view()
+        if view is None:
+            return real(*(() if path is None else (path,)), *args, **kwargs)
+        rel = view.folder.locate("." if path is None else path)
+        if rel is None:
+            return real(path, *args, **kwargs)
+        return getattr(view.folder, method_name)(rel, path)
+
+    f.__name__, f.__doc__ = real.__name__, real.__doc__
+    return f
+
+
+def _make_open(real_open):
+    def open(file, mode="r", buffering=-1, encoding=None, errors=None, newline=None, closefd=True, opener=None):
+        view = _view()
+        rel = None if view is None else view.folder.locate(file)
+        if rel is None:
+            return real_open(file, mode, buffering, encoding, errors, newline, closefd, opener)
+        return view.folder.open(rel, file, mode, buffering, encoding, errors, newline)
+
+    open.__doc__ = real_open.__doc__
+    return open
+
+
+real_open = builtins.open
+robot_open = _make_open(real_open)   # a robot's `open` builtin (the sandbox hands it out)
+
+
+def _make_two_path(real, what):
+    def f(src, dst, *args, **kwargs):
+        view = _view()
+        if view is None:
+            return real(src, dst, *args, **kwargs)
+        a, b = view.folder.locate(src), view.folder.locate(dst)
+        if a is None and b is None:
+            return real(src, dst, *args, **kwargs)
+        if a is None or b is None:
+            raise PermissionError(f"{what}: {os.fspath(src)!r} -> {os.fspath(dst)!r}: a robot program moves "
+                                  "files within its own folder only")
+        return view.folder.rename(a, src, b, dst)
+
+    f.__name__ = real.__name__
+    return f
+
+
+class _Environ(MutableMapping):
+    """os.environ: inside a robot its own fixed environment, elsewhere the real one."""
+
+    def __init__(self, real):
+        self._real = real
+
+    def _env(self):
+        view = _view()
+        return self._real if view is None else view.environ
+
+    def __getitem__(self, key):
+        return self._env()[key]
+
+    def __setitem__(self, key, value):
+        if not isinstance(key, str) or not isinstance(value, str):
+            raise TypeError(f"str expected, not {type(value if isinstance(key, str) else key).__name__}")
+        self._env()[key] = value
+
+    def __delitem__(self, key):
+        del self._env()[key]
+
+    def __iter__(self):
+        return iter(list(self._env()))
+
+    def __len__(self):
+        return len(self._env())
+
+    def __contains__(self, key):
+        return key in self._env()
+
+    def __repr__(self):
+        return f"environ({dict(self._env())!r})"
+
+    def copy(self):
+        return dict(self._env())
+
+    def __getattr__(self, name):
+        return getattr(self._real, name)
+
+
+def _patch_process(replace):
+    """The process a robot program sees (engine/process.py): its argv, folder, environment and
+    pid, and its folder's files through open(), os and os.path (which call os.stat & co)."""
+    replace(os, "environ", _Environ(os.environ))
+    replace(sys, "argv", ["main.py"])   # what library code (argparse) reads inside a robot
+    real = {name: getattr(os, name) for name in ("getcwd", "getcwdb", "getpid", "getppid")}
+
+    def getcwd():
+        view = _view()
+        return real["getcwd"]() if view is None else view.folder.virtual("")
+
+    def getcwdb():
+        view = _view()
+        return real["getcwdb"]() if view is None else os.fsencode(view.folder.virtual(""))
+
+    def getpid():
+        view = _view()
+        return real["getpid"]() if view is None else view.pid
+
+    def getppid():
+        view = _view()
+        return real["getppid"]() if view is None else 1
+
+    for func in (getcwd, getcwdb, getpid, getppid):
+        func.__doc__ = real[func.__name__].__doc__
+        replace(os, func.__name__, func)
+    for name, method, default in (("stat", "stat", None), ("lstat", "stat", None), ("listdir", "listdir", "."),
+                                  ("scandir", "scandir", "."), ("remove", "remove", None),
+                                  ("unlink", "remove", None), ("mkdir", "mkdir", None), ("rmdir", "rmdir", None)):
+        replace(os, name, _in_folder(getattr(os, name), method, default))
+    for name in ("rename", "replace"):
+        replace(os, name, _make_two_path(getattr(os, name), f"os.{name}()"))
+    real_os_open = os.open
+
+    def os_open(path, flags, mode=0o777, *, dir_fd=None):
+        view = _view()
+        if view is None or view.folder.locate(path) is None:
+            return real_os_open(path, flags, mode, dir_fd=dir_fd)
+        raise PermissionError(f"os.open({os.fspath(path)!r}): not supported for the program's folder in "
+                              "the simulator; use open()")
+
+    replace(os, "open", os_open)
+    replace(builtins, "open", robot_open)
+    replace(io, "open", robot_open)
+
+
 def make_datetime_module():
     """A `datetime` module for robot code, whose now() and today() read simulated time."""
 
@@ -323,6 +468,7 @@ def patched():
         raise RuntimeError("threads cannot run in the simulator: they would make the match "
                            "non-deterministic; use a loop with time.sleep() instead")
 
+    _patch_process(replace)
     replace(signal, "signal", f_signal)
     replace(os, "chdir", f_chdir)
     replace(threading.Thread, "start", f_start)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import builtins
 import gc
 import importlib.util
+import linecache
 import os
 import sys
 import traceback
@@ -21,7 +22,8 @@ from pathlib import Path, PurePosixPath
 from greenlet import GreenletExit
 
 from robocon.engine.instrument import CHECK, ITER, TICK, compile_program
-from robocon.engine.patches import make_datetime_module
+from robocon.engine.patches import make_datetime_module, robot_open
+from robocon.engine.process import DataFiles, ProcessView
 from robocon.engine.scheduler import ProgramExit
 
 _real_import = builtins.__import__
@@ -40,11 +42,14 @@ def _no_breakpoint(*args, **kwargs):
 class Program:
     """One robot's program: its builtins, import hook and private module table."""
 
-    def __init__(self, ctx, base_dir: Path, main: str, robot_module, code_cache: dict | None = None):
+    def __init__(self, ctx, base_dir: Path, main: str, robot_module, code_cache: dict | None = None,
+                 files: DataFiles | None = None):
         """`main`: the program's path relative to `base_dir`, in POSIX form (as logged).
         code_cache: compiled code by (path, source), shared by the robots of a match so that
-        four robots running one program compile it once (code objects hold no robot state)."""
+        four robots running one program compile it once (code objects hold no robot state).
+        files: the match's DataFiles (the program folders' files as the match sees them)."""
         self.ctx = ctx
+        self.process = ctx.process = ProcessView(ctx, files or DataFiles(base_dir, ctx.sink), main)
         self.base_dir = Path(base_dir)
         self.main = main
         self.folder = str(PurePosixPath(main).parent)
@@ -55,7 +60,8 @@ class Program:
         self._local: dict[str, tuple[str, bool] | None] = {}
         self._datetime = make_datetime_module()
         b = dict(vars(builtins))
-        b.update(__import__=self._import, print=self._print, input=_no_input, breakpoint=_no_breakpoint)
+        b.update(__import__=self._import, print=self._print, input=_no_input, breakpoint=_no_breakpoint,
+                 open=robot_open)
         self.builtins = b
         self._iter = _make_tick_iter(ctx)
         self._code_cache = {} if code_cache is None else code_cache
@@ -69,6 +75,9 @@ class Program:
         text = importlib.util.decode_source(data)
         self.sources[rel] = text
         self.ctx.files.add(rel)
+        # traceback.print_exc() in a program reads its lines through linecache: from here, never
+        # from a disk path that would depend on the folder robocon runs in.
+        linecache.cache[rel] = (len(text), None, text.splitlines(True), rel)
         self.ctx.sink.source(self.ctx.clock, self.ctx.zone, rel, text)
         return text
 
@@ -91,7 +100,7 @@ class Program:
     def _globals(self, name, rel, package):
         return {
             "__name__": name,
-            "__file__": rel,
+            "__file__": self.process.file_of(rel),
             "__package__": package,
             "__builtins__": self.builtins,
             "__spec__": None,
@@ -154,6 +163,8 @@ class Program:
             return module
         if top == "datetime":
             return self._datetime
+        if top == "sys":
+            return self.process.sys
         if self._find(top) is None:
             return _real_import(name, globals, locals, fromlist, level)
         module = self._load(name)
@@ -210,6 +221,11 @@ class Program:
             gc.collect()
         finally:
             ctx.flush_output()
+
+    def close(self):
+        """The match is over: forget this program's lines (a later match may reuse its paths)."""
+        for rel in self.sources:
+            linecache.cache.pop(rel, None)
 
     def _finished(self, code):
         ctx = self.ctx

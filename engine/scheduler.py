@@ -99,6 +99,7 @@ class RobotContext:
         self.greenlet = None
         self.camera = None           # camera(res, focal_lengths, t_ns) -> (markers, times, latency_ns)
         self.robot_vision = None     # this robot's own `robot.vision` module (its focal-length tables)
+        self.process = None          # what its program sees of its process (engine.process.ProcessView)
 
     # -- time ------------------------------------------------------------------------------
     def charge(self, ns):

@@ -111,7 +111,8 @@ def verify(path, *, wall_limit: float = 10.0, memory_limit: int | None = None) -
         should_stop = None if span.steps is None else _stop_after(span.steps)
         try:
             with _memory_capped(memory_limit):
-                outcome = run_match(match, out, should_stop=should_stop, wall_limit=wall_limit)
+                outcome = run_match(match, out, should_stop=should_stop, wall_limit=wall_limit,
+                                    recorded_files=log.files)
         except Exception as exc:
             if not mismatch:
                 raise
@@ -143,6 +144,7 @@ def compare(rec: MatchLog, sim: MatchLog, steps: int | None = None, *, ignore_ve
     _json_item(diffs, None, "inputs", a_in, b_in)
     _json_item(diffs, None, "scene", rec.scene, sim.scene)
     _compare_sources(diffs, rec.sources, sim.sources, partial=cut is not None)
+    _compare_files(diffs, rec.files, sim.files, partial=cut is not None)
     if _bodies(rec) == _bodies(sim):
         _compare_poses(diffs, rec, sim, _bodies(rec), steps)
     _compare_logs(diffs, rec.logs, sim.logs, cut)
@@ -414,6 +416,17 @@ def _compare_sources(diffs: list[Difference], a: dict, b: dict, partial: bool) -
         elif not partial:
             side = "recorded only" if path in a else "re-simulated only"
             diffs.append(Difference(None, f"source {path}: {side} (the programs imported different modules)"))
+
+
+def _compare_files(diffs: list[Difference], a: dict, b: dict, partial: bool) -> None:
+    """The data files and folders the programs read (a re-simulation replays them from the file)."""
+    for path in sorted(set(a) | set(b)):
+        if path in a and path in b:
+            if a[path] != b[path]:
+                diffs.append(Difference(None, f"data file {path} differs"))
+        elif not partial:
+            side = "recorded only" if path in a else "re-simulated only"
+            diffs.append(Difference(None, f"data file {path}: {side} (the programs read different files)"))
 
 
 def _bodies(log: MatchLog) -> list[str]:

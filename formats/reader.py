@@ -11,6 +11,8 @@ shape (types included); one that does not is skipped and counted in the notes.
 
 from __future__ import annotations
 
+import base64
+import binascii
 import io
 import json
 import math
@@ -101,6 +103,8 @@ class MatchLog:
     notes: list[str]
     pose_steps: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # int64 step numbers
     other: dict[str, list[tuple[int, Any]]] = field(default_factory=dict)  # further JSON channels
+    # Data files the programs read from their folders: path -> bytes, or a folder's names.
+    files: dict[str, bytes | list[str]] = field(default_factory=dict)
 
 
 def _check_chunk(chunk: Chunk, file_size: int) -> None:
@@ -342,7 +346,7 @@ def read_match(path) -> MatchLog:
     return read_match_bytes(data, str(path))
 
 
-_ESSENTIALS = frozenset({S.INPUTS, S.SOURCE, S.SCENE, S.HASH, S.RESULT})
+_ESSENTIALS = frozenset({S.INPUTS, S.SOURCE, S.SCENE, S.HASH, S.RESULT, S.FILE})
 
 
 def read_match_bytes(data: bytes, name: str = "<bytes>", *, essentials_only: bool = False) -> MatchLog:
@@ -376,6 +380,7 @@ def read_match_bytes(data: bytes, name: str = "<bytes>", *, essentials_only: boo
     scores: list[tuple[int, dict[int, int]]] = []
     hashes: list[tuple[int, int, str]] = []
     other: dict[str, list[tuple[int, Any]]] = {}
+    files: dict[str, bytes | list[str]] = {}
     bad = 0
     for topic, encoding, t_ns, payload in messages:
         if essentials_only and topic not in _ESSENTIALS:
@@ -414,6 +419,18 @@ def read_match_bytes(data: bytes, name: str = "<bytes>", *, essentials_only: boo
             elif topic == S.SOURCE:
                 _require(_is_str(obj["path"]) and _is_str(obj["text"]), "malformed source")
                 sources[obj["path"]] = obj["text"]
+            elif topic == S.FILE:
+                _require(_is_str(obj["path"]) and _opt(obj.get("zone"), _is_int), "malformed file record")
+                if "data" in obj:
+                    _require(_is_str(obj["data"]), "malformed file record")
+                    try:
+                        files[obj["path"]] = base64.b64decode(obj["data"].encode("ascii"), validate=True)
+                    except binascii.Error as exc:
+                        raise ValueError(f"file data is not base64: {exc}") from None
+                else:
+                    _require(isinstance(obj["names"], list) and all(_is_str(n) for n in obj["names"]),
+                             "malformed folder record")
+                    files[obj["path"]] = list(obj["names"])
             elif topic == S.INPUTS:
                 try:
                     _check_inputs(obj)
@@ -469,4 +486,4 @@ def read_match_bytes(data: bytes, name: str = "<bytes>", *, essentials_only: boo
     return MatchLog(path=name, inputs=inputs, sources=sources, scene=scene, pose_times=pose_times,
                     poses=poses, logs=logs, events=events, scores=scores, hashes=hashes, result=result,
                     complete=complete, truncated=truncated, recorded_until=recorded_until, notes=notes,
-                    pose_steps=pose_steps, other=other)
+                    pose_steps=pose_steps, other=other, files=files)

@@ -28,6 +28,7 @@ SCORE = "/robocon/score"
 HASH = "/robocon/hash"
 RESULT = "/robocon/result"
 SEE = "/robocon/see"
+FILE = "/robocon/file"
 FOX_LOG = "/log"
 FOX_TF = "/tf"
 FOX_SCENE = "/scene"
@@ -225,6 +226,17 @@ SEE_SCHEMA = _obj(
                 "facing the camera within the field of view with the reason it was not returned")
 
 
+FILE_SCHEMA = {
+    "type": "object", "title": "robocon.File",
+    "description": "A data file (its bytes, base64) or a folder (its names) of a program's folder, as the "
+                   "program first found it; path relative to the match file",
+    "properties": {"zone": _ZONE, "path": _STR, "data": {"type": "string", "contentEncoding": "base64"},
+                   "names": {"type": "array", "items": _STR}},
+    "required": ["path", "zone"],
+    "oneOf": [{"required": ["data"]}, {"required": ["names"]}],
+}
+
+
 class ChannelSpec(NamedTuple):
     """One MCAP channel: topic, schema name/encoding/text and message encoding."""
 
@@ -253,6 +265,7 @@ CHANNELS: tuple[ChannelSpec, ...] = (
     _json_channel(HASH, HASH_SCHEMA),
     _json_channel(RESULT, RESULT_SCHEMA),
     _json_channel(SEE, SEE_SCHEMA),
+    _json_channel(FILE, FILE_SCHEMA),
 )
 
 # Channels the reader does not need to decode (Foxglove copies of data it has in its own form).

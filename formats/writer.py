@@ -6,6 +6,7 @@ wall clock, so identical calls give identical bytes.
 
 from __future__ import annotations
 
+import base64
 import json
 import math
 import os
@@ -130,6 +131,14 @@ class MatchWriter:
     def source(self, t_ns: int, zone: int, path: str, text: str) -> None:
         """A program or helper module's source, written as soon as it is loaded."""
         self.write_json(S.SOURCE, t_ns, {"zone": zone, "path": path, "text": text})
+
+    def file(self, t_ns: int, zone: int, path: str, value) -> None:
+        """A data file (bytes) or a folder (a list of names) a program first read from its folder."""
+        if isinstance(value, (bytes, bytearray)):
+            fields = {"data": base64.b64encode(bytes(value)).decode("ascii")}
+        else:
+            fields = {"names": [str(name) for name in value]}
+        self.write_json(S.FILE, t_ns, {"zone": zone, "path": path, **fields})
 
     def scene(self, data: dict) -> None:
         """The static scene (t=0), plus its foxglove.SceneUpdate on /scene; fixes the body list."""

@@ -19,7 +19,7 @@ from robocon.formats.reader import read_match
 
 # (python, pymunk, numpy) -> SHA-256 of the first 10 s of examples/demo.toml.
 DEMO_10S = {
-    ("3.11.7", "7.4.0", "2.4.6"): "5d9fc0181fa47226c112e6bd1058522b2764bc90cf6cb6ffbc52a05ac26d34c6",
+    ("3.11.7", "7.4.0", "2.4.6"): "42d9bef896f8d4dc5ddf05e3db494e904846c6e75e092a0705e05d3d96d6cb99",
 }
 
 
