@@ -214,7 +214,7 @@ STEP = 15_625_000  # ns: 1/64 s
 
 def test_see_exactly_on_a_step_boundary_sees_that_steps_world(simulate):
     """Catches a scheduler that lets a robot run on at clock == deadline (`>` for `>=` in charge,
-    or in run_until's skip): see() would capture the world one step old."""
+    in tick or in run_until's skip): see() would capture the world one step old."""
     log, _ = simulate({"eye.py": """
         import time
         import robot
@@ -224,10 +224,14 @@ def test_see_exactly_on_a_step_boundary_sees_that_steps_world(simulate):
         time.sleep(0.015565)              # exactly 265.625 ms, the end of step 17: on the deadline
         R.see()                           # returns 0.64 s later, at 905.625 ms
         time.sleep(0.094375)              # exactly 1 s (step 64), over several steps at once
+        R.see()                           # returns at 1.64 s
+        time.sleep(0.0155)                # 1.6555 s, inside step 106 (1640.625 .. 1656.25 ms)
+        for i in range(375):              # 2 us an iteration: exactly 1.65625 s, step 106's end
+            pass
         R.see()
     """}, duration=2)
     records = [r for _, r in log.other["/robocon/see"]]
-    assert [r["t_capture"] for r in records] == [17 * STEP, 64 * STEP]
+    assert [r["t_capture"] for r in records] == [17 * STEP, 64 * STEP, 106 * STEP]
     for record in records:
         step = record["t_capture"] // STEP
         assert log.pose_steps[step] == step
