@@ -309,3 +309,26 @@ def test_left_zone_point_from_three_steps_outside(simulate):
     # The live score (every 16 steps) has it from the first sample after step 53: 1.0 s.
     scores = [s["scores"]["0"] for s in json_records(outcome.path, "/robocon/score")]
     assert scores == [0, 0, 0, 1, 1, 1, 1, 1]
+
+
+def test_zone_points_at_each_zones_inner_edge(tmp_path):
+    """Catches zone rectangles mis-wired from match.py into scoring (e.g. one zone's wall allowance
+    put on its inner edge): in every zone an ore token 1 mm inside the inner edge scores 5, one
+    straddling that edge by 3 cm scores nothing."""
+    # Zone 0 is x -3 .. -2.5, zone 1 y 2.5 .. 3, zone 2 x 2.5 .. 3, zone 3 y -3 .. -2.5 (2 m long,
+    # centred on its wall). A token's footprint reaches 0.055 from its centre.
+    inside, over = 2.5 + 0.056, 2.5 + 0.055 - 0.03
+    tokens = {32: (-inside, 0.5), 33: (-over, -0.5), 34: (0.5, inside), 35: (-0.5, over),
+              36: (inside, -0.5), 37: (over, 0.5), 38: (-0.5, -inside), 39: (0.5, -over)}
+    (tmp_path / "arena.toml").write_text(
+        "".join(f"[[tokens]]\ncode = {code}\nx = {x}\ny = {y}\n" for code, (x, y) in tokens.items()))
+    match = write_match(tmp_path, {"still.py": "import robot\nR = robot.Robot()\n"},
+                        extra='arena = "arena.toml"\n', duration=1)
+    from robocon.engine.config import load_match
+    from robocon.engine.match import run_match
+
+    outcome = run_match(load_match(match), tmp_path / "m.mcap")
+    (result,) = json_records(outcome.path, "/robocon/result")
+    assert result["scores"] == {"0": 5, "1": 5, "2": 5, "3": 5}
+    assert result["breakdown"] == [{"code": code, "team": team, "points": 5, "for": "zone"}
+                                   for team, code in enumerate((32, 34, 36, 38))]
