@@ -16,7 +16,6 @@ import random
 import struct
 import sys
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
@@ -34,23 +33,14 @@ from robocon.engine.physics import World
 from robocon.engine.process import DataFiles
 from robocon.engine.sandbox import Program
 from robocon.engine.scheduler import Backstop, Costs, RobotContext, Scheduler
+from robocon.formats.records import (Abort, Arena, Body, CameraMount, EventKind, Recording, Result,
+                                     RobotOutcome, Scene, SceneRobot, SeeCamera, SeeRecord, Status, WallMarker,
+                                     Zone)
 from robocon.formats.units import EPOCH_NS, NS, STEP_NS, STEPS_PER_SECOND, TEAM_NAMES, TEAMS
 from robocon.formats.writer import MatchWriter
 
 _wall, _sleep = time.perf_counter, time.sleep   # real time, for pacing only: bound before patching
 SCORE_EVERY = 16                   # steps: the live score every 0.25 s
-
-
-@dataclass
-class MatchOutcome:
-    """What the caller needs after a match: where the file is and how the recording ended."""
-
-    path: Path
-    status: str                    # "complete" | "interrupted" | "aborted"
-    recorded_until: float          # seconds
-    scores: dict[int, int]
-    abort: dict | None = None
-    robots: list[dict] = field(default_factory=list)
 
 
 class _Recorder:
@@ -113,39 +103,24 @@ def _robot_module_installed():
                 sys.modules[name] = module
 
 
-def scene_description(match: MatchConfig, world: World) -> dict:
+def scene_description(match: MatchConfig, world: World) -> Scene:
     """The static scene and the list of moving bodies, for the viewer (which never simulates)."""
     a = match.arena
-    return {
-        "arena": {
-            "size": a.size,
-            "zones": [
-                {"zone": z, "rect": list(arena_geometry.zone_rect(a, z)), "colour": TEAM_NAMES[z]}
-                for z in TEAMS
-            ],
-            "wall_markers": [
-                {"code": m.code, "centre": list(m.centre), "normal": list(m.normal), "size": m.size}
-                for m in arena_geometry.wall_markers(a)
-            ],
-            "token_marker": a.token_marker,
-        },
-        "bodies": [
-            {"kind": b.kind, "ident": b.ident, "length": b.length, "width": b.width, "height": b.height}
-            for b in world.bodies
-        ],
-        "robots": [
-            {
-                "zone": r.zone,
-                "program": r.program,
-                "camera": {
-                    "height": r.config.camera.height,
-                    "forward": r.config.camera.forward,
-                    "pitch": r.config.camera.pitch,
-                },
-            }
+    return Scene(
+        arena=Arena(
+            size=a.size,
+            zones=tuple(Zone(z, arena_geometry.zone_rect(a, z), TEAM_NAMES[z]) for z in TEAMS),
+            wall_markers=tuple(WallMarker(m.code, m.centre, m.normal, m.size)
+                               for m in arena_geometry.wall_markers(a)),
+            token_marker=a.token_marker,
+        ),
+        bodies=tuple(Body(b.kind, b.ident, b.length, b.width, b.height) for b in world.bodies),
+        robots=tuple(
+            SceneRobot(r.zone, r.program, CameraMount(r.config.camera.height, r.config.camera.forward,
+                                                      r.config.camera.pitch))
             for r in match.robots
-        ],
-    }
+        ),
+    )
 
 
 def _state_hash(world: World, contexts) -> str:
@@ -168,7 +143,7 @@ def run_match(
     heartbeat=None,
     pace: float | None = None,
     recorded_files: dict | None = None,
-) -> MatchOutcome:
+) -> Recording:
     """Simulate `match` and write its file to `output` (through `output.partial`).
 
     on_print(lines) gets the lines printed during each step, as (t_ns, zone, stream, text),
@@ -202,7 +177,7 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
     world = World(match.arena, [(r.zone, r.config) for r in match.robots])
     writer.scene(scene_description(match, world))
     for note in match.warnings:
-        writer.event(0, None, "warning", message=note)
+        writer.event(0, None, EventKind.WARNING, message=note)
 
     contexts, offsets = [], []
     for entry in match.robots:
@@ -236,7 +211,7 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
     n_robots = len(contexts)
     left_zone: set[int] = set()
     total_steps = max(1, round(match.duration * STEPS_PER_SECOND))
-    status, abort, t = "complete", None, 0
+    status, abort, t = Status.COMPLETE, None, 0
 
     def sample_scores():
         return _score(world, match, token_zone_rects, left_zone)
@@ -251,7 +226,7 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
         try:
             for step in range(1, total_steps + 1):
                 if should_stop is not None and should_stop():
-                    status = "interrupted"
+                    status = Status.INTERRUPTED
                     break
                 t = step * STEP_NS
                 scheduler.run_until(t)
@@ -281,9 +256,9 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
             else:
                 t = total_steps * STEP_NS
         except Backstop as exc:
-            status = "aborted"
-            abort = {"zone": exc.zone, "file": exc.file, "line": exc.line, "message": str(exc)}
-            writer.event(t, exc.zone, "aborted", **{k: v for k, v in abort.items() if k != "zone"})
+            status = Status.ABORTED
+            abort = Abort(exc.zone, exc.file, exc.line, str(exc))
+            writer.event(t, exc.zone, EventKind.ABORTED, file=abort.file, line=abort.line, message=abort.message)
         finally:
             scheduler.stop_all()
             for program in programs:
@@ -293,30 +268,19 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
         if recorder.pending:
             recorder.deliver()
 
-    result = sample_scores()
-    robots = [
-        {
-            "zone": ctx.zone,
-            "program": ctx.program,
-            "status": ctx.status,
-            "exit_code": ctx.exit_code,
-            "error": ctx.error,
-        }
-        for ctx in contexts
-    ]
-    recorded_until = t / NS
-    writer.result(t, {
-        "status": status,
-        "recorded_until": recorded_until,
-        "duration": float(match.duration),
-        "seed": match.seed,
-        "scores": {str(k): v for k, v in result.scores.items()},
-        "breakdown": result.breakdown,
-        "robots": robots,
-        "abort": abort,
-    })
-    path = writer.finish()
-    return MatchOutcome(path, status, recorded_until, result.scores, abort, robots)
+    scored = sample_scores()
+    result = Result(
+        status=status,
+        recorded_until=t / NS,
+        duration=float(match.duration),
+        seed=match.seed,
+        scores=scored.scores,
+        breakdown=tuple(scored.breakdown),
+        robots=tuple(RobotOutcome(ctx.zone, ctx.program, ctx.status, ctx.exit_code, ctx.error) for ctx in contexts),
+        abort=abort,
+    )
+    writer.result(t, result)
+    return Recording(writer.finish(), result)
 
 
 def _camera(index, ctx, world, scene, writer):
@@ -328,8 +292,9 @@ def _camera(index, ctx, world, scene, writer):
         shot = vision.capture(scene, world.poses(), world.velocities(), index, config, res, ctx.zone,
                               timestamp, ctx.noise, focal_lengths)
         latency_ns = round(vision.capture_latency(config, res) * NS)
-        writer.see(t_ns, {"zone": ctx.zone, "t_capture": t_ns, "t_return": t_ns + latency_ns,
-                          "res": list(res), **shot.record})
+        record = shot.record
+        writer.see(t_ns, SeeRecord(ctx.zone, t_ns, t_ns + latency_ns, tuple(res), SeeCamera(**record["camera"]),
+                                   tuple(record["seen"]), tuple(record["rejected"])))
         return shot.markers, vision.stats_times(config, res), latency_ns
 
     return camera

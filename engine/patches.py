@@ -25,6 +25,7 @@ from collections.abc import MutableMapping
 from greenlet import getcurrent
 
 from robocon.engine.scheduler import ProgramExit
+from robocon.formats.records import Stream
 from robocon.formats.units import EPOCH_NS, NS
 
 _RANDOM_FUNCS = (
@@ -473,8 +474,8 @@ def patched():
     replace(os, "chdir", f_chdir)
     replace(threading.Thread, "start", f_start)
     replace(sys, "stdin", _RobotStdin(sys.stdin))
-    replace(sys, "stdout", _RobotStream("stdout", sys.stdout))
-    replace(sys, "stderr", _RobotStream("stderr", sys.stderr))
+    replace(sys, "stdout", _RobotStream(Stream.STDOUT, sys.stdout))
+    replace(sys, "stderr", _RobotStream(Stream.STDERR, sys.stderr))
     try:
         yield
     finally:

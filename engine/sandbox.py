@@ -25,6 +25,7 @@ from robocon.engine.instrument import CHECK, ITER, TICK, compile_program
 from robocon.engine.patches import make_datetime_module, robot_open
 from robocon.engine.process import DataFiles, ProcessView
 from robocon.engine.scheduler import ProgramExit
+from robocon.formats.records import ErrorRecord, EventKind, RobotStatus, Stream
 
 _real_import = builtins.__import__
 _real_print = builtins.print
@@ -189,7 +190,7 @@ class Program:
     def run(self):
         """The robot's whole life: load and run the program, then record how it ended."""
         ctx = self.ctx
-        ctx.event("started", program=ctx.program)
+        ctx.event(EventKind.STARTED, program=ctx.program)
         try:
             code = self._compile(self.main)
             module = types.ModuleType("__main__")
@@ -204,7 +205,7 @@ class Program:
             if code is None:
                 code = 0
             elif not isinstance(code, int) or isinstance(code, bool):
-                ctx.write("stderr", f"{code}\n")
+                ctx.write(Stream.STDERR, f"{code}\n")
                 code = 1
             self._finished(code)
         except GreenletExit:
@@ -229,18 +230,18 @@ class Program:
 
     def _finished(self, code):
         ctx = self.ctx
-        ctx.status, ctx.exit_code = "finished", code
+        ctx.status, ctx.exit_code = RobotStatus.FINISHED, code
         self._stop_motors()
-        ctx.event("finished", exit_code=code)
+        ctx.event(EventKind.FINISHED, exit_code=code)
 
     def _crashed(self, exc):
         ctx = self.ctx
-        ctx.status = "crashed"
-        ctx.error = describe_error(exc, self.sources)
-        for line in ctx.error["traceback"].rstrip("\n").split("\n"):
-            ctx.sink.log(ctx.clock, ctx.zone, "traceback", line, ctx.error["file"], ctx.error["line"])
+        ctx.status = RobotStatus.CRASHED
+        error = ctx.error = describe_error(exc, self.sources)
+        for line in error.traceback.rstrip("\n").split("\n"):
+            ctx.sink.log(ctx.clock, ctx.zone, Stream.TRACEBACK, line, error.file, error.line)
         self._stop_motors()
-        ctx.event("crashed", error=ctx.error)
+        ctx.event(EventKind.CRASHED, error=error.to_json())
 
     def _stop_motors(self):
         # As on the real robot when its program's process ends: the motor board stops.
@@ -286,7 +287,7 @@ def _make_tick_iter(ctx):
     return TickIter
 
 
-def describe_error(exc: BaseException, sources: dict[str, str]) -> dict:
+def describe_error(exc: BaseException, sources: dict[str, str]) -> ErrorRecord:
     """The error record of SPEC 8: type, message, file, line and a traceback of the robot's own
     frames only (paths relative to the base folder; never the simulator's or absolute paths)."""
     lines_of = {path: text.splitlines() for path, text in sources.items()}
@@ -317,10 +318,4 @@ def describe_error(exc: BaseException, sources: dict[str, str]) -> dict:
     file, line = (frames[-1][0], frames[-1][1]) if frames else (None, None)
     if isinstance(exc, SyntaxError) and exc.filename in sources:
         file, line = exc.filename, exc.lineno
-    return {
-        "type": type(exc).__name__,
-        "message": str(exc),
-        "file": file,
-        "line": line,
-        "traceback": "".join(out),
-    }
+    return ErrorRecord(type(exc).__name__, str(exc), file, line, "".join(out))

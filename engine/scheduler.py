@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 from greenlet import GreenletExit, getcurrent, greenlet
 
+from robocon.formats.records import EventKind, RobotStatus, Stream
 from robocon.formats.units import NS
 
 _wall = time.perf_counter  # bound before any patching: the backstop measures real time
@@ -87,12 +88,12 @@ class RobotContext:
         self.has_robot = False
         self.motors = [0.0, 0.0]
         self.servos = [0.0, 0.0, 0.0, 0.0]
-        self.status = "running"
+        self.status = RobotStatus.RUNNING
         self.exit_code = None
         self.error = None
         self.files = set()
         self.in_print = False
-        self._partial = {"stdout": "", "stderr": ""}
+        self._partial = {Stream.STDOUT: "", Stream.STDERR: ""}
         self.line_cap, self.byte_cap = LINE_CAP, BYTE_CAP
         self.lines_kept = self.bytes_kept = self.lines_dropped = 0
         self.parent = None
@@ -157,12 +158,12 @@ class RobotContext:
     def set_motor(self, index, value):
         if self.motors[index - 1] != value:
             self.motors[index - 1] = value
-            self.sink.event(self.clock, self.zone, "motor", index=index, value=value)
+            self.sink.event(self.clock, self.zone, EventKind.MOTOR, index=index, value=value)
 
     def set_servo(self, index, value):
         if self.servos[index - 1] != value:
             self.servos[index - 1] = value
-            self.sink.event(self.clock, self.zone, "servo", index=index, value=value)
+            self.sink.event(self.clock, self.zone, EventKind.SERVO, index=index, value=value)
 
     def event(self, kind, **fields):
         self.sink.event(self.clock, self.zone, kind, **fields)
@@ -170,8 +171,8 @@ class RobotContext:
     def warn(self, message):
         """Tell the program's author something the simulator did not allow (log and event)."""
         file, line = self.where()
-        self.sink.event(self.clock, self.zone, "warning", message=message, file=file, line=line)
-        self._emit("stderr", f"[robocon] {message}", file, line)
+        self.sink.event(self.clock, self.zone, EventKind.WARNING, message=message, file=file, line=line)
+        self._emit(Stream.STDERR, f"[robocon] {message}", file, line)
 
     # -- output ------------------------------------------------------------------------------
     def write(self, stream, text):
@@ -215,13 +216,13 @@ class RobotContext:
         return None, None
 
     def flush_output(self):
-        for stream in ("stdout", "stderr"):
+        for stream in (Stream.STDOUT, Stream.STDERR):
             if self._partial[stream]:
                 text, self._partial[stream] = self._partial[stream], ""
                 self._emit(stream, text, None, None)
         if self.lines_dropped:
-            self.sink.event(self.clock, self.zone, "dropped", lines=self.lines_dropped)
-            self.sink.log(self.clock, self.zone, "stderr",
+            self.sink.event(self.clock, self.zone, EventKind.DROPPED, lines=self.lines_dropped)
+            self.sink.log(self.clock, self.zone, Stream.STDERR,
                           f"[robocon] {self.lines_dropped} more lines were printed and not kept "
                           f"(the log keeps {self.line_cap} lines or {self.byte_cap} bytes per robot)",
                           None, None)

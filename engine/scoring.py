@@ -19,19 +19,14 @@ from typing import Collection, Iterable, NamedTuple, Sequence
 
 import numpy as np
 
+from robocon.formats.records import BreakdownItem, ScoredFor
 from robocon.formats.units import TEAMS, token_owner
 
 NUM_TEAMS = len(TEAMS)
 EPS = 1e-9
 
-# Values of ScoreResult.breakdown[i]["for"] and Candidate.kind.
-CONTROL = "control"
-ZONE = "zone"
-LEFT_ZONE = "left zone"
-VOID = "void"
-
 # Points as (ore, own team's gold, another team's gold), from the SPEC 2 table.
-_POINTS = {CONTROL: (1, 3, -1), ZONE: (5, 7, -2)}
+_POINTS = {ScoredFor.CONTROL: (1, 3, -1), ScoredFor.ZONE: (5, 7, -2)}
 LEFT_ZONE_POINTS = 1
 
 
@@ -60,13 +55,13 @@ class Candidate(NamedTuple):
 class ScoreResult(NamedTuple):
     """Scores of all four teams and the entries that make them up.
 
-    ``breakdown`` holds dicts ``{"code", "team", "points", "for"}``: first one per token that has
+    ``breakdown`` holds BreakdownItems: first one per token that has
     a candidate, by ascending code ("void" entries have team None and points 0), then one
     "left zone" entry per team that left its zone, by ascending team (code None).
     """
 
     scores: dict[int, int]
-    breakdown: list[dict]
+    breakdown: list[BreakdownItem]
 
 
 def token_points(code: int, team: int, kind: str) -> int:
@@ -75,7 +70,7 @@ def token_points(code: int, team: int, kind: str) -> int:
     try:
         ore, own, fools = _POINTS[kind]
     except KeyError:
-        raise ValueError(f"kind must be {CONTROL!r} or {ZONE!r}, not {kind!r}") from None
+        raise ValueError(f"kind must be {str(ScoredFor.CONTROL)!r} or {str(ScoredFor.ZONE)!r}, not {kind!r}") from None
     owner = token_owner(code)
     if owner is None:
         return ore
@@ -100,13 +95,13 @@ def token_candidates(code: int, in_zone: int | None, controllers: Collection[int
     """
     found = []
     if in_zone is not None:
-        found.append(Candidate(in_zone, token_points(code, in_zone, ZONE), ZONE))
+        found.append(Candidate(in_zone, token_points(code, in_zone, ScoredFor.ZONE), ScoredFor.ZONE))
     for team in sorted(set(controllers)):
-        found.append(Candidate(team, token_points(code, team, CONTROL), CONTROL))
+        found.append(Candidate(team, token_points(code, team, ScoredFor.CONTROL), ScoredFor.CONTROL))
     return found
 
 
-def resolve_token(code: int, in_zone: int | None, controllers: Collection[int]) -> dict | None:
+def resolve_token(code: int, in_zone: int | None, controllers: Collection[int]) -> BreakdownItem | None:
     """The breakdown entry of one token, or None if it has no candidate.
 
     Two or more controlling robots void the token; otherwise the candidate with the largest
@@ -114,12 +109,12 @@ def resolve_token(code: int, in_zone: int | None, controllers: Collection[int]) 
     """
     controllers = set(controllers)
     if len(controllers) >= 2:
-        return {"code": code, "team": None, "points": 0, "for": VOID}
+        return BreakdownItem(code, None, 0, ScoredFor.VOID)
     found = token_candidates(code, in_zone, controllers)
     if not found:
         return None
     best = max(found, key=lambda c: abs(c.points))  # max keeps the first of equals
-    return {"code": code, "team": best.team, "points": best.points, "for": best.kind}
+    return BreakdownItem(code, best.team, best.points, best.kind)
 
 
 def outside_zone(robot_corners: np.ndarray, zone_rect: Sequence[float]) -> bool:
@@ -227,10 +222,10 @@ def score(
         if entry is None:
             continue
         breakdown.append(entry)
-        if entry["team"] is not None:
-            scores[entry["team"]] += entry["points"]
+        if entry.team is not None:
+            scores[entry.team] += entry.points
     for team in left:
-        breakdown.append({"code": None, "team": team, "points": LEFT_ZONE_POINTS, "for": LEFT_ZONE})
+        breakdown.append(BreakdownItem(None, team, LEFT_ZONE_POINTS, ScoredFor.LEFT_ZONE))
         scores[team] += LEFT_ZONE_POINTS
     return ScoreResult(scores, breakdown)
 

@@ -31,7 +31,9 @@ import numpy as np
 import robocon
 from robocon.engine.config import ConfigError, from_dict
 from robocon.engine.match import run_match
+from robocon.formats import schema as S
 from robocon.formats.reader import MatchFileError, MatchLog, read_match_bytes
+from robocon.formats.records import Status
 from robocon.formats.units import NS, STEP_NS, STEPS_PER_SECOND
 MAX_UP = 32            # "../" levels a source path may climb above the match's folder
 MAX_LISTED = 20        # differences listed in a verdict; the rest are counted
@@ -124,7 +126,7 @@ def verify(path, *, wall_limit: float = 10.0, memory_limit: int | None = None) -
     log = read_match_bytes(data, name)
     sim = read_match_bytes(again, "re-simulation")
     diffs = compare(log, sim, span.steps, ignore_version=mismatch)
-    sim_abort = outcome.abort if outcome.status == "aborted" else None
+    sim_abort = outcome.result.abort if outcome.result.status == Status.ABORTED else None
     return _verdict(name, head, diffs, span, mismatch, sim_abort)
 
 
@@ -142,7 +144,7 @@ def compare(rec: MatchLog, sim: MatchLog, steps: int | None = None, *, ignore_ve
         a_in.pop("version", None)
         b_in.pop("version", None)
     _json_item(diffs, None, "inputs", a_in, b_in)
-    _json_item(diffs, None, "scene", rec.scene, sim.scene)
+    _json_item(diffs, None, "scene", rec.scene.to_json(), sim.scene.to_json())
     _compare_sources(diffs, rec.sources, sim.sources, partial=cut is not None)
     _compare_files(diffs, rec.files, sim.files, partial=cut is not None)
     if _bodies(rec) == _bodies(sim):
@@ -152,11 +154,13 @@ def compare(rec: MatchLog, sim: MatchLog, steps: int | None = None, *, ignore_ve
     _compare_series(diffs, "score", [(t, s) for t, s in rec.scores if _upto(t, cut)],
                     [(t, s) for t, s in sim.scores if _upto(t, cut)])
     _compare_hashes(diffs, rec.hashes, sim.hashes, cut)
-    for topic in sorted(set(rec.other) | set(sim.other)):
-        _compare_other(diffs, topic, rec.other.get(topic, []), sim.other.get(topic, []), cut)
+    other_a = {**rec.other, S.SEE: [(r.t_capture, r.to_json()) for r in rec.sees]}
+    other_b = {**sim.other, S.SEE: [(r.t_capture, r.to_json()) for r in sim.sees]}
+    for topic in sorted(set(other_a) | set(other_b)):
+        _compare_other(diffs, topic, other_a.get(topic, []), other_b.get(topic, []), cut)
     if cut is None:
         end = _result_time(rec)
-        _json_item(diffs, end, "result", rec.result, sim.result)
+        _json_item(diffs, end, "result", rec.result and rec.result.to_json(), sim.result and sim.result.to_json())
     diffs.sort(key=lambda d: (d.t_ns is not None, d.t_ns or 0))
     return diffs
 
@@ -167,19 +171,17 @@ def compare(rec: MatchLog, sim: MatchLog, steps: int | None = None, *, ignore_ve
 
 def _span(log: MatchLog) -> _Span:
     """How much of the match the file holds: all of it, or how many physics steps."""
-    result = log.result if isinstance(log.result, dict) else {}
-    status = result.get("status")
-    if status == "complete":
+    result = log.result
+    status = result.status if result is not None else None
+    if status == Status.COMPLETE:
         return _Span(None, None)
-    until = result.get("recorded_until")
-    if status in ("interrupted", "aborted") and _is_number(until) and 0 <= until < 1e7:
-        steps = round(until * STEPS_PER_SECOND)
-        if status == "interrupted":
+    if status in (Status.INTERRUPTED, Status.ABORTED) and result.recorded_until < 1e7:
+        steps = round(result.recorded_until * STEPS_PER_SECOND)
+        if status == Status.INTERRUPTED:
             return _Span(steps, f"interrupted at {_secs(steps * STEP_NS)}")
         # The step during which the recording was aborted did not complete; stop before it (a
         # turn stuck in one call would hang the re-simulation too).
-        abort = result.get("abort") if isinstance(result.get("abort"), dict) else {}
-        why = f": {abort['message']}" if isinstance(abort.get("message"), str) else ""
+        why = f": {result.abort.message}" if result.abort is not None and result.abort.message else ""
         return _Span(max(steps - 1, 0), f"aborted at {_secs(steps * STEP_NS)}{why}")
     second = log.hashes[-1][1] if log.hashes else 0
     if not (isinstance(second, int) and 0 <= second < 1e7):
@@ -310,7 +312,7 @@ def _verdict(name: str, head: list[str], diffs: list[Difference], span: _Span, m
                  f"({first_second - 1}-{first_second} s)")
     lines.append(f"{name}: DIFFERENT: {where}: {(untimed[0] if untimed else first).text}")
     if sim_abort:
-        lines.append(f"the re-simulation was aborted by the wall-clock backstop: {sim_abort.get('message')}")
+        lines.append(f"the re-simulation was aborted by the wall-clock backstop: {sim_abort.message}")
     if sys.flags.hash_randomization:
         lines.append("note: this process does not run under PYTHONHASHSEED=0, so programs whose output "
                      "depends on hash order can differ (`robocon verify` sets it)")
@@ -354,13 +356,8 @@ def _before(t_ns: int, cut: int | None) -> bool:
     return cut is None or t_ns < cut
 
 
-def _is_number(x: Any) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-
-
 def _result_time(log: MatchLog) -> int | None:
-    until = (log.result or {}).get("recorded_until") if isinstance(log.result, dict) else None
-    return round(until * NS) if _is_number(until) else None
+    return None if log.result is None else round(log.result.recorded_until * NS)
 
 
 def _short(value: Any, limit: int = 80) -> str:
@@ -430,14 +427,7 @@ def _compare_files(diffs: list[Difference], a: dict, b: dict, partial: bool) -> 
 
 
 def _bodies(log: MatchLog) -> list[str]:
-    bodies = log.scene.get("bodies") if isinstance(log.scene, dict) else None
-    out = []
-    for b in bodies or []:
-        if isinstance(b, dict):
-            out.append(f"{b.get('kind')} {b.get('ident')}")
-        else:
-            out.append(repr(b))
-    return out
+    return [f"{b.kind} {b.ident}" for b in log.scene.bodies]
 
 
 def _pose_text(p) -> str:

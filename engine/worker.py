@@ -5,7 +5,7 @@
 The job (JSON on stdin) holds the resolved match config, its base folder, the output path and
 the limits. The worker runs the match and reports to its supervisor through a pipe (file
 descriptor `msg_fd`): JSON lines {"prints": [...]}, {"progress": [done, total]} and, at the end,
-{"done": {...}}. It also keeps a heartbeat (turn counter, robot in its turn) in a small shared
+{"done": {"path", "result"}}. It also keeps a heartbeat (turn counter, robot in its turn) in a small shared
 file, and dumps its Python stack to `dump` on SIGUSR1, so that the supervisor can name the line
 of a robot stuck in one long call before it ends the recording (the wall-clock backstop).
 """
@@ -75,8 +75,7 @@ def main() -> int:
         heartbeat=heartbeat,
         pace=job.get("pace"),
     )
-    send({"done": {"path": str(outcome.path), "status": outcome.status,
-                   "recorded_until": outcome.recorded_until, "abort": outcome.abort}})
+    send({"done": {"path": str(outcome.path), "result": outcome.result.to_json()}})
     out.flush()
     del heartbeat
     return 0

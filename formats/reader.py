@@ -11,11 +11,8 @@ shape (types included); one that does not is skipped and counted in the notes.
 
 from __future__ import annotations
 
-import base64
-import binascii
 import io
 import json
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -26,6 +23,8 @@ from mcap.records import Attachment, Channel, Chunk, DataEnd, Header, Message, M
 from mcap.stream_reader import StreamReader, breakup_chunk
 
 from . import schema as S
+from .records import (DataFile, Event, LogLine, Result, Scene, ScoreSample, SeeRecord, StateHash, Status, is_int,
+                      is_num)
 from .units import NS
 
 _MAGIC = b"\x89MCAP0\r\n"
@@ -33,9 +32,7 @@ _MAGIC = b"\x89MCAP0\r\n"
 # chunks together may not expand to more than this ratio of the whole file (plus _SLACK).
 _MAX_RATIO = 4096
 _SLACK = 1 << 20
-# No match has more than a few dozen bodies (4 robots, tokens 32-53); a scene naming more is
-# damaged, and the dense pose array (steps x bodies) is capped: a 3600 s match of 26 bodies needs 6M.
-MAX_BODIES = 1024
+# The dense pose array (steps x bodies) is capped: a 3600 s match of 26 bodies needs 6M.
 MAX_POSES = 1 << 23
 # The records that may stand in the data section of a chunked file before DataEnd; anything else
 # there (or a Schema, Channel or Message outside a chunk once chunks have begun) is damage, such as
@@ -65,44 +62,27 @@ class MatchFileError(Exception):
 
 
 @dataclass
-class LogLine:
-    t_ns: int
-    zone: int
-    stream: str  # "stdout", "stderr" or "traceback"
-    text: str
-    file: str | None
-    line: int | None
-
-
-@dataclass
-class Event:
-    t_ns: int
-    zone: int | None
-    kind: str
-    data: dict
-
-
-@dataclass
 class MatchLog:
     """Everything in a match file, decoded; poses dense per physics step."""
 
     path: str
     inputs: dict
     sources: dict[str, str]
-    scene: dict
+    scene: Scene
     pose_times: np.ndarray  # int64 (n_steps,) ns
     poses: np.ndarray  # float32 (n_steps, n_bodies, 3), dense
     logs: list[LogLine]
     events: list[Event]
-    scores: list[tuple[int, dict[int, int]]]
-    hashes: list[tuple[int, int, str]]  # (t_ns, second, sha256)
-    result: dict | None
+    scores: list[ScoreSample]
+    hashes: list[StateHash]
+    result: Result | None
     complete: bool
     truncated: bool
     recorded_until: float
     notes: list[str]
     pose_steps: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # int64 step numbers
-    other: dict[str, list[tuple[int, Any]]] = field(default_factory=dict)  # further JSON channels
+    sees: list[SeeRecord] = field(default_factory=list)  # by time of capture
+    other: dict[str, list[tuple[int, Any]]] = field(default_factory=dict)  # JSON channels of no record type
     # Data files the programs read from their folders: path -> bytes, or a folder's names.
     files: dict[str, bytes | list[str]] = field(default_factory=dict)
 
@@ -201,91 +181,20 @@ def _json(payload: bytes) -> Any:
         raise ValueError("JSON nested too deeply") from None
 
 
-# Record shapes. The reader returns only records of their documented shape, so that everything
-# downstream (summary, info, viewer, verify) may rely on the types; a record that does not fit is
-# skipped (and counted in the notes) like one that does not decode.
-
-
-def _is_int(x: Any) -> bool:
-    return isinstance(x, int) and not isinstance(x, bool)
-
-
-def _is_num(x: Any) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-
-
-def _opt(x: Any, test) -> bool:
-    return x is None or test(x)
-
-
-def _is_str(x: Any) -> bool:
-    return isinstance(x, str)
-
-
-def _require(ok: bool, what: str) -> None:
-    if not ok:
-        raise ValueError(what)
-
-
-def _check_error(err: Any) -> None:
-    """An error record of SPEC 8 (type, message, file, line, traceback)."""
-    _require(isinstance(err, dict) and all(k in err for k in ("type", "message", "file", "line", "traceback"))
-             and _is_str(err["type"]) and _is_str(err["message"]) and _opt(err["file"], _is_str)
-             and _opt(err["line"], _is_int) and _is_str(err["traceback"]), "malformed error record")
-
-
-def _check_robot(robot: Any) -> None:
-    _require(isinstance(robot, dict) and _is_int(robot.get("zone")) and "program" in robot
-             and _opt(robot["program"], _is_str)
-             and robot.get("status", "running") in ("running", "finished", "crashed")
-             and _opt(robot.get("exit_code"), _is_int), "malformed robot entry")
-    if robot.get("error") is not None:
-        _check_error(robot["error"])
-
-
 def _check_inputs(obj: Any) -> None:
-    _require(isinstance(obj, dict), "inputs are not an object")
+    """The inputs' documented shape (they stay a dict: the engine's resolved config)."""
+    if not isinstance(obj, dict):
+        raise ValueError("inputs are not an object")
     config = obj.get("config", {})
-    _require(isinstance(config, dict), "inputs.config is not an object")
-    _require(_opt(obj.get("version"), _is_str), "inputs.version is not text")
+    if not isinstance(config, dict):
+        raise ValueError("inputs.config is not an object")
+    if not (obj.get("version") is None or isinstance(obj["version"], str)):
+        raise ValueError("inputs.version is not text")
     for where in (obj, config):
-        _require("seed" not in where or _is_int(where["seed"]), "seed is not an integer")
-    _require("duration" not in config or (_is_num(config["duration"]) and config["duration"] > 0),
-             "config.duration is not a positive number")
-
-
-def _check_scene(obj: Any) -> None:
-    _require(isinstance(obj, dict) and isinstance(obj.get("bodies"), list), "no body list")
-    _require(len(obj["bodies"]) <= MAX_BODIES, f"{len(obj['bodies'])} bodies, more than any match has")
-    _require(isinstance(obj.get("arena", {}), dict), "arena is not an object")
-    for body in obj["bodies"]:
-        _require(isinstance(body, dict) and _is_str(body.get("kind")) and _is_int(body.get("ident"))
-                 and all(_is_num(body.get(k)) and body[k] >= 0 for k in ("length", "width", "height")),
-                 "malformed body")
-    robots = obj.get("robots", [])
-    _require(isinstance(robots, list), "robots is not a list")
-    for robot in robots:
-        _require(isinstance(robot, dict) and _is_int(robot.get("zone")) and "program" in robot
-             and _opt(robot["program"], _is_str),
-                 "malformed robot")
-
-
-def _check_result(obj: Any) -> None:
-    _require(isinstance(obj, dict) and obj.get("status") in ("complete", "interrupted", "aborted")
-             and _is_num(obj.get("recorded_until")) and obj["recorded_until"] >= 0, "malformed result")
-    scores = obj.get("scores")
-    _require(isinstance(scores, dict) and all(_is_int(v) for v in scores.values()), "malformed scores")
-    for k in scores:
-        int(k)
-    breakdown, robots = obj.get("breakdown"), obj.get("robots")
-    _require(isinstance(breakdown, list) and isinstance(robots, list), "malformed result")
-    for item in breakdown:
-        _require(isinstance(item, dict) and "code" in item and "team" in item and _opt(item["code"], _is_int)
-                 and _opt(item["team"], _is_int) and _is_int(item.get("points")) and _is_str(item.get("for")),
-                 "malformed breakdown item")
-    for robot in robots:
-        _check_robot(robot)
-    _require(obj.get("abort") is None or isinstance(obj["abort"], dict), "malformed abort")
+        if "seed" in where and not is_int(where["seed"]):
+            raise ValueError("seed is not an integer")
+    if "duration" in config and not (is_num(config["duration"]) and config["duration"] > 0):
+        raise ValueError("config.duration is not a positive number")
 
 
 def _hash_cut(messages: list) -> int | None:
@@ -300,7 +209,7 @@ def _hash_cut(messages: list) -> int | None:
             second = _json(payload)["second"]
         except (ValueError, KeyError, TypeError, UnicodeDecodeError):
             second = expected  # an unreadable hash record is skipped later; it is no gap
-        if _is_int(second) and second != expected:
+        if is_int(second) and second != expected:
             return last + 1
         expected, last = expected + 1, k
     return None
@@ -377,8 +286,9 @@ def read_match_bytes(data: bytes, name: str = "<bytes>", *, essentials_only: boo
     pose_msgs: list[tuple[int, bytes]] = []
     logs: list[LogLine] = []
     events: list[Event] = []
-    scores: list[tuple[int, dict[int, int]]] = []
-    hashes: list[tuple[int, int, str]] = []
+    scores: list[ScoreSample] = []
+    hashes: list[StateHash] = []
+    sees: list[SeeRecord] = []
     other: dict[str, list[tuple[int, Any]]] = {}
     files: dict[str, bytes | list[str]] = {}
     bad = 0
@@ -393,44 +303,22 @@ def read_match_bytes(data: bytes, name: str = "<bytes>", *, essentials_only: boo
         try:
             obj = _json(payload)
             if topic == S.FOX_LOG:
-                name_field, level = obj["name"], obj["level"]
-                _require(_is_str(name_field) and name_field.startswith("robot") and _is_int(level)
-                         and _is_str(obj["message"]) and _is_str(obj["file"]) and _is_int(obj["line"]),
-                         "malformed log line")
-                zone = int(name_field[len("robot"):])
-                logs.append(LogLine(t_ns, zone, S.LOG_STREAMS.get(level, "stdout"), obj["message"],
-                                    obj["file"] or None, obj["line"] or None))
+                logs.append(LogLine.from_json(t_ns, obj))
             elif topic == S.EVENTS:
-                _require(isinstance(obj, dict) and _opt(obj["zone"], _is_int) and _is_str(obj["kind"]),
-                         "malformed event")
-                if obj["kind"] == "crashed":
-                    _check_error(obj.get("error"))
-                elif obj["kind"] == "finished":
-                    _require(_opt(obj.get("exit_code"), _is_int), "malformed exit code")
-                rest = {k: v for k, v in obj.items() if k not in ("zone", "kind")}
-                events.append(Event(t_ns, obj["zone"], obj["kind"], rest))
+                events.append(Event.from_json(t_ns, obj))
             elif topic == S.SCORE:
-                _require(isinstance(obj["scores"], dict) and all(_is_int(v) for v in obj["scores"].values()),
-                         "malformed score")
-                scores.append((t_ns, {int(k): v for k, v in obj["scores"].items()}))
+                scores.append(ScoreSample.from_json(t_ns, obj))
             elif topic == S.HASH:
-                _require(_is_int(obj["second"]) and _is_str(obj["sha256"]), "malformed hash")
-                hashes.append((t_ns, obj["second"], obj["sha256"]))
+                hashes.append(StateHash.from_json(t_ns, obj))
+            elif topic == S.SEE:
+                sees.append(SeeRecord.from_json(obj))
             elif topic == S.SOURCE:
-                _require(_is_str(obj["path"]) and _is_str(obj["text"]), "malformed source")
+                if not (isinstance(obj["path"], str) and isinstance(obj["text"], str)):
+                    raise ValueError("malformed source")
                 sources[obj["path"]] = obj["text"]
             elif topic == S.FILE:
-                _require(_is_str(obj["path"]) and _opt(obj.get("zone"), _is_int), "malformed file record")
-                if "data" in obj:
-                    _require(_is_str(obj["data"]), "malformed file record")
-                    try:
-                        files[obj["path"]] = base64.b64decode(obj["data"].encode("ascii"), validate=True)
-                    except binascii.Error as exc:
-                        raise ValueError(f"file data is not base64: {exc}") from None
-                else:
-                    _require(isinstance(obj["names"], list) and all(_is_str(n) for n in obj["names"]),
-                             "malformed folder record")
-                    files[obj["path"]] = list(obj["names"])
+                record = DataFile.from_json(obj)
+                files[record.path] = record.value
             elif topic == S.INPUTS:
                 try:
                     _check_inputs(obj)
@@ -440,14 +328,12 @@ def read_match_bytes(data: bytes, name: str = "<bytes>", *, essentials_only: boo
                 inputs = obj
             elif topic == S.SCENE:
                 try:
-                    _check_scene(obj)
+                    scene = Scene.from_json(obj)
                 except ValueError as exc:
                     malformed.append(f"/robocon/scene ({exc})")
                     raise
-                scene = obj
             elif topic == S.RESULT:
-                _check_result(obj)
-                result = obj
+                result = Result.from_json(obj)
             else:
                 other.setdefault(topic, []).append((t_ns, obj))
         except (ValueError, KeyError, TypeError, AttributeError, UnicodeDecodeError):
@@ -459,19 +345,19 @@ def read_match_bytes(data: bytes, name: str = "<bytes>", *, essentials_only: boo
             raise MatchFileError(name, f"its {malformed[0]} record is malformed")
         raise MatchFileError(name, "no /robocon/inputs record (not a robocon match file, or cut off "
                                    "before its first second)")
-    if not isinstance(scene, dict):
+    if scene is None:
         if any(m.startswith("/robocon/scene") for m in malformed):
             raise MatchFileError(name, f"its {next(m for m in malformed if m.startswith('/robocon/scene'))} "
                                        "record is malformed")
         raise MatchFileError(name, "no /robocon/scene record with a body list")
-    n_bodies = len(scene["bodies"])
+    n_bodies = len(scene.bodies)
     if len(pose_msgs) * n_bodies > MAX_POSES:
         raise MatchFileError(name, f"{len(pose_msgs)} pose steps of {n_bodies} bodies: more than a "
                                    f"match file can hold ({MAX_POSES} poses)")
 
     pose_times, pose_steps, poses = _decode_poses(pose_msgs, n_bodies, notes)
-    if isinstance(result, dict):
-        recorded_until = float(result["recorded_until"])
+    if result is not None:
+        recorded_until = float(result.recorded_until)
     elif hashes:
         recorded_until = hashes[-1][0] / NS
     elif not truncated and len(pose_times):
@@ -482,8 +368,8 @@ def read_match_bytes(data: bytes, name: str = "<bytes>", *, essentials_only: boo
         notes.insert(0, f"truncated after {recorded_until:g} s")
     if result is None:
         notes.append("no result record")
-    complete = whole and isinstance(result, dict) and result.get("status") == "complete"
+    complete = whole and result is not None and result.status == Status.COMPLETE
     return MatchLog(path=name, inputs=inputs, sources=sources, scene=scene, pose_times=pose_times,
                     poses=poses, logs=logs, events=events, scores=scores, hashes=hashes, result=result,
                     complete=complete, truncated=truncated, recorded_until=recorded_until, notes=notes,
-                    pose_steps=pose_steps, other=other, files=files)
+                    pose_steps=pose_steps, sees=sees, other=other, files=files)

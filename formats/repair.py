@@ -12,14 +12,15 @@ from pathlib import Path
 
 from robocon.formats import schema as S
 from robocon.formats.reader import MatchFileError, _scan, read_match_bytes
-from robocon.formats.summary import summarize
-from robocon.formats.units import NS
+from robocon.formats.records import Abort, Recording, Result, Status
+from robocon.formats.summary import final_robots, match_duration, match_seed
+from robocon.formats.units import NS, TEAMS
 from robocon.formats.writer import MatchWriter
 
 
-def finish_partial(partial: str | Path, path: str | Path, status: str, abort: dict | None = None) -> Path:
-    """Turn `partial` into the complete match file `path`, ended with `status` ("aborted" or
-    "interrupted") at its last whole second. Raises MatchFileError if nothing usable is there."""
+def finish_partial(partial: str | Path, path: str | Path, status: Status, abort: Abort | None = None) -> Recording:
+    """Turn `partial` into the complete match file `path`, ended with `status` (aborted or
+    interrupted) at its last whole second. Raises MatchFileError if nothing usable is there."""
     partial, path = Path(partial), Path(path)
     try:
         data = partial.read_bytes()
@@ -29,10 +30,10 @@ def finish_partial(partial: str | Path, path: str | Path, status: str, abort: di
     messages, _, _, _ = _scan(data, str(partial))
     end_ns = round(log.recorded_until * NS)
     keep = [m for m in messages if m[2] <= end_ns and m[0] != S.RESULT]
-    summary = summarize(log)
-    robots = summary["robots"]
-    if log.result is not None and isinstance(log.result.get("robots"), list):
-        robots = log.result["robots"]
+    last = log.scores[-1].scores if log.scores else {}
+    result = Result(status=Status(status), recorded_until=log.recorded_until, duration=match_duration(log),
+                    seed=match_seed(log), scores={team: int(last.get(team, 0)) for team in TEAMS},
+                    robots=final_robots(log), abort=abort)
 
     staging = path.with_name(path.name + ".finishing")
     writer = MatchWriter(staging)
@@ -47,16 +48,7 @@ def finish_partial(partial: str | Path, path: str | Path, status: str, abort: di
                 continue
             else:
                 writer.raw(topic, t_ns, payload)
-        writer.result(end_ns, {
-            "status": status,
-            "recorded_until": log.recorded_until,
-            "duration": summary["duration"],
-            "seed": summary["seed"],
-            "scores": summary["scores"],
-            "breakdown": [],
-            "robots": robots,
-            "abort": abort,
-        })
+        writer.result(end_ns, result)
         writer.finish()
     except BaseException:
         writer.close_partial()
@@ -66,4 +58,4 @@ def finish_partial(partial: str | Path, path: str | Path, status: str, abort: di
         os.unlink(partial)
     except OSError:
         pass
-    return path
+    return Recording(path, result)

@@ -46,10 +46,6 @@ FLAG_KEYFRAME = 1
 POSE_HEADER = struct.Struct("<IBH")  # step, flags, count
 POSE_RECORD = np.dtype([("i", "<u2"), ("p", "<f4", (3,))])  # body index, (x, y, theta); 14 bytes
 
-# foxglove.LogLevel per captured stream
-LOG_LEVELS = {"stdout": 2, "stderr": 3, "traceback": 4}
-LOG_STREAMS = {level: stream for stream, level in LOG_LEVELS.items()}
-
 ARENA_FRAME = "arena"
 
 

@@ -2,70 +2,55 @@
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from typing import Any
 
 from .reader import MatchLog
+from .records import EventKind, RobotOutcome, RobotStatus
 from .units import MATCH_SECONDS, TEAMS
 
 
-def _scores(scores: Mapping[Any, Any]) -> dict[str, int]:
-    """All four teams, keys "0".."3", int points (missing teams score 0)."""
-    by_team = {int(k): int(v) for k, v in scores.items()}
-    return {str(team): by_team.get(team, 0) for team in TEAMS}
+def match_seed(log: MatchLog) -> int:
+    """The match seed, from the inputs."""
+    config = log.inputs.get("config") or {}
+    return int(log.inputs.get("seed", config.get("seed", 0)))
 
 
-def _robot_from_result(robot: Mapping[str, Any]) -> dict:
-    out = dict(robot)
-    out.setdefault("status", "running")
-    out.setdefault("error", None)
-    if out["status"] != "finished":
-        out.pop("exit_code", None)
-    return out
+def match_duration(log: MatchLog) -> float:
+    """The match length asked for (seconds), from the inputs."""
+    return float((log.inputs.get("config") or {}).get("duration", MATCH_SECONDS))
 
 
-def _robots_from_events(log: MatchLog) -> list[dict]:
-    """Robot statuses rebuilt from the lifecycle events: no finished/crashed event means running."""
-    robots = {}
-    for robot in log.scene.get("robots", []):
-        zone = int(robot["zone"])
-        robots[zone] = {"zone": zone, "program": robot.get("program"), "status": "running", "error": None}
+def final_robots(log: MatchLog) -> tuple[RobotOutcome, ...]:
+    """How each robot ended: the result's, or, in a file without one, rebuilt from the lifecycle
+    events (no finished or crashed event means still running)."""
+    if log.result is not None:
+        return log.result.robots
+    robots = {r.zone: RobotOutcome(r.zone, r.program) for r in log.scene.robots}
     for event in log.events:
         robot = robots.get(event.zone)
-        if robot is None or robot["status"] != "running":
+        if robot is None or robot.status != RobotStatus.RUNNING:
             continue
-        if event.kind == "finished":
-            robot["status"] = "finished"
-            robot["exit_code"] = event.data.get("exit_code", 0)
-        elif event.kind == "crashed":
-            robot["status"] = "crashed"
-            robot["error"] = event.data.get("error")
-    return [robots[zone] for zone in sorted(robots)]
+        if event.kind == EventKind.FINISHED:
+            robots[event.zone] = RobotOutcome(robot.zone, robot.program, RobotStatus.FINISHED,
+                                              event.data.get("exit_code", 0))
+        elif event.kind == EventKind.CRASHED:
+            robots[event.zone] = RobotOutcome(robot.zone, robot.program, RobotStatus.CRASHED, error=event.error)
+    return tuple(robots[zone] for zone in sorted(robots))
 
 
 def summarize(log: MatchLog) -> dict:
     """{"seed", "duration", "scores", "breakdown", "robots", "status"} plus "recorded_until" and
     "complete": false when the match file ends early (truncated, interrupted or aborted)."""
-    config = log.inputs.get("config") or {}
-    seed = log.inputs.get("seed", config.get("seed", 0))
-    out: dict[str, Any] = {
-        "seed": int(seed),
-        "duration": float(config.get("duration", MATCH_SECONDS)),
-    }
+    out: dict[str, Any] = {"seed": match_seed(log), "duration": match_duration(log)}
     result = log.result
-    if isinstance(result, dict):
-        out["scores"] = _scores(result.get("scores") or {})
-        out["breakdown"] = list(result.get("breakdown") or [])
-        out["robots"] = [_robot_from_result(r) for r in result.get("robots") or []]
-        status = "truncated" if log.truncated else str(result.get("status", "complete"))
-    else:
-        out["scores"] = _scores(log.scores[-1][1] if log.scores else {})
-        out["breakdown"] = []
-        out["robots"] = _robots_from_events(log)
-        status = "truncated"
+    scores = result.scores if result is not None else (log.scores[-1].scores if log.scores else {})
+    out["scores"] = {str(team): int(scores.get(team, 0)) for team in TEAMS}
+    out["breakdown"] = [item.to_json() for item in result.breakdown] if result is not None else []
+    out["robots"] = [robot.summary() for robot in final_robots(log)]
     if not log.complete:
         out["recorded_until"] = float(log.recorded_until)
         out["complete"] = False
-    out["status"] = status
-    if isinstance(result, dict) and result.get("abort"):
-        out["abort"] = result["abort"]
+    out["status"] = "truncated" if log.truncated or result is None else str(result.status)
+    if result is not None and result.abort is not None:
+        out["abort"] = result.abort.to_json()
     return out

@@ -6,7 +6,6 @@ wall clock, so identical calls give identical bytes.
 
 from __future__ import annotations
 
-import base64
 import json
 import math
 import os
@@ -17,6 +16,7 @@ import numpy as np
 from mcap.writer import CompressionType, IndexType, Writer
 
 from . import schema as S
+from .records import DataFile, Event, LogLine, Result, Scene, ScoreSample, SeeRecord, StateHash, stamp
 from .units import NS, TEAMS, team_colour, token_colour
 
 # Chunks end only where flush() (every simulated second) or finish() ends them.
@@ -24,11 +24,6 @@ _CHUNK_SIZE = 1 << 40
 # No per-message indexes: they are stored uncompressed and would be about a fifth of the file; readers
 # (ours, Foxglove) read whole one-second chunks, located by the chunk index.
 _INDEXES = IndexType.CHUNK | IndexType.ATTACHMENT | IndexType.METADATA
-
-
-def _stamp(t_ns: int) -> dict:
-    sec, nsec = divmod(int(t_ns), NS)
-    return {"sec": sec, "nsec": nsec}
 
 
 def _rgba(rgb: tuple[float, float, float], a: float = 1.0) -> dict:
@@ -45,7 +40,7 @@ def _cube(size: tuple[float, float, float], rgb, a: float = 1.0, at=(0.0, 0.0, 0
 
 def _entity(frame: str, ident: str, cubes: list, texts: list = (), locked: bool = False) -> dict:
     out = {name: [] for name in S._ENTITY_ARRAYS}
-    out.update(timestamp=_stamp(0), frame_id=frame, id=ident, lifetime={"sec": 0, "nsec": 0},
+    out.update(timestamp=stamp(0), frame_id=frame, id=ident, lifetime={"sec": 0, "nsec": 0},
                frame_locked=locked, metadata=[], cubes=list(cubes), texts=list(texts))
     return out
 
@@ -55,13 +50,11 @@ def body_colour(kind: str, ident: int) -> tuple[float, float, float]:
     return team_colour(int(ident)) if kind == "robot" else token_colour(int(ident))
 
 
-def foxglove_scene(scene: Mapping[str, Any]) -> dict:
-    """foxglove.SceneUpdate for a /robocon/scene dict: a cube per body in its own frame, and the
-    floor, walls and zones in the arena frame."""
-    arena = scene.get("arena") or {}
-    size = float(arena.get("size", 6.0))
-    zw = float(arena.get("zone_width", 2.0))
-    zd = float(arena.get("zone_depth", 0.5))
+def foxglove_scene(scene: Scene) -> dict:
+    """foxglove.SceneUpdate for a scene: a cube per body in its own frame, and the floor, walls
+    and zones in the arena frame."""
+    size = float(scene.arena.size)
+    zw, zd = 2.0, 0.5
     half = size / 2
     wall_t, wall_h = 0.05, 0.3
     cubes = [_cube((size, size, 0.01), (0.35, 0.35, 0.38), at=(0.0, 0.0, -0.005))]
@@ -75,13 +68,13 @@ def foxglove_scene(scene: Mapping[str, Any]) -> dict:
         x, y, sx, sy = zone_boxes[zone]
         cubes.append(_cube((sx, sy, 0.002), team_colour(zone), 0.8, at=(x, y, 0.001)))
     entities = [_entity(S.ARENA_FRAME, "arena", cubes)]
-    for body in scene.get("bodies", []):
-        frame = S.body_frame(body["kind"], body["ident"])
-        dims = (float(body["length"]), float(body["width"]), float(body["height"]))
+    for body in scene.bodies:
+        frame = body.frame
+        dims = (float(body.length), float(body.width), float(body.height))
         label = {"pose": _pose(0.0, 0.0, dims[2] / 2 + 0.05), "billboard": True, "font_size": 14.0,
                  "scale_invariant": True, "color": _rgba((1.0, 1.0, 1.0)),
-                 "text": str(body["ident"]) if body["kind"] == "token" else frame}
-        entities.append(_entity(frame, frame, [_cube(dims, body_colour(body["kind"], body["ident"]))],
+                 "text": str(body.ident) if body.kind == "token" else frame}
+        entities.append(_entity(frame, frame, [_cube(dims, body_colour(body.kind, body.ident))],
                                 [label], locked=True))
     return {"deletions": [], "entities": entities}
 
@@ -132,21 +125,17 @@ class MatchWriter:
         """A program or helper module's source, written as soon as it is loaded."""
         self.write_json(S.SOURCE, t_ns, {"zone": zone, "path": path, "text": text})
 
-    def file(self, t_ns: int, zone: int, path: str, value) -> None:
+    def file(self, t_ns: int, zone: int, path: str, value: bytes | list[str]) -> None:
         """A data file (bytes) or a folder (a list of names) a program first read from its folder."""
-        if isinstance(value, (bytes, bytearray)):
-            fields = {"data": base64.b64encode(bytes(value)).decode("ascii")}
-        else:
-            fields = {"names": [str(name) for name in value]}
-        self.write_json(S.FILE, t_ns, {"zone": zone, "path": path, **fields})
+        self.write_json(S.FILE, t_ns, DataFile(zone, path, value).to_json())
 
-    def scene(self, data: dict) -> None:
+    def scene(self, scene: Scene) -> None:
         """The static scene (t=0), plus its foxglove.SceneUpdate on /scene; fixes the body list."""
         if self._n >= 0:
             raise ValueError("scene() may be written only once")
-        bodies = data["bodies"]
-        self.write_json(S.SCENE, 0, data)
-        self.write_json(S.FOX_SCENE, 0, foxglove_scene(data))
+        bodies = scene.bodies
+        self.write_json(S.SCENE, 0, scene.to_json())
+        self.write_json(S.FOX_SCENE, 0, foxglove_scene(scene))
         n = self._n = len(bodies)
         # Poses are held as (n, 4) float32 (4th column unused) so that a row comparison is one
         # uint32 per body: cheap change detection without per-body Python work.
@@ -162,8 +151,8 @@ class MatchWriter:
         self._tf_started = False
         self._tf_parts = []
         for body in bodies:
-            z = json.dumps(float(body["height"]) / 2)
-            frame = S.body_frame(body["kind"], body["ident"])
+            z = json.dumps(float(body.height) / 2)
+            frame = body.frame
             # Keys in sorted order, as schema.dumps would write them.
             self._tf_parts.append(
                 '{"child_frame_id":"%s","parent_frame_id":"%s","rotation":{"w":%%.6f,"x":0.0,"y":0.0,'
@@ -219,33 +208,28 @@ class MatchWriter:
         self._add(self._tf_id, t_ns, ('{"transforms":[' + text + "]}").encode(), t_ns)
 
     def log(self, t_ns: int, zone: int, stream: str, text: str, file: str | None, line: int | None) -> None:
-        """One printed line as foxglove.Log; stream is "stdout", "stderr" or "traceback"."""
-        level = S.LOG_LEVELS.get(stream)
-        if level is None:
-            raise ValueError(f"unknown log stream {stream!r}; expected one of {sorted(S.LOG_LEVELS)}")
-        self.write_json(S.FOX_LOG, t_ns, {
-            "timestamp": _stamp(t_ns), "level": level, "message": text, "name": f"robot{int(zone)}",
-            "file": file or "", "line": int(line) if line else 0})
+        """One printed line as foxglove.Log; stream is a records.Stream."""
+        self.write_json(S.FOX_LOG, t_ns, LogLine(t_ns, zone, stream, text, file, line).to_json())
 
     def event(self, t_ns: int, zone: int | None, kind: str, **fields) -> None:
-        """A robot event (started, finished, crashed, motor, servo, gpio_*, warning, dropped...)."""
-        self.write_json(S.EVENTS, t_ns, {**fields, "zone": zone, "kind": kind})
+        """A robot event of a records.EventKind, with the fields of its kind."""
+        self.write_json(S.EVENTS, t_ns, Event(t_ns, zone, kind, fields).to_json())
 
     def score(self, t_ns: int, scores: Mapping[int, int]) -> None:
         """A live score sample: team -> points."""
-        self.write_json(S.SCORE, t_ns, {"scores": {str(int(k)): int(v) for k, v in scores.items()}})
+        self.write_json(S.SCORE, t_ns, ScoreSample(t_ns, scores).to_json())
 
     def state_hash(self, t_ns: int, second: int, digest: str) -> None:
         """The state hash of one simulated second."""
-        self.write_json(S.HASH, t_ns, {"second": int(second), "sha256": digest})
+        self.write_json(S.HASH, t_ns, StateHash(t_ns, second, digest).to_json())
 
-    def see(self, t_ns: int, record: dict) -> None:
+    def see(self, t_ns: int, record: SeeRecord) -> None:
         """One R.see(): camera, markers returned and markers rejected with their reasons."""
-        self.write_json(S.SEE, t_ns, record)
+        self.write_json(S.SEE, t_ns, record.to_json())
 
-    def result(self, t_ns: int, data: dict) -> None:
-        """The final result (status, recorded_until, scores, breakdown, robots, abort)."""
-        self.write_json(S.RESULT, t_ns, data)
+    def result(self, t_ns: int, result: Result) -> None:
+        """The final result, once, at the end."""
+        self.write_json(S.RESULT, t_ns, result.to_json())
 
     # -- file life cycle ---------------------------------------------------------------------
 

@@ -14,6 +14,7 @@ from pathlib import Path
 import click
 
 import robocon
+from robocon.formats.records import RobotStatus, Status, Stream
 from robocon.formats.units import NS, TEAM_NAMES, TEAMS
 
 HASH_SEED_COMMANDS = {"verify"}
@@ -84,7 +85,7 @@ def _print_line(to_stderr: bool, colour: bool):
         prefix = f"[{zone} {t_ns / NS:7.3f}]"
         if colour:
             prefix = click.style(prefix, fg=TEAM_NAMES[zone], bold=True)
-            if stream == "traceback":
+            if stream == Stream.TRACEBACK:
                 text = click.style(text, fg="red")
         click.echo(f"{prefix} {text}", err=to_stderr)
 
@@ -100,9 +101,9 @@ def _score_table(summary: dict) -> str:
             who = "-"
         else:
             status = robot["status"]
-            if status == "finished":
+            if status == RobotStatus.FINISHED:
                 status += f" (exit code {robot.get('exit_code')})"
-            elif status == "crashed" and robot.get("error"):
+            elif status == RobotStatus.CRASHED and robot.get("error"):
                 err = robot["error"]
                 status += f": {err['type']} at {err['file']}:{err['line']}"
             who = f"{robot['program']}  {status}"
@@ -203,11 +204,12 @@ def _record(match, output, as_json, quiet, wall_limit, memory_limit, pace=None, 
     else:
         click.echo(_headline(summary, output))
         click.echo(_score_table(summary))
-    if outcome.status == "interrupted":
-        click.echo(f"robocon: interrupted at {outcome.recorded_until:.2f} s; {output} holds the match up to then", err=True)
+    result = outcome.result
+    if result.status == Status.INTERRUPTED:
+        click.echo(f"robocon: interrupted at {result.recorded_until:.2f} s; {output} holds the match up to then", err=True)
         return 130
-    if outcome.status == "aborted":
-        click.echo(f"robocon: aborted: {outcome.abort['message']}; {output} holds the match up to then", err=True)
+    if result.status == Status.ABORTED:
+        click.echo(f"robocon: aborted: {result.abort.message}; {output} holds the match up to then", err=True)
         return 1
     return 0
 

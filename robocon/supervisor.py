@@ -21,23 +21,13 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
 from robocon.engine.worker import HEARTBEAT_BYTES
+from robocon.formats.records import Abort, Recording, Result, Status
 
 _FRAME = re.compile(r'^\s*File "([^"/][^"]*)", line (\d+)')
-
-
-@dataclass
-class Recording:
-    """How a supervised recording ended."""
-
-    path: Path
-    status: str                 # "complete" | "interrupted" | "aborted"
-    recorded_until: float
-    abort: dict | None
 
 
 class RecordingFailed(Exception):
@@ -94,7 +84,7 @@ def record(match, output: str | Path, *, on_print=None, on_progress=None, wall_l
             child.wait()
 
         if done is not None:
-            return Recording(Path(done["path"]), done["status"], done["recorded_until"], done["abort"])
+            return Recording(Path(done["path"]), Result.from_json(done["result"]))
 
         from robocon.formats.reader import MatchFileError
         from robocon.formats.repair import finish_partial
@@ -105,21 +95,18 @@ def record(match, output: str | Path, *, on_print=None, on_progress=None, wall_l
             where = f" at {file}:{line}" if file else ""
             message = (f"robot {zone}'s turn ran over {seconds:.0f} s of real time{where} in one call that "
                        f"never returned (the wall-clock limit is {wall_limit:g} s)")
-            status, abort = "aborted", {"zone": zone, "file": file, "line": line, "message": message}
+            status, abort = Status.ABORTED, Abort(zone, file, line, message)
         elif interrupts:
-            status, abort = "interrupted", None
+            status, abort = Status.INTERRUPTED, None
         else:
             code = child.returncode
             how = f"was killed by signal {-code}" if code < 0 else f"exited with status {code}"
-            status, abort = "aborted", {"zone": None, "file": None, "line": None,
-                                        "message": f"the simulation process {how}"}
+            status, abort = Status.ABORTED, Abort(None, None, None, f"the simulation process {how}")
         try:
-            path = finish_partial(partial, output, status, abort)
+            return finish_partial(partial, output, status, abort)
         except (MatchFileError, OSError) as exc:
-            raise RecordingFailed(f"{(abort or {}).get('message', status)}; nothing was recorded ({exc})") from None
-        from robocon.formats.reader import read_match
-
-        return Recording(path, status, read_match(path).recorded_until, abort)
+            why = abort.message if abort is not None else status
+            raise RecordingFailed(f"{why}; nothing was recorded ({exc})") from None
 
 
 def _relay(child, read_fd, heartbeat, wall_limit, interrupts, on_print, on_progress):

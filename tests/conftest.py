@@ -41,7 +41,7 @@ def write_match(folder: Path, programs: dict, *, files=None, duration=5, seed=0,
 
 @pytest.fixture
 def simulate(tmp_path):
-    """simulate({"a.py": src, ...}, duration=..) -> (MatchLog, MatchOutcome)."""
+    """simulate({"a.py": src, ...}, duration=..) -> (MatchLog, Recording)."""
     counter = iter(range(1000))
 
     def run(programs, **kwargs):
@@ -66,3 +66,8 @@ def json_records(path, topic):
     """The JSON messages on `topic` exactly as the file holds them (no reader in between)."""
     with open(path, "rb") as f:
         return [json.loads(m.data) for _, _, m in make_reader(f).iter_messages(topics=[topic])]
+
+
+def see_records(log):
+    """The see() records of a match as (log time, the JSON object on disk)."""
+    return [(r.t_capture, r.to_json()) for r in log.sees]

@@ -37,8 +37,8 @@ def test_fault_is_contained(simulate, name):
 
     # The well-behaved robot is unaffected, to the nanosecond.
     assert [(l.t_ns, l.text) for l in log.logs if l.zone == 0] == [(l.t_ns, l.text) for l in alone.logs]
-    assert log.result["status"] == "complete"
-    bad = [r for r in log.result["robots"] if r["zone"] == 1][0]
+    assert log.result.to_json()["status"] == "complete"
+    bad = [r for r in log.result.to_json()["robots"] if r["zone"] == 1][0]
     assert bad["status"] == status
     if error_type:
         err = bad["error"]
@@ -80,7 +80,7 @@ def test_crashed_robot_stops(simulate):
 def test_traceback_through_helper_module(simulate):
     log, _ = simulate({"main.py": "import robot\nimport helper\nR = robot.Robot()\nhelper.go()\n"},
                       files={"helper.py": "def go():\n    return {}['missing']\n"}, duration=1)
-    err = log.result["robots"][0]["error"]
+    err = log.result.to_json()["robots"][0]["error"]
     assert (err["type"], err["file"], err["line"]) == ("KeyError", "helper.py", 2)
     assert 'File "main.py", line 4, in <module>' in err["traceback"]
     assert 'File "helper.py", line 2, in go' in err["traceback"]
@@ -89,7 +89,7 @@ def test_traceback_through_helper_module(simulate):
 
 def test_recursion_traceback_is_collapsed(simulate):
     log, _ = simulate({"r.py": "import robot\ndef f(n):\n    return f(n + 1)\nf(0)\n"}, duration=1)
-    tb = log.result["robots"][0]["error"]["traceback"]
+    tb = log.result.to_json()["robots"][0]["error"]["traceback"]
     assert "more times]" in tb
     assert len(tb.splitlines()) < 20
 

@@ -17,7 +17,8 @@ from mcap.reader import make_reader
 from mcap.writer import Writer
 
 from robocon.formats import schema as S
-from robocon.formats.reader import Event, LogLine, MatchFileError, read_match, read_match_bytes
+from robocon.formats.reader import MatchFileError, read_match, read_match_bytes
+from robocon.formats.records import Event, LogLine, Result, Scene
 from robocon.formats.summary import summarize
 from robocon.formats.writer import MatchWriter
 
@@ -25,12 +26,12 @@ STEP_NS = 15_625_000  # 1/64 s
 TOKEN_CODES = list(range(32, 41)) + list(range(42, 54))  # the 21 tokens of the standard layout
 
 
-def make_scene(n_tokens: int = 21) -> dict:
+def make_scene(n_tokens: int = 21) -> Scene:
     bodies = [{"kind": "robot", "ident": z, "length": 0.4, "width": 0.3, "height": 0.3} for z in range(4)]
     bodies += [{"kind": "token", "ident": c, "length": 0.11, "width": 0.11, "height": 0.11}
                for c in TOKEN_CODES[:n_tokens]]
-    return {"arena": {"size": 6.0, "zone_width": 2.0, "zone_depth": 0.5}, "bodies": bodies,
-            "robots": [{"zone": z, "program": f"robot{z}.py"} for z in range(4)]}
+    return Scene.from_json({"arena": {"size": 6.0}, "bodies": bodies,
+                            "robots": [{"zone": z, "program": f"robot{z}.py"} for z in range(4)]})
 
 
 def trajectory(n_steps: int, n_bodies: int) -> np.ndarray:
@@ -86,7 +87,7 @@ def write_match(path, n_steps=300, poses=None, scene=None, stop_after=None, resu
     sps = steps_per_second
     step_ns = 10**9 // sps
     scene = scene or make_scene()
-    poses = trajectory(n_steps, len(scene["bodies"])) if poses is None else poses
+    poses = trajectory(n_steps, len(scene.bodies)) if poses is None else poses
     exp = {"logs": [], "events": [], "scores": [], "hashes": [], "poses": poses.astype(np.float32)}
     w = MatchWriter(path)
     w.inputs(INPUTS)
@@ -134,7 +135,7 @@ def write_match(path, n_steps=300, poses=None, scene=None, stop_after=None, resu
         if stop_after is not None and s == stop_after:
             return w, exp
     if result is not None:
-        w.result(n_steps * step_ns, result)
+        w.result(n_steps * step_ns, Result.from_json(result))
     w.finish()
     return w, exp
 
@@ -173,7 +174,7 @@ def test_round_trip(match):
     assert Event(90 * STEP_NS, 1, "crashed", {"error": CRASH}) in log.events
     assert log.scores == exp["scores"] and log.scores[-1] == (288 * STEP_NS, {0: 18, 1: 0, 2: 9, 3: -1})
     assert log.hashes == exp["hashes"] and [h[1] for h in log.hashes] == [1, 2, 3, 4]
-    assert log.result == RESULT and log.recorded_until == 180.0
+    assert log.result == Result.from_json(RESULT) and log.recorded_until == 180.0
 
 
 def test_pose_messages_keyframes_and_changes(match):
@@ -341,7 +342,7 @@ def test_partial_then_rename(tmp_path):
     # flushed at the last whole second: the partial file opens up to there even while still open
     mid = read_match(w.partial_path)
     assert mid.truncated and mid.recorded_until == 2.0 and len(mid.pose_times) == 129
-    w.result(131 * STEP_NS, {**RESULT, "recorded_until": 131 / 64})
+    w.result(131 * STEP_NS, Result.from_json({**RESULT, "recorded_until": 131 / 64}))
     assert w.finish() == path
     assert not w.partial_path.exists()
     log = read_match(path)
@@ -595,7 +596,7 @@ def test_full_match_size_and_speed(tmp_path):
         if step % 64 == 0 and step:
             w.state_hash(t, step // 64, digest(step // 64))
             w.flush()
-    w.result(n_steps * STEP_NS, RESULT)
+    w.result(n_steps * STEP_NS, Result.from_json(RESULT))
     w.finish()
     size = os.path.getsize(path)
     per_call = elapsed / n_steps * 1e6
@@ -626,10 +627,11 @@ def test_essentials_only_read(tmp_path):
 
 # -- the edges of the pose stream -------------------------------------------------------------------
 
-TWO_BODIES = {"arena": {"size": 6.0, "zone_width": 2.0, "zone_depth": 0.5},
-              "bodies": [{"kind": "robot", "ident": 0, "length": 0.4, "width": 0.3, "height": 0.3},
-                         {"kind": "token", "ident": 32, "length": 0.11, "width": 0.11, "height": 0.11}],
-              "robots": [{"zone": 0, "program": "robot0.py"}]}
+TWO_BODIES = Scene.from_json({
+    "arena": {"size": 6.0},
+    "bodies": [{"kind": "robot", "ident": 0, "length": 0.4, "width": 0.3, "height": 0.3},
+               {"kind": "token", "ident": 32, "length": 0.11, "width": 0.11, "height": 0.11}],
+    "robots": [{"zone": 0, "program": "robot0.py"}]})
 
 
 def test_a_body_that_only_turns_is_written(tmp_path):
@@ -673,7 +675,7 @@ def test_pose_record_naming_one_past_the_last_body(tmp_path):
     w.raw(S.POSES, 0, S.encode_poses(0, True, records((0, (-2.75, 0.0, 0.0)), (1, (0.0, 0.0, 0.0)))))
     # Step 1 moves body 1, the last one, and names body 2, which does not exist.
     w.raw(S.POSES, STEP_NS, S.encode_poses(1, False, records((1, (0.5, 0.25, 1.0)), (2, (9.0, 9.0, 9.0)))))
-    w.result(STEP_NS, RESULT)
+    w.result(STEP_NS, Result.from_json(RESULT))
     w.finish()
     log = read_match(path)
     assert log.poses.shape == (2, 2, 3)

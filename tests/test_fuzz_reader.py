@@ -73,7 +73,7 @@ class Real:
         path = run_match(load_match(folder / "match.toml"), folder / "real.mcap").path
         self.data = path.read_bytes()
         self.log = read_match_bytes(self.data, NAME)
-        assert self.log.complete and self.log.other[S.SEE] and any(e.kind == "crashed" for e in self.log.events)
+        assert self.log.complete and self.log.sees and any(e.kind == "crashed" for e in self.log.events)
         self.msgs = messages(self.data)
         with open(path, "rb") as f:
             self.chunks = [(c.chunk_start_offset, c.chunk_start_offset + c.chunk_length)
@@ -140,7 +140,7 @@ def check_summary(s: dict) -> None:
 
 def check_log(log) -> None:
     """Every record the reader returns has its documented shape."""
-    n_bodies = len(log.scene["bodies"])
+    n_bodies = len(log.scene.bodies)
     assert log.poses.shape == (len(log.pose_times), n_bodies, 3) and log.poses.dtype == np.float32
     assert len(log.pose_steps) == len(log.pose_times)
     assert isinstance(log.inputs, dict)

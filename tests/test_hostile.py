@@ -16,8 +16,8 @@ def contained(simulate, bad, duration=2, **kwargs):
     alone, _ = simulate({"good.py": GOOD}, duration=duration)
     log, _ = simulate({"good.py": GOOD, "bad.py": bad}, duration=duration, **kwargs)
     assert [(l.t_ns, l.text) for l in log.logs if l.zone == 0] == [(l.t_ns, l.text) for l in alone.logs]
-    assert log.result["status"] == "complete"
-    return log, log.result["robots"][1]
+    assert log.result.to_json()["status"] == "complete"
+    return log, log.result.to_json()["robots"][1]
 
 
 def test_print_flood_is_capped_and_counted(simulate, monkeypatch):

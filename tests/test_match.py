@@ -141,7 +141,7 @@ def test_match_file_contents(simulate):
     assert [s for _, s, _ in log.hashes] == [1, 2, 3]
     assert len(log.scores) == 12
     assert [e.kind for e in log.events if e.kind in ("started", "finished")] == ["started", "finished"]
-    assert log.complete and log.result["status"] == "complete" and outcome.status == "complete"
+    assert log.complete and log.result.to_json()["status"] == "complete" and outcome.result.status == "complete"
     assert prints(log, 0) == ["hi"]
 
 

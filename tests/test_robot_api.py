@@ -5,7 +5,7 @@ from conftest import events, prints
 
 def run_one(simulate, source, **kwargs):
     log, _ = simulate({"main.py": source}, **kwargs)
-    return log, log.result["robots"][0]
+    return log, log.result.to_json()["robots"][0]
 
 
 def test_exported_names_and_values(simulate):

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import events, prints
+from conftest import events, prints, see_records
 
 EPOCH = 1_552_730_400  # time.time() at match start: 2019-03-16 10:00:00 UTC
 
@@ -67,7 +67,7 @@ def test_endless_loop_only_burns_its_own_time(simulate):
                        duration=3)
     assert prints(both, 0) == prints(alone, 0)
     assert [l.t_ns for l in both.logs if l.zone == 0] == [l.t_ns for l in alone.logs if l.zone == 0]
-    spinner = [r for r in both.result["robots"] if r["zone"] == 1][0]
+    spinner = [r for r in both.result.to_json()["robots"] if r["zone"] == 1][0]
     assert spinner["status"] == "running"
 
 
@@ -230,7 +230,7 @@ def test_see_exactly_on_a_step_boundary_sees_that_steps_world(simulate):
             pass
         R.see()
     """}, duration=2)
-    records = [r for _, r in log.other["/robocon/see"]]
+    records = [r for _, r in see_records(log)]
     assert [r["t_capture"] for r in records] == [17 * STEP, 64 * STEP, 106 * STEP]
     for record in records:
         step = record["t_capture"] // STEP

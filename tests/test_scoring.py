@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import STANDARD
+from robocon.formats.records import BreakdownItem
 from robocon.formats.units import token_owner
 from robocon.engine.scoring import (
     Candidate,
@@ -56,7 +57,7 @@ def robot(zone, x, y, heading=0.0):
 
 
 def entry(code, team, points, kind):
-    return {"code": code, "team": team, "points": points, "for": kind}
+    return BreakdownItem(code, team, points, kind)
 
 
 # ---------------------------------------------------------------- the worked example of SPEC 2
@@ -159,7 +160,7 @@ def test_bad_codes_do_not_score():
 def test_token_scores_once_for_largest_absolute_value(code, zone, toucher, expected):
     result = score([tok(code, *zone_centre(zone))], ZONES, [(toucher, code)], [])
     assert result.breakdown == [expected]
-    assert result.scores == {t: (expected["points"] if t == expected["team"] else 0) for t in range(4)}
+    assert result.scores == {t: (expected.points if t == expected.team else 0) for t in range(4)}
 
 
 def test_token_candidates_lists_everything_in_order():
@@ -262,7 +263,7 @@ def test_left_zone_entries_follow_tokens_in_team_order():
         entry(None, 3, 1, "left zone"),
     ]
     assert result.scores == {0: 1, 1: 3 - 2, 2: 5, 3: 1}
-    assert list(result.breakdown[0]) == ["code", "team", "points", "for"]
+    assert list(result.breakdown[0].to_json()) == ["code", "team", "points", "for"]
 
 
 def test_breakdown_order_does_not_depend_on_input_order():
@@ -270,7 +271,7 @@ def test_breakdown_order_does_not_depend_on_input_order():
     a = score(tokens, ZONES, [(3, 44), (1, 32)], [2, 1])
     b = score(tokens[::-1], ZONES, [(1, 32), (3, 44)], [1, 2])
     assert a == b
-    assert [e["code"] for e in a.breakdown] == [32, 44, 51, None, None]
+    assert [e.code for e in a.breakdown] == [32, 44, 51, None, None]
 
 
 def test_team_without_robot_still_scores_its_zone():

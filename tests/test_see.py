@@ -2,7 +2,7 @@
 
 import pytest
 
-from conftest import prints
+from conftest import prints, see_records
 
 EPOCH = 1_552_730_400
 
@@ -33,7 +33,7 @@ def test_latency_and_timestamps(simulate):
     # 0.64014 s and, 1296 px wide, returns 0.64 * 1296 / 640 = 1.296 s later: at 1.93614 s.
     (last,) = [float(v) for v in prints(log, 0)[2:]]
     assert last == pytest.approx(EPOCH + 1.93614, abs=1e-6)
-    records = log.other["/robocon/see"]
+    records = see_records(log)
     assert [(t, r["t_capture"], r["t_return"], r["res"]) for t, r in records] == [
         (30_000, 30_000, 640_030_000, [640, 480]),
         (640_140_000, 640_140_000, 1_936_140_000, [1296, 736])]
@@ -51,7 +51,7 @@ def test_see_from_the_zone_start(simulate):
                   round(m.dist, 3), round(m.rot_y, 3), round(m.centre.polar.rot_x, 2))
     """}, duration=1)
     assert prints(log, 0) == ["48 token fools-gold 16 0.882 0.0 -9.46"]
-    (_, record), = log.other["/robocon/see"]
+    (_, record), = see_records(log)
     assert record["camera"]["position"] == pytest.approx([-2.55, 0.0, 0.2])
     assert [(s["code"], s["face"], s["world"]) for s in record["seen"]] == [(48, "-x", [-1.68, 0.0, 0.055])]
     reasons = {r["reason"] for r in record["rejected"]}
@@ -92,5 +92,5 @@ def test_focal_lengths_are_per_robot(simulate):
     # = 44 px with the real table but 22 px with its own, under min_pixels 40: not seen.
     assert prints(log, 1) == ["(463, 463) [0.88]"]
     assert prints(log, 0) == ["[]"]
-    (_, r0), (_, r1) = log.other["/robocon/see"]
+    (_, r0), (_, r1) = see_records(log)
     assert r0["camera"]["fx"] == 231.5 and r1["camera"]["fx"] == 463

@@ -34,8 +34,10 @@ from robocon.engine.match import run_match
 from robocon.engine.verify import verify
 from robocon.formats import schema as S
 from robocon.formats.reader import MatchFileError, read_match, read_match_bytes
+from robocon.formats.records import Abort, Scene
 from robocon.formats.writer import MatchWriter
 from test_fuzz_reader import messages as fuzz_messages, mutate
+from conftest import see_records
 
 STEP_NS = 15_625_000
 
@@ -120,7 +122,7 @@ def rewrite(src, dst, edit=None):
         if edit is not None:
             payload = edit(topic, t, payload)
         if topic == S.SCENE:
-            w.scene(json.loads(payload))
+            w.scene(Scene.from_json(json.loads(payload)))
         elif topic != S.FOX_SCENE:  # scene() writes it
             w.raw(topic, t, payload)
         if topic == S.HASH or (topic == S.FOX_TF and t == 0):
@@ -142,7 +144,7 @@ def edit_json(topic, match, change):
 
 
 def body_index(log, kind, ident):
-    return next(i for i, b in enumerate(log.scene["bodies"]) if (b["kind"], b["ident"]) == (kind, ident))
+    return next(i for i, b in enumerate(log.scene.bodies) if (b.kind, b.ident) == (kind, ident))
 
 
 # -- identical -------------------------------------------------------------------------------------
@@ -154,7 +156,7 @@ def test_fresh_recording_is_identical(recorded):
     assert set(log.sources) == {"../programs/driver.py", "../programs/moves.py", "../programs/printer.py",
                                 "../programs/crasher.py"}
     assert [l.text for l in log.logs if l.zone == 1][:2] == ["tick 0", "tick 1"]
-    assert [r["status"] for r in log.result["robots"]] == ["finished", "finished", "crashed"]
+    assert [r["status"] for r in log.result.to_json()["robots"]] == ["finished", "finished", "crashed"]
     v = verify(recorded)
     assert v.identical and v.first_second is None and v.differences == [] and not v.version_mismatch
     assert v.message == f"{recorded}: identical: re-simulated from the file's own inputs alone, every record matches"
@@ -295,7 +297,7 @@ def test_tampered_score(recorded, tmp_path):
 def test_tampered_see_record(recorded, tmp_path):
     # robot 0 looks once, at 4.2 s, from its zone: wall marker 4 is too small to be returned
     log = read_match(recorded)
-    [(t, see)] = log.other[S.SEE]
+    [(t, see)] = see_records(log)
     assert t == see["t_capture"] and see["zone"] == 0 and see["rejected"][0]["code"] == 4
     assert see["rejected"][0]["reason"] == "too small"
 
@@ -362,7 +364,7 @@ def test_interrupted_recording(tmp_path):
     match = load_match(make_team(tmp_path / "team"))
     calls = iter(range(10**6))
     outcome = run_match(match, tmp_path / "int.mcap", should_stop=lambda: next(calls) >= 150)
-    assert outcome.status == "interrupted" and outcome.recorded_until == 150 / 64
+    assert outcome.result.status == "interrupted" and outcome.result.recorded_until == 150 / 64
     v = verify(outcome.path)
     assert v.identical
     assert "interrupted at 2.344 s" in v.message and "compared up to 2.344 s" in v.message
@@ -414,9 +416,9 @@ def test_aborted_recording(tmp_path):
                 "crasher.py": "import time, robot\nR = robot.Robot()\ntime.sleep(1.3)\nsum(range(30_000_000))\n"}
     match = load_match(make_team(tmp_path / "team", programs))
     outcome = run_match(match, tmp_path / "abort.mcap", wall_limit=0.15)
-    assert outcome.status == "aborted" and outcome.abort["zone"] == 2
+    assert outcome.result.status == "aborted" and outcome.result.abort.zone == 2
     # the long call starts at 1.3 s, in the turn of step 84 (1.3125 s), which never completed
-    assert outcome.recorded_until == 84 / 64
+    assert outcome.result.recorded_until == 84 / 64
     started = time.perf_counter()
     v = verify(outcome.path, wall_limit=0.15)
     assert time.perf_counter() - started < 5
@@ -476,9 +478,8 @@ def test_killed_recording(tmp_path):
     assert f"truncated after {seconds} s" in v.message
     repair = pytest.importorskip("robocon.formats.repair")
     # what the supervisor makes of such a file: finished, marked aborted at its last whole second
-    finished = repair.finish_partial(partial, out, "aborted",
-                                     {"zone": None, "file": None, "line": None, "message": "killed"})
-    v = verify(finished)
+    finished = repair.finish_partial(partial, out, "aborted", Abort(None, None, None, "killed"))
+    v = verify(finished.path)
     assert v.identical, v.message
     assert f"aborted at {seconds}.000 s: killed" in v.message
 
@@ -614,7 +615,7 @@ def test_memory_limit_contains_the_re_simulation(tmp_path):
     recording = subprocess.run([sys.executable, "-m", "robocon", "record", "--match", str(match_path), "-o",
                                 str(out), "-q", "--memory-limit", "64"], timeout=120, capture_output=True, text=True, cwd=tmp_path)
     assert recording.returncode == 0, recording.stderr
-    [robot] = read_match(out).result["robots"]
+    [robot] = read_match(out).result.to_json()["robots"]
     assert robot["status"] == "crashed" and robot["error"]["type"] == "MemoryError" and robot["error"]["line"] == 7
     script = textwrap.dedent("""
         import json, resource, sys

@@ -22,7 +22,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from robocon.formats.reader import Event, LogLine, MatchLog, read_match
+from robocon.formats.reader import MatchLog, read_match
+from robocon.formats.records import Arena, Event, LogLine, Result, Scene, SeeCamera, SeeRecord
 from robocon.formats.writer import MatchWriter
 
 STEP = 15_625_000
@@ -31,7 +32,7 @@ SEC = 1_000_000_000
 
 # -- hand-made matches ---------------------------------------------------------------------------
 
-def arena(markers=((0, (-3.0, -2.5, 0.175), (1.0, 0.0)), (3, (-3.0, 0.5, 0.175), (1.0, 0.0)))):
+def arena(markers=((0, (-3.0, -2.5, 0.175), (1.0, 0.0)), (3, (-3.0, 0.5, 0.175), (1.0, 0.0)))) -> dict:
     return {
         "size": 6.0, "token_marker": 0.1,
         "zones": [{"zone": 0, "rect": [-3.0, -1.0, -2.5, 1.0], "colour": "yellow"},
@@ -44,8 +45,8 @@ def scene(robots=(0, 1), tokens=(32, 45), camera=None):
     camera = camera or {"height": 0.2, "forward": 0.2, "pitch": 0.0}
     bodies = [{"kind": "robot", "ident": z, "length": 0.4, "width": 0.3, "height": 0.3} for z in robots]
     bodies += [{"kind": "token", "ident": c, "length": 0.11, "width": 0.11, "height": 0.11} for c in tokens]
-    return {"arena": arena(), "bodies": bodies,
-            "robots": [{"zone": z, "program": f"bot{z}.py", "camera": dict(camera)} for z in robots]}
+    return Scene.from_json({"arena": arena(), "bodies": bodies,
+                            "robots": [{"zone": z, "program": f"bot{z}.py", "camera": dict(camera)} for z in robots]})
 
 
 def robot_poses(t_ns: int) -> np.ndarray:
@@ -78,10 +79,11 @@ def score_at(seconds: float) -> dict:
 
 
 def see_record(zone, t_capture, seen=(), rejected=()):
-    return {"zone": zone, "t_capture": t_capture, "t_return": t_capture + 640_000_000, "res": [640, 480],
-            "camera": {"position": [0.0, 1.8, 0.2], "heading": -math.pi / 2, "pitch": 0.0, "fx": 463.0,
-                       "fy": 463.0, "width": 640, "height": 480},
-            "seen": list(seen), "rejected": list(rejected)}
+    return SeeRecord.from_json({
+        "zone": zone, "t_capture": t_capture, "t_return": t_capture + 640_000_000, "res": [640, 480],
+        "camera": {"position": [0.0, 1.8, 0.2], "heading": -math.pi / 2, "pitch": 0.0, "fx": 463.0,
+                   "fy": 463.0, "width": 640, "height": 480},
+        "seen": list(seen), "rejected": list(rejected)})
 
 
 SEEN_WALL = {"code": 3, "body": None, "face": 0, "dist": 3.0, "rot_y": 0.0, "world": [-3.0, 0.5, 0.175]}
@@ -101,13 +103,13 @@ def make_log(seconds=5, sees=(), truncated=False, result=True, events=()) -> Mat
         evs.append(Event(3 * SEC, 0, "crashed", {"error": CRASH}))
     evs += list(events)
     scores = [(round(s * SEC), {**{k: 0 for k in range(4)}, **v}) for s, v in sorted(SCORES.items())]
-    final = {"status": "complete", "recorded_until": float(seconds), "scores": {"0": 5, "1": 0, "2": 1, "3": 0},
-             "breakdown": [{"code": 32, "team": 0, "points": 5, "for": "zone"}], "robots": []}
+    final = Result.from_json({"status": "complete", "recorded_until": float(seconds),
+                              "scores": {"0": 5, "1": 0, "2": 1, "3": 0},
+                              "breakdown": [{"code": 32, "team": 0, "points": 5, "for": "zone"}], "robots": []})
     return MatchLog(path="m.mcap", inputs={"config": {"duration": 180.0}}, sources={}, scene=scene(),
                     pose_times=times, poses=poses, logs=logs, events=evs, scores=scores, hashes=[],
                     result=final if result else None, complete=not truncated, truncated=truncated,
-                    recorded_until=float(seconds), notes=[],
-                    other={"/robocon/see": [(int(r["t_return"]), r) for r in sees]} if sees else {})
+                    recorded_until=float(seconds), notes=[], sees=list(sees))
 
 
 def write_match(path: Path, seconds=10, finish=True, until=None) -> Path:
@@ -132,8 +134,9 @@ def write_match(path: Path, seconds=10, finish=True, until=None) -> Path:
             w.state_hash(t, step // 64, "0" * 64)
             w.flush()
     if finish:
-        w.result(last * STEP, {"status": "complete", "recorded_until": float(seconds),
-                               "scores": {"0": 5, "1": 0, "2": 1, "3": 0}, "breakdown": [], "robots": []})
+        w.result(last * STEP, Result.from_json({"status": "complete", "recorded_until": float(seconds),
+                                                "scores": {"0": 5, "1": 0, "2": 1, "3": 0}, "breakdown": [],
+                                                "robots": []}))
         w.finish()
         return path
     w.close_partial()
@@ -234,7 +237,7 @@ def test_robot_state_and_crashes():
     state = v.robot_state(0, 3 * SEC)
     assert state.status == "crashed" and state.error_t_ns == 3 * SEC
     assert state.detail == "ZeroDivisionError at bot0.py:9: division by zero"
-    assert state.error["traceback"].startswith("Traceback")
+    assert state.error.traceback.startswith("Traceback")
     assert v.robot_state(1, 4 * SEC - 1).status == "running"
     assert (v.robot_state(1, 4 * SEC).status, v.robot_state(1, 4 * SEC).detail) == ("finished", "exit code 0")
     assert v.crashes_upto(3 * SEC - 1) == [] and [e.zone for e in v.crashes_upto(3 * SEC)] == [0]
@@ -249,7 +252,7 @@ def test_score_at_a_time_and_final():
     assert v.score_at(SEC // 2) == {0: 0, 1: 0, 2: 1, 3: 0}
     assert v.score_at(SEC - 1) == {0: 0, 1: 0, 2: 1, 3: 0}
     assert v.score_at(SEC) == {0: 5, 1: 0, 2: 1, 3: 0}
-    assert v.final["scores"] == {"0": 5, "1": 0, "2": 1, "3": 0}
+    assert v.final.to_json()["scores"] == {"0": 5, "1": 0, "2": 1, "3": 0}
     assert MatchView(make_log(seconds=2, result=False)).final is None
 
 
@@ -350,7 +353,7 @@ def test_frustum_corners_by_hand():
 
     cam = {"position": [0.0, 0.0, 0.2], "heading": 0.0, "pitch": 0.0, "fx": 463.0, "fy": 463.0,
            "width": 640, "height": 480}
-    segs = G.frustum_segments(cam, depth=1.5)
+    segs = G.frustum_segments(SeeCamera.from_json(cam), depth=1.5)
     assert segs.shape == (8, 2, 3)
     # Image top-left is up and to the left (+y for a camera facing +x): 1.5 * 320/463, 1.5 * 240/463.
     np.testing.assert_allclose(segs[0, 1], [1.5, 1.5 * 320 / 463, 0.2 + 1.5 * 240 / 463], atol=1e-5)
@@ -360,7 +363,7 @@ def test_frustum_corners_by_hand():
     np.testing.assert_allclose(f, [0, math.cos(math.pi / 6), 0.5], atol=1e-12)
     np.testing.assert_allclose(r, [1, 0, 0], atol=1e-12)
     np.testing.assert_allclose(u, [0, -0.5, math.cos(math.pi / 6)], atol=1e-12)
-    assert math.isclose(G.vertical_fov({"height": 480, "fy": 463}), 2 * math.atan(240 / 463))
+    assert math.isclose(G.vertical_fov(G.Intrinsics(640, 480, 463, 463)), 2 * math.atan(240 / 463))
 
 
 def test_beams_for_seen_and_rejected_markers():
@@ -374,7 +377,7 @@ def test_beams_for_seen_and_rejected_markers():
     assert tuple(cols[8, 0]) == (51, 255, 89)
     assert tuple(cols[10, 0]) == (255, 64, 51)  # the rejected marker's X
     np.testing.assert_allclose(segs[10:].reshape(-1, 3).mean(axis=0), [1.0, -0.945, 0.055], atol=1e-6)
-    [(text, at)] = G.rejected_labels([rec], scene()["bodies"])
+    [(text, at)] = G.rejected_labels([rec], scene().bodies)
     assert text == "45: occluded by token 32"
     np.testing.assert_allclose(at, (1.0, -0.945, 0.105))
     assert G.rejected_labels([rec])[0][0] == "45: occluded by body 2"
@@ -387,7 +390,7 @@ def test_beams_for_seen_and_rejected_markers():
 def test_wall_markers_face_into_the_arena_and_light_up():
     from robocon.viewer import geometry as G
 
-    codes, pos, wxyz, scale = G.wall_marker_instances(arena())
+    codes, pos, wxyz, scale = G.wall_marker_instances(Arena.from_json(arena()))
     assert codes.tolist() == [0, 3]
     np.testing.assert_allclose(pos[0], [-2.997, -2.5, 0.175], atol=1e-6)  # just off the west wall
     np.testing.assert_allclose(pos[2], [-2.994, -2.5, 0.175], atol=1e-6)  # its black body in front

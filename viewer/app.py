@@ -16,6 +16,7 @@ import time
 import numpy as np
 import viser
 
+from robocon.formats.records import RobotStatus
 from robocon.formats.units import NS
 
 from . import geometry as G
@@ -96,7 +97,7 @@ class ViewerApp:
             self.view = view
             if final:
                 self.live = False
-            key = (tuple((b["kind"], int(b["ident"])) for b in view.bodies), tuple(view.zones))
+            key = (tuple((b.kind, b.ident) for b in view.bodies), tuple(view.zones))
             if key != self._built_scene_key:
                 self._build_scene(view)
                 self._build_match_controls(view)
@@ -198,7 +199,7 @@ class ViewerApp:
 
     def _build_match_controls(self, view: MatchView) -> None:
         """The controls that depend on the match's robots: selectors and consoles."""
-        robots = [f"robot {z} \u00b7 {r.get('program', '')}" for z, r in zip(view.zones, view.robots)]
+        robots = [f"robot {z} \u00b7 {r.program or ''}" for z, r in zip(view.zones, view.robots)]
         self._robot_options = {"all robots": None, **{label: z for label, z in zip(robots, view.zones)}}
         self.robot_dropdown.options = list(self._robot_options)
         self._camera_options = {"overview": ("overview", None)}
@@ -291,7 +292,7 @@ class ViewerApp:
         if client is None:
             return
         with self._lock:
-            size = float(((self.view.scene.get("arena") or {}) if self.view else {}).get("size", 6.0))
+            size = float(self.view.scene.arena.size) if self.view else 6.0
             try:
                 aspect = client.camera.aspect
             except (AssertionError, ZeroDivisionError):
@@ -452,8 +453,8 @@ class ViewerApp:
     def _build_scene(self, view: MatchView) -> None:
         scene = self.server.scene
         scene.reset()
-        arena = view.scene.get("arena") or {}
-        size = float(arena.get("size", 6.0))
+        arena = view.scene.arena
+        size = float(arena.size)
         half = size / 2
         scene.add_box("/arena/floor", color=(70, 78, 74), dimensions=(size, size, 0.02),
                       position=(0.0, 0.0, -0.01), cast_shadow=False)
@@ -466,9 +467,9 @@ class ViewerApp:
                                    ("south", 0, -half - wall_t / 2, size, wall_t)):
             scene.add_box(f"/arena/walls/{name}", color=(196, 170, 132), dimensions=(sx, sy, wall_h),
                           position=(x, y, wall_h / 2))
-        for z in arena.get("zones") or []:
-            x0, y0, x1, y1 = (float(v) for v in z["rect"])
-            scene.add_box(f"/arena/zones/{z['zone']}", color=G.team_colour(z["zone"]),
+        for z in arena.zones:
+            x0, y0, x1, y1 = (float(v) for v in z.rect)
+            scene.add_box(f"/arena/zones/{z.zone}", color=G.team_colour(z.zone),
                           dimensions=(x1 - x0, y1 - y0, 0.004), position=((x0 + x1) / 2, (y0 + y1) / 2, 0.002),
                           cast_shadow=False)
         cube_v, cube_f = G.unit_cube()
@@ -482,11 +483,11 @@ class ViewerApp:
                 "/arena/markers", cube_v, cube_f, mwxyz, mpos, batched_scales=mscale,
                 batched_colors=G.wall_marker_colours(self._marker_codes, frozenset()), lod="off",
                 cast_shadow=False, flat_shading=True)
-            for k in arena.get("wall_markers") or []:
-                c = np.asarray(k["centre"], np.float64)
-                n = np.array([float(k["normal"][0]), float(k["normal"][1]), 0.0])
+            for k in arena.wall_markers:
+                c = np.asarray(k.centre, np.float64)
+                n = np.array([float(k.normal[0]), float(k.normal[1]), 0.0])
                 p = c + 0.03 * n + (0, 0, 0.2)
-                self._all_labels.append(scene.add_label(f"/arena/marker_labels/{k['code']}", str(k["code"]),
+                self._all_labels.append(scene.add_label(f"/arena/marker_labels/{k.code}", str(k.code),
                                                         position=tuple(p), font_screen_scale=0.7,
                                                         anchor="bottom-center", visible=shown))
         # Every box of every body: one batched mesh.
@@ -503,9 +504,9 @@ class ViewerApp:
         self._label_height = G.label_anchor_heights(view.scene)
         self._labels = []
         for b, body in enumerate(view.bodies):
-            text = f"robot {body['ident']}" if body["kind"] == "robot" else str(body["ident"])
+            text = f"robot {body.ident}" if body.kind == "robot" else str(body.ident)
             handle = scene.add_label(f"/body_labels/{b}", text, position=(0.0, 0.0, G.HIDDEN_Z),
-                                     font_screen_scale=0.85 if body["kind"] == "robot" else 0.65,
+                                     font_screen_scale=0.85 if body.kind == "robot" else 0.65,
                                      anchor="bottom-center", visible=shown)
             self._labels.append(handle)
         self._all_labels += self._labels
@@ -557,21 +558,20 @@ class ViewerApp:
 
     def _place_cameras(self, v: MatchView, poses: np.ndarray) -> None:
         mode, zone = self._camera_mode
-        b = next((i for i, body in enumerate(v.bodies) if body["kind"] == "robot" and int(body["ident"]) == zone),
-                 None)
+        b = next((i for i, body in enumerate(v.bodies) if body.kind == "robot" and body.ident == zone), None)
         if b is None or np.isnan(poses[b]).any():
             return
-        robot = next((r for r in v.robots if int(r["zone"]) == zone), {})
+        robot = v.scene.robot(zone)
         x, y, th = (float(p) for p in poses[b])
         if mode == "follow":
             position = (x - 1.6 * math.cos(th), y - 1.6 * math.sin(th), 1.3)
             look_at = (x + 0.4 * math.cos(th), y + 0.4 * math.sin(th), 0.1)
             fov = DEFAULT_FOV
         else:
-            pos, heading, pitch = G.robot_camera(poses[b], robot.get("camera") or {})
+            pos, heading, pitch = G.robot_camera(poses[b], robot.camera if robot is not None else None)
             forward, _, _ = G.camera_axes(heading, pitch)
             rec = v.latest_see(zone, self.cursor, window_ns=1 << 62)
-            intr = rec["camera"] if rec and "fy" in (rec.get("camera") or {}) else G.DEFAULT_INTRINSICS
+            intr = rec.camera if rec is not None else G.DEFAULT_INTRINSICS
             position, look_at, fov = tuple(pos), tuple(pos + forward), G.vertical_fov(intr)
         for client in self.server.get_clients().values():
             cam = client.camera
@@ -679,14 +679,14 @@ class ViewerApp:
                  f"{html.escape(state.program)} \u00b7 <span style='color:{status_colour};font-weight:bold'>"
                  f"{state.status}</span>{(' (' + html.escape(state.detail) + ')') if state.status == 'finished' else ''}"
                  f" \u00b7 {n} line{'s' if n != 1 else ''}</div>"]
-        if state.status == "crashed":
-            err = state.error or {}
+        if state.status == RobotStatus.CRASHED:
+            trace = state.error.traceback if state.error is not None else ""
             parts.append(
                 "<div style='background:#ffe3e3;border:2px solid #e03131;border-radius:4px;padding:6px;"
                 "margin-bottom:6px;color:#c92a2a'>"
                 f"<b>\u26a0 crashed at {_seconds(state.error_t_ns)} s: {html.escape(state.detail)}</b>"
                 + (f"<pre style='margin:4px 0 0;white-space:pre-wrap;font-size:0.85em;color:#862e2e'>"
-                   f"{html.escape(str(err.get('traceback', '')).rstrip())}</pre>" if err.get("traceback") else "")
+                   f"{html.escape(trace.rstrip())}</pre>" if trace else "")
                 + "</div>")
         rows = []
         if n > len(lines):
@@ -699,7 +699,7 @@ class ViewerApp:
             rows.append("<div style='color:#7d8590'>(nothing printed yet)</div>")
         parts.append(
             "<div style='display:flex;flex-direction:column-reverse;"
-            f"height:calc(100vh - {'330' if state.status == 'crashed' else '150'}px);min-height:140px;"
+            f"height:calc(100vh - {'330' if state.status == RobotStatus.CRASHED else '150'}px);min-height:140px;"
             "overflow-y:auto;background:#15181c;border-radius:4px;padding:6px;font-family:ui-monospace,"
             "Menlo,Consolas,monospace;font-size:11.5px;line-height:1.35;white-space:pre-wrap;"
             "word-break:break-all'><div>" + "".join(rows) + "</div></div>")
@@ -711,7 +711,7 @@ class ViewerApp:
         if key == self._score_key:
             return
         self._score_key = key
-        programs = {int(r["zone"]): str(r.get("program", "")) for r in v.robots}
+        programs = {r.zone: r.program or "" for r in v.robots}
         rows = []
         for team in sorted(scores):
             colour = _css_rgb(G.team_colour(team))
@@ -727,22 +727,21 @@ class ViewerApp:
         if result is None:
             return ("<div style='color:#c92a2a'>No final result in this file (it ends before the match "
                     "was finished).</div>")
-        scores = {int(k): int(s) for k, s in (result.get("scores") or {}).items()}
-        parts = [f"<div style='color:#666'>status: {html.escape(str(result.get('status', '')))}, "
-                 f"recorded until {float(result.get('recorded_until', 0)):g} s</div><table style='width:100%'>"]
+        scores = result.scores
+        parts = [f"<div style='color:#666'>status: {html.escape(str(result.status))}, "
+                 f"recorded until {float(result.recorded_until):g} s</div><table style='width:100%'>"]
         for team in sorted(scores):
             colour = _css_rgb(G.team_colour(team))
             parts.append(f"<tr><td><span style='display:inline-block;width:10px;height:10px;background:{colour}'>"
                          f"</span> team {team}</td><td style='text-align:right'><b>{scores[team]}</b></td></tr>")
         parts.append("</table><div style='margin-top:4px;font-weight:bold'>Breakdown</div>"
                      "<table style='width:100%;font-size:0.85em'>")
-        for item in result.get("breakdown") or []:
-            code = item.get("code")
-            what = "robot left its zone" if code is None else f"token {code} ({G.token_kind(code)})"
-            parts.append(f"<tr><td>{html.escape(what)}</td><td>{html.escape(str(item.get('for', '')))}</td>"
-                         f"<td>team {item.get('team')}</td><td style='text-align:right'>"
-                         f"{int(item.get('points', 0)):+d}</td></tr>")
-        if not result.get("breakdown"):
+        for item in result.breakdown:
+            what = "robot left its zone" if item.code is None else f"token {item.code} ({G.token_kind(item.code)})"
+            parts.append(f"<tr><td>{html.escape(what)}</td><td>{html.escape(str(item.kind))}</td>"
+                         f"<td>team {item.team}</td><td style='text-align:right'>"
+                         f"{item.points:+d}</td></tr>")
+        if not result.breakdown:
             parts.append("<tr><td style='color:#888'>nothing scored</td></tr>")
         parts.append("</table>")
         return "".join(parts)

@@ -11,10 +11,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from robocon.formats import units
+from robocon.formats.records import Arena, Body, CameraMount, Scene, SeeCamera, SeeRecord
 from robocon.formats.units import GOLD_CODES, token_owner
 
 HIDDEN_Z = -50.0  # where instances of bodies with no pose yet are put
@@ -29,7 +31,14 @@ MARKER_BORDER = (0.97, 0.97, 0.97)
 MARKER_BODY = (0.05, 0.05, 0.05)
 FRUSTUM_DEPTH = 1.5  # metres drawn of a camera's field of view
 # Pi camera 2019 intrinsics at the default resolution (SPEC 4), for a camera that has no see() yet.
-DEFAULT_INTRINSICS = {"width": 640, "height": 480, "fx": 463.0, "fy": 463.0}
+class Intrinsics(NamedTuple):
+    width: int
+    height: int
+    fx: float
+    fy: float
+
+
+DEFAULT_INTRINSICS = Intrinsics(640, 480, 463.0, 463.0)
 
 
 def unit_cube() -> tuple[np.ndarray, np.ndarray]:
@@ -120,23 +129,23 @@ def _rgb8(rgb) -> tuple[int, int, int]:
     return tuple(int(round(255 * max(0.0, min(1.0, float(c))))) for c in rgb)
 
 
-def build_instances(scene: dict) -> Instances:
-    """The box instances of every body in a /robocon/scene dict (body order = pose order)."""
-    cameras = {int(r["zone"]): r.get("camera") or {} for r in scene.get("robots", [])}
+def build_instances(scene: Scene) -> Instances:
+    """The box instances of every body in a scene (body order = pose order)."""
+    cameras = {r.zone: r.camera for r in scene.robots}
     rows: list[tuple] = []  # (body, dx, dy, z, yaw, sx, sy, sz, rgb)
     halo_of, halo_scale = {}, {}
-    for b, body in enumerate(scene.get("bodies", [])):
-        L, W, H = float(body["length"]), float(body["width"]), float(body["height"])
-        ident = int(body["ident"])
-        if body["kind"] == "robot":
+    for b, body in enumerate(scene.bodies):
+        L, W, H = float(body.length), float(body.width), float(body.height)
+        ident = body.ident
+        if body.kind == "robot":
             rows.append((b, 0.0, 0.0, H / 2, 0.0, L, W, H, team_colour(ident)))
             # Heading arrow on the roof: a shaft and a diamond head pointing along +x.
             rows.append((b, -0.1 * L, 0.0, H + 0.004, 0.0, 0.5 * L, 0.12 * W, 0.006, ARROW_COLOUR))
             head = 0.3 * min(L, W)
             rows.append((b, 0.18 * L, 0.0, H + 0.004, math.pi / 4, head, head, 0.006, ARROW_COLOUR))
-            cam = cameras.get(ident, {})
-            ch = float(cam.get("height", 0.2))
-            cf = float(cam.get("forward", L / 2))
+            cam = cameras.get(ident)
+            ch = float(cam.height) if cam is not None else 0.2
+            cf = float(cam.forward) if cam is not None else L / 2
             rows.append((b, cf - 0.015, 0.0, ch, 0.0, 0.04, 0.08, 0.05, CAMERA_COLOUR))
             rows.append((b, cf + 0.01, 0.0, ch, 0.0, 0.02, 0.035, 0.035, LENS_COLOUR))
             if ch > H + 0.025:  # a mast up to a camera above the roof
@@ -161,10 +170,9 @@ def build_instances(scene: dict) -> Instances:
     )
 
 
-def label_anchor_heights(scene: dict) -> np.ndarray:
+def label_anchor_heights(scene: Scene) -> np.ndarray:
     """Height of each body's label above the floor: just over its roof."""
-    return np.array([float(b["height"]) + (0.12 if b["kind"] == "robot" else 0.03)
-                     for b in scene.get("bodies", [])], np.float64)
+    return np.array([float(b.height) + (0.12 if b.kind == "robot" else 0.03) for b in scene.bodies], np.float64)
 
 
 # -- cameras and beams ---------------------------------------------------------------------
@@ -210,28 +218,27 @@ def camera_axes(heading: float, pitch_deg: float) -> tuple[np.ndarray, np.ndarra
     return forward, right, up
 
 
-def robot_camera(pose: np.ndarray, camera: dict) -> tuple[np.ndarray, float, float]:
+def robot_camera(pose: np.ndarray, camera: CameraMount | None) -> tuple[np.ndarray, float, float]:
     """(world position, heading, pitch degrees) of a robot's camera from its pose (x, y, theta)
-    and its scene camera {"height", "forward", "pitch"}."""
+    and its scene camera (None: 0.2 m up and ahead, level)."""
     x, y, th = (float(v) for v in pose)
-    f = float(camera.get("forward", 0.2))
-    pos = np.array([x + f * math.cos(th), y + f * math.sin(th), float(camera.get("height", 0.2))])
-    return pos, th, float(camera.get("pitch", 0.0))
+    f, height, pitch = (0.2, 0.2, 0.0) if camera is None else (camera.forward, camera.height, camera.pitch)
+    pos = np.array([x + f * math.cos(th), y + f * math.sin(th), float(height)])
+    return pos, th, float(pitch)
 
 
-def vertical_fov(intrinsics: dict) -> float:
-    """Vertical field of view (radians) of a pinhole camera {"height", "fy"} in pixels."""
-    return 2.0 * math.atan(float(intrinsics["height"]) / 2.0 / float(intrinsics["fy"]))
+def vertical_fov(intrinsics) -> float:
+    """Vertical field of view (radians) of a pinhole camera with .height and .fy in pixels."""
+    return 2.0 * math.atan(float(intrinsics.height) / 2.0 / float(intrinsics.fy))
 
 
-def frustum_segments(camera: dict, depth: float = FRUSTUM_DEPTH) -> np.ndarray:
+def frustum_segments(camera: SeeCamera, depth: float = FRUSTUM_DEPTH) -> np.ndarray:
     """(8, 2, 3) line segments of a camera's field of view: four edges from the lens to the image
-    corners at `depth` metres along the view, and the rectangle joining them. `camera` is a see()
-    record's camera: {"position", "heading", "pitch", "fx", "fy", "width", "height"}."""
-    pos = np.asarray(camera["position"], np.float64)
-    forward, right, up = camera_axes(camera["heading"], camera["pitch"])
-    w, h = float(camera["width"]), float(camera["height"])
-    fx, fy = float(camera["fx"]), float(camera["fy"])
+    corners at `depth` metres along the view, and the rectangle joining them."""
+    pos = np.asarray(camera.position, np.float64)
+    forward, right, up = camera_axes(camera.heading, camera.pitch)
+    w, h = float(camera.width), float(camera.height)
+    fx, fy = float(camera.fx), float(camera.fy)
     corners = []
     for u, v in ((0.0, 0.0), (w, 0.0), (w, h), (0.0, h)):  # image corners, clockwise from top-left
         xc, yc = (u - w / 2) / fx, -(v - h / 2) / fy
@@ -247,26 +254,24 @@ def cross_segments(centre, size: float = 0.06) -> np.ndarray:
     return np.asarray([(c + (-d, -d, -d), c + (d, d, d)), (c + (-d, d, d), c + (d, -d, -d))], np.float32)
 
 
-def beam_segments(records: list[dict]) -> tuple[np.ndarray, np.ndarray]:
+def beam_segments(records: list[SeeRecord]) -> tuple[np.ndarray, np.ndarray]:
     """(segments (N, 2, 3) float32, colours (N, 2, 3) uint8) for see() records: each camera's
     frustum in its team colour, a green line to every marker returned, a red X on every rejected
     one."""
     segs, cols = [], []
     for rec in records:
-        cam = rec.get("camera") or {}
-        if not all(k in cam for k in ("position", "heading", "pitch", "fx", "fy", "width", "height")):
-            continue
-        colour = _rgb8(team_colour(int(rec.get("zone", 0))))
+        cam = rec.camera
+        colour = _rgb8(team_colour(rec.zone))
         f = frustum_segments(cam)
         segs.append(f)
         cols.append(np.tile(np.array(colour, np.uint8), (len(f), 2, 1)))
-        pos = np.asarray(cam["position"], np.float32)
-        seen = [m["world"] for m in rec.get("seen") or () if m.get("world") is not None]
+        pos = np.asarray(cam.position, np.float32)
+        seen = [m["world"] for m in rec.seen]
         if seen:
             ends = np.asarray(seen, np.float32).reshape(-1, 1, 3)
             segs.append(np.concatenate([np.broadcast_to(pos, ends.shape), ends], axis=1))
             cols.append(np.tile(np.array(_rgb8(SEEN_COLOUR), np.uint8), (len(seen), 2, 1)))
-        rejected = [m["world"] for m in rec.get("rejected") or () if m.get("world") is not None]
+        rejected = [m["world"] for m in rec.rejected]
         if rejected:
             # The same X as cross_segments(), for every rejected marker at once.
             c = np.asarray(rejected, np.float64)[:, None, None, :]
@@ -280,19 +285,17 @@ def beam_segments(records: list[dict]) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate(segs).astype(np.float32), np.concatenate(cols).astype(np.uint8)
 
 
-def rejected_labels(records: list[dict], bodies: list[dict] = ()) -> list[tuple[str, tuple[float, float, float]]]:
+def rejected_labels(records: list[SeeRecord], bodies: list[Body] = ()) -> list[tuple[str, tuple[float, float, float]]]:
     """(text, world position) of a label for every rejected marker in see() records; `bodies`
     (the scene's) names what occluded it."""
     out = []
     for rec in records:
-        for m in rec.get("rejected") or ():
-            if m.get("world") is None:
-                continue
-            reason = str(m.get("reason", "rejected"))
+        for m in rec.rejected:
+            reason = str(m.get("reason") or "rejected")
             by = m.get("by")
             if reason == "occluded" and by is not None:
                 if 0 <= int(by) < len(bodies):
-                    reason += f" by {bodies[int(by)]['kind']} {bodies[int(by)]['ident']}"
+                    reason += f" by {bodies[int(by)].kind} {bodies[int(by)].ident}"
                 else:
                     reason += f" by body {by}"
             elif reason == "too small" and m.get("pixels") is not None:
@@ -302,19 +305,19 @@ def rejected_labels(records: list[dict], bodies: list[dict] = ()) -> list[tuple[
     return out
 
 
-def wall_marker_instances(arena: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def wall_marker_instances(arena: Arena) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(codes (M,), positions (2M, 3), wxyzs (2M, 4), scales (2M, 3)) of the wall markers: a white
     bordered square per marker (rows 0..M-1) and its black body in front of it (rows M..2M-1)."""
-    markers = arena.get("wall_markers") or []
+    markers = arena.wall_markers
     m = len(markers)
-    codes = np.array([int(k["code"]) for k in markers], np.int64)
+    codes = np.array([k.code for k in markers], np.int64)
     pos = np.zeros((2 * m, 3), np.float32)
     scale = np.zeros((2 * m, 3), np.float32)
     yaw = np.zeros(2 * m)
     for i, k in enumerate(markers):
-        c = np.asarray(k["centre"], np.float64)
-        n = np.array([float(k["normal"][0]), float(k["normal"][1]), 0.0])
-        size = float(k.get("size", 0.25))
+        c = np.asarray(k.centre, np.float64)
+        n = np.array([float(k.normal[0]), float(k.normal[1]), 0.0])
+        size = float(k.size)
         yaw[i] = yaw[m + i] = math.atan2(n[1], n[0])
         pos[i] = c + 0.003 * n
         pos[m + i] = c + 0.006 * n

@@ -12,15 +12,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robocon.formats.reader import Event, LogLine, MatchLog
-from robocon.formats.schema import SEE
-from robocon.formats.units import MATCH_SECONDS, NS, TEAMS
+from robocon.formats.reader import MatchLog
+from robocon.formats.records import (ErrorRecord, Event, EventKind, LogLine, Result, RobotStatus, SeeRecord,
+                                     Status, Stream)
+from robocon.formats.summary import match_duration
+from robocon.formats.units import NS, TEAMS
 
 KINDS = ("print", "see", "error", "score")
 # Where a timeline mark points back to.
 _SRC_LOG, _SRC_EVENT, _SRC_SEE, _SRC_SCORE = 0, 1, 2, 3
 # Lifecycle events shown in a robot's console besides its printed lines.
-_CONSOLE_EVENTS = ("started", "finished", "crashed", "dropped", "aborted")
+_CONSOLE_EVENTS = (EventKind.STARTED, EventKind.FINISHED, EventKind.CRASHED, EventKind.DROPPED, EventKind.ABORTED)
 
 
 @dataclass(frozen=True)
@@ -45,13 +47,13 @@ class ConsoleLine:
 
 @dataclass(frozen=True)
 class RobotState:
-    """What a robot is doing at a time: status "waiting", "running", "finished" or "crashed"."""
+    """What a robot is doing at a time: status "waiting" or a RobotStatus."""
 
     zone: int
     program: str
     status: str
     detail: str  # e.g. "exit code 0" or "ZeroDivisionError at bot.py:5: division by zero"
-    error: dict | None  # the crashed event's "error" (type, message, file, line, traceback)
+    error: ErrorRecord | None  # the crash's
     error_t_ns: int | None
 
 
@@ -61,15 +63,15 @@ def _where(file: str | None, line: int | None) -> str:
     return f"{file}:{line}" if line else str(file)
 
 
-def _error_detail(error: dict | None) -> str:
-    if not isinstance(error, dict):
+def _error_detail(error: ErrorRecord | None) -> str:
+    if error is None:
         return "crashed"
-    where = _where(error.get("file"), error.get("line"))
-    text = str(error.get("type") or "Error")
+    where = _where(error.file, error.line)
+    text = error.type or "Error"
     if where:
         text += f" at {where}"
-    if error.get("message"):
-        text += f": {error['message']}"
+    if error.message:
+        text += f": {error.message}"
     return text
 
 
@@ -84,15 +86,15 @@ class MatchView:
     def __init__(self, log: MatchLog):
         self.log = log
         self.scene = log.scene
-        self.bodies = list(log.scene.get("bodies", []))
-        self.robots = sorted(log.scene.get("robots", []), key=lambda r: int(r["zone"]))
-        self.zones = [int(r["zone"]) for r in self.robots]
+        self.bodies = list(log.scene.bodies)
+        self.robots = sorted(log.scene.robots, key=lambda r: r.zone)
+        self.zones = [r.zone for r in self.robots]
         self.times = np.asarray(log.pose_times, np.int64)
         self.poses = log.poses
         self.n_frames = len(self.times)
         self.start_ns = int(self.times[0]) if self.n_frames else 0
         self.end_ns = int(self.times[-1]) if self.n_frames else 0
-        self.duration = float((log.inputs.get("config") or {}).get("duration", MATCH_SECONDS))
+        self.duration = match_duration(log)
         self._index_scores()
         self._index_sees()
         self._index_console()
@@ -142,26 +144,19 @@ class MatchView:
         return {team: int(self.score_values[k, team]) for team in TEAMS}
 
     @property
-    def final(self) -> dict | None:
-        """The file's final result ({"scores", "breakdown", "status", ...}) or None if absent."""
-        return self.log.result if isinstance(self.log.result, dict) else None
+    def final(self) -> Result | None:
+        """The file's final result, or None if it has none."""
+        return self.log.result
 
     # -- vision records ----------------------------------------------------------------------
 
     def _index_sees(self) -> None:
-        records = []
-        for t_ns, rec in self.log.other.get(SEE, []):
-            if not isinstance(rec, dict) or "zone" not in rec:
-                continue
-            t = int(rec.get("t_capture", t_ns))
-            records.append((t, rec))
-        records.sort(key=lambda tr: tr[0])
-        self.sees = [rec for _, rec in records]
-        self.see_times = np.asarray([t for t, _ in records], np.int64)
-        self.see_zones = np.asarray([int(rec["zone"]) for rec in self.sees], np.int64)
+        self.sees: list[SeeRecord] = sorted(self.log.sees, key=lambda rec: rec.t_capture)
+        self.see_times = np.asarray([rec.t_capture for rec in self.sees], np.int64)
+        self.see_zones = np.asarray([rec.zone for rec in self.sees], np.int64)
         self._see_by_zone = {z: np.flatnonzero(self.see_zones == z) for z in set(self.see_zones.tolist())}
 
-    def latest_see(self, zone: int, t_ns: int, window_ns: int = NS) -> dict | None:
+    def latest_see(self, zone: int, t_ns: int, window_ns: int = NS) -> SeeRecord | None:
         """The robot's last see() captured at or before t and less than window_ns before it."""
         idx = self._see_by_zone.get(zone)
         if idx is None or not len(idx):
@@ -179,7 +174,7 @@ class MatchView:
         hi = int(np.searchsorted(self.see_times, int(t_ns), "right"))
         codes, bodies = set(), set()
         for rec in self.sees[lo:hi]:
-            for m in rec.get("seen") or ():
+            for m in rec.seen:
                 if m.get("body") is None:
                     codes.add(int(m["code"]))
                 else:
@@ -197,21 +192,21 @@ class MatchView:
         self._finishes: dict[int, Event] = {}
         self.warnings: list[Event] = []
         for e in self.log.events:
-            if e.kind == "warning":
+            if e.kind == EventKind.WARNING:
                 self.warnings.append(e)
             if e.zone is None or e.kind not in _CONSOLE_EVENTS:
                 continue
-            if e.kind == "crashed":
+            if e.kind == EventKind.CRASHED:
                 self._crashes.setdefault(e.zone, e)
-                entry = ConsoleLine(e.t_ns, "error", "program crashed: " + _error_detail(e.data.get("error")), "")
-            elif e.kind == "finished":
+                entry = ConsoleLine(e.t_ns, "error", "program crashed: " + _error_detail(e.error), "")
+            elif e.kind == EventKind.FINISHED:
                 self._finishes.setdefault(e.zone, e)
                 code = e.data.get("exit_code", 0)
                 entry = ConsoleLine(e.t_ns, "status", f"program finished (exit code {code})", "")
-            elif e.kind == "dropped":
+            elif e.kind == EventKind.DROPPED:
                 entry = ConsoleLine(e.t_ns, "error", f"{e.data.get('lines', '?')} printed lines were dropped "
                                                      "(over the per-robot cap)", "")
-            elif e.kind == "aborted":
+            elif e.kind == EventKind.ABORTED:
                 entry = ConsoleLine(e.t_ns, "error", "recording aborted: " + str(e.data.get("message", "")),
                                     _where(e.data.get("file"), e.data.get("line")))
             else:
@@ -237,15 +232,14 @@ class MatchView:
         return lines[max(0, n - limit):n], n
 
     def robot_state(self, zone: int, t_ns: int) -> RobotState:
-        program = next((str(r.get("program", "")) for r in self.robots if int(r["zone"]) == zone), "")
+        program = next((r.program or "" for r in self.robots if r.zone == zone), "")
         crash, finish = self._crashes.get(zone), self._finishes.get(zone)
         if crash is not None and crash.t_ns <= t_ns:
-            err = crash.data.get("error")
-            return RobotState(zone, program, "crashed", _error_detail(err), err if isinstance(err, dict) else None,
-                              crash.t_ns)
+            return RobotState(zone, program, RobotStatus.CRASHED, _error_detail(crash.error), crash.error, crash.t_ns)
         if finish is not None and finish.t_ns <= t_ns:
-            return RobotState(zone, program, "finished", f"exit code {finish.data.get('exit_code', 0)}", None, None)
-        return RobotState(zone, program, "running" if t_ns >= self.start_ns else "waiting", "", None, None)
+            return RobotState(zone, program, RobotStatus.FINISHED, f"exit code {finish.data.get('exit_code', 0)}",
+                              None, None)
+        return RobotState(zone, program, RobotStatus.RUNNING if t_ns >= self.start_ns else "waiting", "", None, None)
 
     def crashes_upto(self, t_ns: int) -> list[Event]:
         """The robots' crash events at or before t, in time order."""
@@ -261,12 +255,12 @@ class MatchView:
             src.append(s), idx.append(i)
 
         for i, line in enumerate(self.log.logs):
-            add(line.t_ns, line.zone, "error" if line.stream == "traceback" else "print", _SRC_LOG, i)
+            add(line.t_ns, line.zone, "error" if line.stream == Stream.TRACEBACK else "print", _SRC_LOG, i)
         for i, e in enumerate(self.log.events):
-            if e.kind in ("crashed", "aborted"):
+            if e.kind in (EventKind.CRASHED, EventKind.ABORTED):
                 add(e.t_ns, e.zone, "error", _SRC_EVENT, i)
         for i, rec in enumerate(self.sees):
-            add(self.see_times[i], rec["zone"], "see", _SRC_SEE, i)
+            add(self.see_times[i], rec.zone, "see", _SRC_SEE, i)
         previous = np.zeros(len(TEAMS), np.int64)
         for k in range(len(self.score_times)):
             for team in np.flatnonzero(self.score_values[k] != previous).tolist():
@@ -323,20 +317,20 @@ class MatchView:
         if src == _SRC_LOG:
             line: LogLine = self.log.logs[i]
             where = _where(line.file, line.line)
-            text = f"robot {z} {'printed' if line.stream != 'traceback' else 'traceback'}: " \
+            text = f"robot {z} {'printed' if line.stream != Stream.TRACEBACK else 'traceback'}: " \
                    f"{_short(line.text)}" + (f" ({where})" if where else "")
         elif src == _SRC_EVENT:
             e = self.log.events[i]
-            if e.kind == "crashed":
-                text = f"robot {z} crashed: {_error_detail(e.data.get('error'))}"
+            if e.kind == EventKind.CRASHED:
+                text = f"robot {z} crashed: {_error_detail(e.error)}"
             else:
                 text = f"recording aborted: {_short(e.data.get('message', ''))}"
         elif src == _SRC_SEE:
             rec = self.sees[i]
-            seen = [str(m.get("code")) for m in rec.get("seen") or ()]
+            seen = [str(m["code"]) for m in rec.seen]
             text = f"robot {z} see(): {len(seen)} marker{'s' if len(seen) != 1 else ''}" + \
                    (f" ({', '.join(seen)})" if seen else "") + \
-                   (f", {len(rec.get('rejected') or ())} rejected" if rec.get("rejected") else "")
+                   (f", {len(rec.rejected)} rejected" if rec.rejected else "")
         else:
             before = self.score_values[i - 1, z] if i > 0 else 0
             after = self.score_values[i, z]
@@ -354,13 +348,13 @@ class MatchView:
             out.append(f"This match file is cut off: it shows the match up to {log.recorded_until:g} s "
                        f"(of {self.duration:g} s), its last complete second.")
         result = self.final
-        if result is not None and result.get("status") == "aborted":
-            abort = result.get("abort") or {}
-            where = _where(abort.get("file"), abort.get("line"))
-            out.append(f"The recording was aborted at {result.get('recorded_until', 0):g} s: "
-                       f"{abort.get('message', '')}" + (f" ({where})" if where else ""))
-        elif result is not None and result.get("status") == "interrupted":
-            out.append(f"The recording was interrupted at {result.get('recorded_until', 0):g} s.")
+        if result is not None and result.status == Status.ABORTED:
+            abort = result.abort
+            where = _where(abort.file, abort.line) if abort is not None else ""
+            out.append(f"The recording was aborted at {result.recorded_until:g} s: "
+                       f"{abort.message if abort is not None else ''}" + (f" ({where})" if where else ""))
+        elif result is not None and result.status == Status.INTERRUPTED:
+            out.append(f"The recording was interrupted at {result.recorded_until:g} s.")
         for e in self.warnings:
             out.append(f"Warning: {e.data.get('message', '')}")
         return out
