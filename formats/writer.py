@@ -6,8 +6,6 @@ wall clock, so identical calls give identical bytes.
 
 from __future__ import annotations
 
-import json
-import math
 import os
 from pathlib import Path
 from typing import Any, Mapping
@@ -15,68 +13,15 @@ from typing import Any, Mapping
 import numpy as np
 from mcap.writer import CompressionType, IndexType, Writer
 
+from . import foxglove
 from . import schema as S
-from .records import DataFile, Event, LogLine, Result, Scene, ScoreSample, SeeRecord, StateHash, stamp
-from .units import NS, TEAMS, team_colour, token_colour
+from .records import DataFile, Event, LogLine, Result, Scene, ScoreSample, SeeRecord, StateHash
 
 # Chunks end only where flush() (every simulated second) or finish() ends them.
 _CHUNK_SIZE = 1 << 40
 # No per-message indexes: they are stored uncompressed and would be about a fifth of the file; readers
 # (ours, Foxglove) read whole one-second chunks, located by the chunk index.
 _INDEXES = IndexType.CHUNK | IndexType.ATTACHMENT | IndexType.METADATA
-
-
-def _rgba(rgb: tuple[float, float, float], a: float = 1.0) -> dict:
-    return {"r": rgb[0], "g": rgb[1], "b": rgb[2], "a": a}
-
-
-def _pose(x: float = 0.0, y: float = 0.0, z: float = 0.0) -> dict:
-    return {"position": {"x": x, "y": y, "z": z}, "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}
-
-
-def _cube(size: tuple[float, float, float], rgb, a: float = 1.0, at=(0.0, 0.0, 0.0)) -> dict:
-    return {"pose": _pose(*at), "size": {"x": size[0], "y": size[1], "z": size[2]}, "color": _rgba(rgb, a)}
-
-
-def _entity(frame: str, ident: str, cubes: list, texts: list = (), locked: bool = False) -> dict:
-    out = {name: [] for name in S._ENTITY_ARRAYS}
-    out.update(timestamp=stamp(0), frame_id=frame, id=ident, lifetime={"sec": 0, "nsec": 0},
-               frame_locked=locked, metadata=[], cubes=list(cubes), texts=list(texts))
-    return out
-
-
-def body_colour(kind: str, ident: int) -> tuple[float, float, float]:
-    """Display colour of a body: robots in team colours, ore grey, gold gold."""
-    return team_colour(int(ident)) if kind == "robot" else token_colour(int(ident))
-
-
-def foxglove_scene(scene: Scene) -> dict:
-    """foxglove.SceneUpdate for a scene: a cube per body in its own frame, and the floor, walls
-    and zones in the arena frame."""
-    size = float(scene.arena.size)
-    zw, zd = 2.0, 0.5
-    half = size / 2
-    wall_t, wall_h = 0.05, 0.3
-    cubes = [_cube((size, size, 0.01), (0.35, 0.35, 0.38), at=(0.0, 0.0, -0.005))]
-    for x, y, sx, sy in ((-half - wall_t / 2, 0, wall_t, size + 2 * wall_t),
-                         (half + wall_t / 2, 0, wall_t, size + 2 * wall_t),
-                         (0, half + wall_t / 2, size, wall_t), (0, -half - wall_t / 2, size, wall_t)):
-        cubes.append(_cube((sx, sy, wall_h), (0.8, 0.8, 0.8), at=(x, y, wall_h / 2)))
-    zone_boxes = {0: (-half + zd / 2, 0.0, zd, zw), 1: (0.0, half - zd / 2, zw, zd),
-                  2: (half - zd / 2, 0.0, zd, zw), 3: (0.0, -half + zd / 2, zw, zd)}
-    for zone in TEAMS:
-        x, y, sx, sy = zone_boxes[zone]
-        cubes.append(_cube((sx, sy, 0.002), team_colour(zone), 0.8, at=(x, y, 0.001)))
-    entities = [_entity(S.ARENA_FRAME, "arena", cubes)]
-    for body in scene.bodies:
-        frame = body.frame
-        dims = (float(body.length), float(body.width), float(body.height))
-        label = {"pose": _pose(0.0, 0.0, dims[2] / 2 + 0.05), "billboard": True, "font_size": 14.0,
-                 "scale_invariant": True, "color": _rgba((1.0, 1.0, 1.0)),
-                 "text": str(body.ident) if body.kind == "token" else frame}
-        entities.append(_entity(frame, frame, [_cube(dims, body_colour(body.kind, body.ident))],
-                                [label], locked=True))
-    return {"deletions": [], "entities": entities}
 
 
 class MatchWriter:
@@ -135,7 +80,7 @@ class MatchWriter:
             raise ValueError("scene() may be written only once")
         bodies = scene.bodies
         self.write_json(S.SCENE, 0, scene.to_json())
-        self.write_json(S.FOX_SCENE, 0, foxglove_scene(scene))
+        self.write_json(S.FOX_SCENE, 0, foxglove.scene_update(scene))
         n = self._n = len(bodies)
         # Poses are held as (n, 4) float32 (4th column unused) so that a row comparison is one
         # uint32 per body: cheap change detection without per-body Python work.
@@ -149,15 +94,7 @@ class MatchWriter:
         self._tf_last = np.zeros((n, 4), np.float32)  # pose of every body at its last /tf transform
         self._started = False
         self._tf_started = False
-        self._tf_parts = []
-        for body in bodies:
-            z = json.dumps(float(body.height) / 2)
-            frame = body.frame
-            # Keys in sorted order, as schema.dumps would write them.
-            self._tf_parts.append(
-                '{"child_frame_id":"%s","parent_frame_id":"%s","rotation":{"w":%%.6f,"x":0.0,"y":0.0,'
-                '"z":%%.6f},"timestamp":%%s,"translation":{"x":%%.6f,"y":%%.6f,"z":%s}}'
-                % (frame, S.ARENA_FRAME, z))
+        self._tf = foxglove.FrameTransforms(bodies)
 
     def poses(self, t_ns: int, step: int, poses: np.ndarray) -> None:
         """Pose (x, y, theta) of every body at one physics step; writes a keyframe or the changed
@@ -199,13 +136,7 @@ class MatchWriter:
             sel = cur[moved]
             tf_last[moved] = sel
             rows = sel.tolist()
-        sec, nsec = divmod(int(t_ns), NS)
-        stamp = '{"nsec":%d,"sec":%d}' % (nsec, sec)
-        parts = self._tf_parts
-        cos, sin = math.cos, math.sin
-        text = ",".join([parts[i] % (cos(r[2] * 0.5), sin(r[2] * 0.5), stamp, r[0], r[1])
-                         for i, r in zip(idx, rows)])
-        self._add(self._tf_id, t_ns, ('{"transforms":[' + text + "]}").encode(), t_ns)
+        self._add(self._tf_id, t_ns, self._tf.encode(t_ns, idx, rows), t_ns)
 
     def log(self, t_ns: int, zone: int, stream: str, text: str, file: str | None, line: int | None) -> None:
         """One printed line as foxglove.Log; stream is a records.Stream."""

@@ -30,7 +30,10 @@ def make_scene(n_tokens: int = 21) -> Scene:
     bodies = [{"kind": "robot", "ident": z, "length": 0.4, "width": 0.3, "height": 0.3} for z in range(4)]
     bodies += [{"kind": "token", "ident": c, "length": 0.11, "width": 0.11, "height": 0.11}
                for c in TOKEN_CODES[:n_tokens]]
-    return Scene.from_json({"arena": {"size": 6.0}, "bodies": bodies,
+    zones = [[-3.0, -1.0, -2.5, 1.0], [-1.0, 2.5, 1.0, 3.0], [2.5, -1.0, 3.0, 1.0], [-1.0, -3.0, 1.0, -2.5]]
+    arena = {"size": 6.0, "zones": [{"zone": z, "rect": r, "colour": c}
+                                    for z, (r, c) in enumerate(zip(zones, ["yellow", "green", "red", "blue"]))]}
+    return Scene.from_json({"arena": arena, "bodies": bodies,
                             "robots": [{"zone": z, "program": f"robot{z}.py"} for z in range(4)]})
 
 
@@ -254,6 +257,20 @@ def test_foxglove_scene(match):
     zone0 = [cu for cu in arena["cubes"] if cu["size"]["x"] == 0.5 and cu["size"]["y"] == 2.0
              and cu["pose"]["position"]["x"] < 0]
     assert len(zone0) == 1 and zone0[0]["pose"]["position"]["x"] == -2.75
+
+
+def test_foxglove_zones_are_the_arenas_own(simulate):
+    # An arena with 1.2 m x 0.8 m zones: Foxglove shows them as they are, not the standard ones.
+    log, outcome = simulate({"bot.py": "import robot\nR = robot.Robot()\n"}, duration=1,
+                            files={"small.toml": "zone_width = 1.2\nzone_depth = 0.8\n"},
+                            extra='arena = "small.toml"')
+    assert [z.rect for z in log.scene.arena.zones][:2] == [(-3.0, -0.6, -2.2, 0.6), (-0.6, 2.2, 0.6, 3.0)]
+    [(_, m)] = raw_messages(outcome.path, S.FOX_SCENE)
+    cubes = next(e for e in json.loads(m.data)["entities"] if e["id"] == "arena")["cubes"]
+    zones = [(c["pose"]["position"]["x"], c["pose"]["position"]["y"], c["size"]["x"], c["size"]["y"])
+             for c in cubes if c["size"]["z"] == 0.002]
+    assert zones == [pytest.approx(z) for z in [(-2.6, 0.0, 0.8, 1.2), (0.0, 2.6, 1.2, 0.8),
+                                                (2.6, 0.0, 0.8, 1.2), (0.0, -2.6, 1.2, 0.8)]]
 
 
 def test_foxglove_log(match):
