@@ -99,8 +99,11 @@ def serve(path, host: str = "127.0.0.1", port: int = 8080, *, ready: Callable[[s
     app = None
     try:
         app = ViewerApp(server, Path(str(path)).name, view)
-        ready(_url(host, server.get_port()))
-        _block(stop)
+        try:  # Ctrl-C may come as soon as the URL is out, before _block() is entered
+            ready(_url(host, server.get_port()))
+            _block(stop)
+        except KeyboardInterrupt:
+            pass
     finally:
         if app is not None:
             app.close()
