@@ -25,9 +25,8 @@ import time
 from pathlib import Path
 
 T0 = time.perf_counter()
-import robocon.viewer  # noqa: E402
 from robocon.formats.units import NS  # noqa: E402
-from robocon.viewer import server as viewer_server  # noqa: E402
+from robocon.viewer import server as viewer_server  # noqa: E402  (viser and the viewer)
 
 IMPORT_S = time.perf_counter() - T0
 
@@ -81,7 +80,7 @@ def main() -> int:
         view = app.view
         print(f"file: {path.name}, {view.n_frames} frames, {len(view.bodies)} bodies, "
               f"{len(view.zones)} robots, {view.end_ns / NS:g} s")
-        print(f"import robocon.viewer: {IMPORT_S * 1e3:.0f} ms")
+        print(f"import robocon.viewer.server: {IMPORT_S * 1e3:.0f} ms")
         print(f"time to ready: {ready_s * 1e3:.0f} ms  [target < 1000 ms]")
 
         browser = None

@@ -20,33 +20,12 @@ from robocon.formats.records import RobotStatus
 from robocon.formats.units import NS
 
 from . import geometry as G
+from . import panels as P
 from .model import MatchView
 
-SPEEDS = (0.1, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
 FPS = 30.0
-CONSOLE_LINES = 200
 LIVE_LAG_NS = 2 * NS  # a following cursor further behind the newest data catches up
-DEFAULT_FOV = math.radians(75.0)  # viser's default vertical field of view
-KIND_LABELS = {"any event": None, "print": "print", "see()": "see", "error": "error", "score change": "score"}
-STREAM_STYLE = {
-    "stdout": "color:#e6e6e6",
-    "stderr": "color:#ffb86b",
-    "traceback": "color:#ff6b6b",
-    "status": "color:#9aa4b1;font-style:italic",
-    "error": "color:#ff5252;font-weight:bold",
-}
-
-
-def _speed_label(speed: float) -> str:
-    return f"{speed:g}x"
-
-
-def _css_rgb(rgb) -> str:
-    return "#%02x%02x%02x" % tuple(int(round(255 * c)) for c in rgb)
-
-
-def _seconds(t_ns: int) -> str:
-    return f"{t_ns / NS:.3f}"
+DEFAULT_FOV = G.VIEW_FOV
 
 
 class ViewerApp:
@@ -103,7 +82,7 @@ class ViewerApp:
                 self._build_match_controls(view)
                 self._built_scene_key = key
             self._update_timeline_range(view)
-            self.final_html.content = self._final_html(view)
+            self.final_html.content = P.final_html(view)
             if first:
                 self.cursor = view.end_ns if self.following else view.start_ns
                 if self.live:
@@ -139,14 +118,14 @@ class ViewerApp:
             self.play_button = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY, hint="Space")
             self.step_buttons = gui.add_button_group("Step", ("\u22121 s", "\u22121 frame", "+1 frame", "+1 s"),
                                                      hint="\u2190 \u2192 one frame; Shift+\u2190 \u2192 one second")
-            self.speed_dropdown = gui.add_dropdown("Speed", [_speed_label(s) for s in SPEEDS],
-                                                   initial_value=_speed_label(1.0), hint="\u2191 \u2193")
+            self.speed_dropdown = gui.add_dropdown("Speed", [P.speed_label(s) for s in P.SPEEDS],
+                                                   initial_value=P.speed_label(1.0), hint="\u2191 \u2193")
             self.loop_checkbox = gui.add_checkbox("Loop", False)
             self.follow_checkbox = gui.add_checkbox("Follow live", self.following, visible=self.live,
                                                     hint="Show the newest time of a match being recorded (L)")
         with gui.add_folder("Events"):
             self.robot_dropdown = gui.add_dropdown("Robot", ["all robots"], initial_value="all robots")
-            self.kind_dropdown = gui.add_dropdown("Kind", list(KIND_LABELS), initial_value="any event")
+            self.kind_dropdown = gui.add_dropdown("Kind", list(P.KIND_LABELS), initial_value="any event")
             self.event_buttons = gui.add_button_group("Jump", ("\u25c0 previous", "next \u25b6"),
                                                       hint="P / N")
             self.event_html = gui.add_html("")
@@ -380,9 +359,9 @@ class ViewerApp:
 
     def change_speed(self, direction: int) -> None:
         with self._lock:
-            k = min(range(len(SPEEDS)), key=lambda i: abs(SPEEDS[i] - self.speed))
-            self.speed = SPEEDS[min(max(k + direction, 0), len(SPEEDS) - 1)]
-            self.speed_dropdown.value = _speed_label(self.speed)
+            k = min(range(len(P.SPEEDS)), key=lambda i: abs(P.SPEEDS[i] - self.speed))
+            self.speed = P.SPEEDS[min(max(k + direction, 0), len(P.SPEEDS) - 1)]
+            self.speed_dropdown.value = P.speed_label(self.speed)
             self._time_key = None
             self._render()
 
@@ -392,7 +371,7 @@ class ViewerApp:
             if self.view is None:
                 return
             zone = self._robot_options.get(self.robot_dropdown.value) if hasattr(self, "_robot_options") else None
-            kind = KIND_LABELS.get(self.kind_dropdown.value)
+            kind = P.KIND_LABELS.get(self.kind_dropdown.value)
             t = (self.view.next_mark if direction > 0 else self.view.prev_mark)(self.cursor, zone, kind)
             if t is None:
                 self.event_html.content = "<div style='color:#888'>no %s event%s</div>" % (
@@ -403,7 +382,7 @@ class ViewerApp:
             marks = self.view.marks_at(t, zone, kind)
             rows = "".join(f"<div>{html.escape(m.text)}</div>" for m in marks[:6])
             more = f"<div style='color:#888'>\u2026 and {len(marks) - 6} more</div>" if len(marks) > 6 else ""
-            self.event_html.content = (f"<div style='font-size:0.85em'><b>{_seconds(t)} s</b>{rows}{more}</div>")
+            self.event_html.content = (f"<div style='font-size:0.85em'><b>{P.seconds(t)} s</b>{rows}{more}</div>")
 
     def redraw(self) -> None:
         with self._lock:
@@ -454,24 +433,9 @@ class ViewerApp:
         scene = self.server.scene
         scene.reset()
         arena = view.scene.arena
-        size = float(arena.size)
-        half = size / 2
-        scene.add_box("/arena/floor", color=(70, 78, 74), dimensions=(size, size, 0.02),
-                      position=(0.0, 0.0, -0.01), cast_shadow=False)
-        scene.add_box("/arena/ground", color=(200, 202, 205), dimensions=(size + 4, size + 4, 0.01),
-                      position=(0.0, 0.0, -0.03), cast_shadow=False)
-        wall_t, wall_h = 0.05, 0.32
-        for name, x, y, sx, sy in (("west", -half - wall_t / 2, 0, wall_t, size + 2 * wall_t),
-                                   ("east", half + wall_t / 2, 0, wall_t, size + 2 * wall_t),
-                                   ("north", 0, half + wall_t / 2, size, wall_t),
-                                   ("south", 0, -half - wall_t / 2, size, wall_t)):
-            scene.add_box(f"/arena/walls/{name}", color=(196, 170, 132), dimensions=(sx, sy, wall_h),
-                          position=(x, y, wall_h / 2))
-        for z in arena.zones:
-            x0, y0, x1, y1 = (float(v) for v in z.rect)
-            scene.add_box(f"/arena/zones/{z.zone}", color=G.team_colour(z.zone),
-                          dimensions=(x1 - x0, y1 - y0, 0.004), position=((x0 + x1) / 2, (y0 + y1) / 2, 0.002),
-                          cast_shadow=False)
+        for box in G.arena_boxes(arena):
+            scene.add_box(f"/arena/{box.name}", color=box.colour, dimensions=box.size, position=box.position,
+                          cast_shadow=box.shadow)
         cube_v, cube_f = G.unit_cube()
         # Wall markers: a white square and its black body per marker; borders turn green when seen.
         self._marker_codes, mpos, mwxyz, mscale = G.wall_marker_instances(arena)
@@ -562,10 +526,8 @@ class ViewerApp:
         if b is None or np.isnan(poses[b]).any():
             return
         robot = v.scene.robot(zone)
-        x, y, th = (float(p) for p in poses[b])
         if mode == "follow":
-            position = (x - 1.6 * math.cos(th), y - 1.6 * math.sin(th), 1.3)
-            look_at = (x + 0.4 * math.cos(th), y + 0.4 * math.sin(th), 0.1)
+            position, look_at = G.follow_camera(poses[b])
             fov = DEFAULT_FOV
         else:
             pos, heading, pitch = G.robot_camera(poses[b], robot.camera if robot is not None else None)
@@ -637,7 +599,7 @@ class ViewerApp:
         self.time_html.content = (
             f"<div style='font-size:1.05em'><b>{t / NS:.2f} s</b> / {v.end_ns / NS:.2f} s"
             f" &nbsp;<span style='color:#888'>frame {v.frame_at(t)} \u00b7 {state} \u00b7 "
-            f"{_speed_label(self.speed)}</span>{live}</div>")
+            f"{P.speed_label(self.speed)}</span>{live}</div>")
         self.slider.value = round(t / NS, 2)
 
     def _update_timeline_range(self, v: MatchView) -> None:
@@ -654,7 +616,7 @@ class ViewerApp:
             for e in crashes[self._crash_count:]:
                 state = v.robot_state(e.zone, t)
                 for client in self.server.get_clients().values():
-                    client.add_notification(f"Robot {e.zone} crashed at {_seconds(e.t_ns)} s", state.detail,
+                    client.add_notification(f"Robot {e.zone} crashed at {P.seconds(e.t_ns)} s", state.detail,
                                             color="red", auto_close_seconds=8.0)
         self._crash_count = len(crashes)
         for z in v.zones:
@@ -670,8 +632,8 @@ class ViewerApp:
             handle.content = self._console_html(v, z, t, state)
 
     def _console_html(self, v: MatchView, zone: int, t: int, state) -> str:
-        lines, n = v.console(zone, t, CONSOLE_LINES)
-        colour = _css_rgb(G.team_colour(zone))
+        lines, n = v.console(zone, t, P.CONSOLE_LINES)
+        colour = P.css_rgb(G.team_colour(zone))
         status_colour = {"crashed": "#e03131", "finished": "#2f9e44"}.get(state.status, "#555")
         parts = [f"<div style='font-size:0.9em;margin-bottom:4px'>"
                  f"<span style='display:inline-block;width:10px;height:10px;background:{colour};"
@@ -684,7 +646,7 @@ class ViewerApp:
             parts.append(
                 "<div style='background:#ffe3e3;border:2px solid #e03131;border-radius:4px;padding:6px;"
                 "margin-bottom:6px;color:#c92a2a'>"
-                f"<b>\u26a0 crashed at {_seconds(state.error_t_ns)} s: {html.escape(state.detail)}</b>"
+                f"<b>\u26a0 crashed at {P.seconds(state.error_t_ns)} s: {html.escape(state.detail)}</b>"
                 + (f"<pre style='margin:4px 0 0;white-space:pre-wrap;font-size:0.85em;color:#862e2e'>"
                    f"{html.escape(trace.rstrip())}</pre>" if trace else "")
                 + "</div>")
@@ -693,8 +655,8 @@ class ViewerApp:
             rows.append(f"<div style='color:#888'>\u2026 {n - len(lines)} earlier lines</div>")
         for line in lines:
             where = (f"<span style='color:#6cb6ff'>{html.escape(line.where)}</span> " if line.where else "")
-            rows.append(f"<div style='{STREAM_STYLE.get(line.stream, '')}'><span style='color:#7d8590'>"
-                        f"{_seconds(line.t_ns)}</span> {where}{html.escape(line.text)}</div>")
+            rows.append(f"<div style='{P.STREAM_STYLE.get(line.stream, '')}'><span style='color:#7d8590'>"
+                        f"{P.seconds(line.t_ns)}</span> {where}{html.escape(line.text)}</div>")
         if not rows:
             rows.append("<div style='color:#7d8590'>(nothing printed yet)</div>")
         parts.append(
@@ -714,37 +676,13 @@ class ViewerApp:
         programs = {r.zone: r.program or "" for r in v.robots}
         rows = []
         for team in sorted(scores):
-            colour = _css_rgb(G.team_colour(team))
+            colour = P.css_rgb(G.team_colour(team))
             rows.append(f"<tr><td><span style='display:inline-block;width:10px;height:10px;background:{colour};"
                         f"border-radius:2px'></span> team {team}</td>"
                         f"<td style='color:#666'>{html.escape(programs.get(team, '-'))}</td>"
                         f"<td style='text-align:right;font-weight:bold;font-size:1.15em'>{scores[team]}</td></tr>")
         self.score_html.content = ("<table style='width:100%;border-collapse:collapse'>" + "".join(rows)
                                    + "</table>")
-
-    def _final_html(self, v: MatchView) -> str:
-        result = v.final
-        if result is None:
-            return ("<div style='color:#c92a2a'>No final result in this file (it ends before the match "
-                    "was finished).</div>")
-        scores = result.scores
-        parts = [f"<div style='color:#666'>status: {html.escape(str(result.status))}, "
-                 f"recorded until {float(result.recorded_until):g} s</div><table style='width:100%'>"]
-        for team in sorted(scores):
-            colour = _css_rgb(G.team_colour(team))
-            parts.append(f"<tr><td><span style='display:inline-block;width:10px;height:10px;background:{colour}'>"
-                         f"</span> team {team}</td><td style='text-align:right'><b>{scores[team]}</b></td></tr>")
-        parts.append("</table><div style='margin-top:4px;font-weight:bold'>Breakdown</div>"
-                     "<table style='width:100%;font-size:0.85em'>")
-        for item in result.breakdown:
-            what = "robot left its zone" if item.code is None else f"token {item.code} ({G.token_kind(item.code)})"
-            parts.append(f"<tr><td>{html.escape(what)}</td><td>{html.escape(str(item.kind))}</td>"
-                         f"<td>team {item.team}</td><td style='text-align:right'>"
-                         f"{item.points:+d}</td></tr>")
-        if not result.breakdown:
-            parts.append("<tr><td style='color:#888'>nothing scored</td></tr>")
-        parts.append("</table>")
-        return "".join(parts)
 
     # -- header ------------------------------------------------------------------------------
 
@@ -762,6 +700,5 @@ class ViewerApp:
         if self.status_text:
             parts.append(f"<div style='color:#666'>{html.escape(self.status_text)}</div>")
         for notice in (self.view.notices(cut_off=not self.live) if self.view is not None else []):
-            parts.append("<div style='background:#fff3bf;border:1px solid #f08c00;border-radius:4px;"
-                         f"padding:4px 6px;margin-top:4px;color:#7a4100'>\u26a0 {html.escape(notice)}</div>")
+            parts.append(P.notice_html(notice))
         return "".join(parts)

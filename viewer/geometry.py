@@ -29,6 +29,14 @@ LENS_COLOUR = (0.35, 0.8, 1.0)
 ORE_PLATE_COLOUR = (0.97, 0.97, 0.97)
 MARKER_BORDER = (0.97, 0.97, 0.97)
 MARKER_BODY = (0.05, 0.05, 0.05)
+FLOOR_COLOUR = (70, 78, 74)
+GROUND_COLOUR = (200, 202, 205)
+WALL_COLOUR = (196, 170, 132)
+WALL_THICKNESS, WALL_HEIGHT = 0.05, 0.32
+VIEW_FOV = math.radians(75.0)  # the viewer's vertical field of view (viser's default)
+# The camera that follows a robot: metres behind it and above the floor, and the point it looks at
+# (metres ahead of the robot, height).
+FOLLOW_CAMERA = {"back": 1.6, "height": 1.3, "ahead": 0.4, "look_height": 0.1}
 FRUSTUM_DEPTH = 1.5  # metres drawn of a camera's field of view
 # Pi camera 2019 intrinsics at the default resolution (SPEC 4), for a camera that has no see() yet.
 class Intrinsics(NamedTuple):
@@ -170,6 +178,36 @@ def build_instances(scene: Scene) -> Instances:
     )
 
 
+@dataclass(frozen=True)
+class Box:
+    """A static box of the arena: its name, centre, size (x, y, z) and colour (0-255)."""
+
+    name: str
+    position: tuple[float, float, float]
+    size: tuple[float, float, float]
+    colour: tuple[int, int, int]
+    shadow: bool = True  # whether it casts a shadow
+
+
+def arena_boxes(arena: Arena) -> list[Box]:
+    """The boxes of the arena: the floor, the ground around it, the four walls and the zones in
+    their team colours (the wall markers are in wall_marker_instances)."""
+    size, t = float(arena.size), WALL_THICKNESS
+    half = size / 2
+    out = [Box("floor", (0.0, 0.0, -0.01), (size, size, 0.02), FLOOR_COLOUR, False),
+           Box("ground", (0.0, 0.0, -0.03), (size + 4, size + 4, 0.01), GROUND_COLOUR, False)]
+    for name, x, y, sx, sy in (("west", -half - t / 2, 0.0, t, size + 2 * t),
+                               ("east", half + t / 2, 0.0, t, size + 2 * t),
+                               ("north", 0.0, half + t / 2, size, t),
+                               ("south", 0.0, -half - t / 2, size, t)):
+        out.append(Box(f"walls/{name}", (x, y, WALL_HEIGHT / 2), (sx, sy, WALL_HEIGHT), WALL_COLOUR))
+    for z in arena.zones:
+        x0, y0, x1, y1 = (float(v) for v in z.rect)
+        out.append(Box(f"zones/{z.zone}", ((x0 + x1) / 2, (y0 + y1) / 2, 0.002), (x1 - x0, y1 - y0, 0.004),
+                       _rgb8(team_colour(z.zone)), False))
+    return out
+
+
 def label_anchor_heights(scene: Scene) -> np.ndarray:
     """Height of each body's label above the floor: just over its roof."""
     return np.array([float(b.height) + (0.12 if b.kind == "robot" else 0.03) for b in scene.bodies], np.float64)
@@ -206,6 +244,14 @@ def overview_camera(arena_size: float, aspect: float, vfov: float, elevation_deg
         lo, hi = (lo, mid) if fits(mid) else (mid, hi)
     position = look_at + hi * back
     return tuple(float(v) for v in position), tuple(float(v) for v in look_at)
+
+
+def follow_camera(pose) -> tuple[tuple, tuple]:
+    """(position, look_at) of the camera following a robot at pose (x, y, theta)."""
+    x, y, th = (float(v) for v in pose)
+    c, s, f = math.cos(th), math.sin(th), FOLLOW_CAMERA
+    return ((x - f["back"] * c, y - f["back"] * s, f["height"]),
+            (x + f["ahead"] * c, y + f["ahead"] * s, f["look_height"]))
 
 
 def camera_axes(heading: float, pitch_deg: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

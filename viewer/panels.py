@@ -1,0 +1,68 @@
+"""What the viewer's panels offer and show, without viser: shared by the live viewer (app.py) and
+the exported page (export.py), so that both have the same speeds, event kinds, console styles and
+the same final-result table.
+"""
+
+from __future__ import annotations
+
+import html
+
+from robocon.formats.units import NS
+
+from . import geometry as G
+from .model import MatchView
+
+SPEEDS = (0.1, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
+CONSOLE_LINES = 200  # the last lines of a robot's console shown at a time
+KIND_LABELS = {"any event": None, "print": "print", "see()": "see", "error": "error", "score change": "score"}
+STREAM_STYLE = {
+    "stdout": "color:#e6e6e6",
+    "stderr": "color:#ffb86b",
+    "traceback": "color:#ff6b6b",
+    "status": "color:#9aa4b1;font-style:italic",
+    "error": "color:#ff5252;font-weight:bold",
+}
+
+
+def speed_label(speed: float) -> str:
+    return f"{speed:g}x"
+
+
+def css_rgb(rgb) -> str:
+    return "#%02x%02x%02x" % tuple(int(round(255 * c)) for c in rgb)
+
+
+def seconds(t_ns: int) -> str:
+    return f"{t_ns / NS:.3f}"
+
+
+def notice_html(notice: str) -> str:
+    """A notice about the file as a whole (cut off, aborted...), in a yellow box."""
+    return ("<div class='notice' style='background:#fff3bf;border:1px solid #f08c00;border-radius:4px;"
+            f"padding:4px 6px;margin-top:4px;color:#7a4100'>\u26a0 {html.escape(notice)}</div>")
+
+
+def final_html(v: MatchView) -> str:
+    """The file's final result: status, every team's score and the breakdown by token."""
+    result = v.final
+    if result is None:
+        return ("<div style='color:#c92a2a'>No final result in this file (it ends before the match "
+                "was finished).</div>")
+    scores = result.scores
+    parts = [f"<div style='color:#666'>status: {html.escape(str(result.status))}, "
+             f"recorded until {float(result.recorded_until):g} s</div><table style='width:100%'>"]
+    for team in sorted(scores):
+        colour = css_rgb(G.team_colour(team))
+        parts.append(f"<tr><td><span style='display:inline-block;width:10px;height:10px;background:{colour}'>"
+                     f"</span> team {team}</td><td style='text-align:right'><b>{scores[team]}</b></td></tr>")
+    parts.append("</table><div style='margin-top:4px;font-weight:bold'>Breakdown</div>"
+                 "<table style='width:100%;font-size:0.85em'>")
+    for item in result.breakdown:
+        what = "robot left its zone" if item.code is None else f"token {item.code} ({G.token_kind(item.code)})"
+        parts.append(f"<tr><td>{html.escape(what)}</td><td>{html.escape(str(item.kind))}</td>"
+                     f"<td>team {item.team}</td><td style='text-align:right'>"
+                     f"{item.points:+d}</td></tr>")
+    if not result.breakdown:
+        parts.append("<tr><td style='color:#888'>nothing scored</td></tr>")
+    parts.append("</table>")
+    return "".join(parts)
