@@ -29,15 +29,15 @@ class BadInput(click.ClickException):
         click.echo(f"robocon: error: {self.format_message()}", err=True)
 
 
-def _check_writable(output: str) -> None:
+def _check_writable(output: str, what: str = "the match file") -> None:
     """Refuse an output path whose folder does not exist or cannot be written, before simulating."""
     folder = Path(output).absolute().parent
     if not folder.is_dir():
-        raise BadInput(f"{output}: cannot write the match file: no such folder {folder.name!r}")
+        raise BadInput(f"{output}: cannot write {what}: no such folder {folder.name!r}")
     if not os.access(folder, os.W_OK):
-        raise BadInput(f"{output}: cannot write the match file: the folder is not writable")
+        raise BadInput(f"{output}: cannot write {what}: the folder is not writable")
     if Path(output).is_dir():
-        raise BadInput(f"{output}: cannot write the match file: it is a folder")
+        raise BadInput(f"{output}: cannot write {what}: it is a folder")
 
 
 def _demo_match() -> Path:
@@ -129,6 +129,7 @@ def cli():
     robocon replay match.mcap       watch it in the browser
     robocon run my_robot.py         record at real-time pace, watching live
     robocon info match.mcap         what happened in a match file
+    robocon export match.mcap       one HTML page of it that plays offline, to send
     robocon verify match.mcap       re-simulate it from the file alone and compare
     """
 
@@ -271,6 +272,32 @@ def replay(file, host, port):
         serve(file, host, port, ready=lambda url: click.echo(f"robocon: viewer at {url} (Ctrl-C to stop)"))
     except ViewerError as exc:
         raise BadInput(str(exc)) from None
+
+
+@cli.command()
+@click.argument("file", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", type=click.Path(dir_okay=False),
+              help="Where to write the page (default: FILE with .html in place of its suffix).")
+def export(file, output):
+    """Write a match file as one HTML page that plays it in any browser, offline.
+
+    The page needs nothing else (no robocon, no Python, no network): send it to someone and they
+    double-click it to watch the match, scrub it, read the consoles and the score.
+    """
+    from robocon.formats.reader import MatchFileError
+    from robocon.viewer.export import default_output, export_file
+
+    target = Path(output) if output else default_output(file)
+    if target.absolute() == Path(file).absolute():
+        raise BadInput(f"{target}: is the match file itself; choose another name with -o")
+    _check_writable(str(target), "the page")
+    try:
+        written = export_file(file, target)
+    except MatchFileError as exc:
+        raise BadInput(str(exc)) from None
+    except OSError as exc:
+        raise BadInput(f"{target}: cannot write the page: {exc.strerror or exc}") from None
+    click.echo(f"{written}: {written.stat().st_size / 1e6:.1f} MB, opens in a browser without robocon")
 
 
 @cli.command()

@@ -71,3 +71,12 @@ def json_records(path, topic):
 def see_records(log):
     """The see() records of a match as (log time, the JSON object on disk)."""
     return [(r.t_capture, r.to_json()) for r in log.sees]
+
+
+@pytest.fixture(scope="session")
+def demo_mcap(tmp_path_factory):
+    """The bundled demo match as `robocon record` writes it (seed 0, 180 s), recorded once."""
+    from robocon import examples
+
+    outcome = run_match(load_match(examples.path("demo.toml")), tmp_path_factory.mktemp("demo") / "demo.mcap")
+    return Path(outcome.path)

@@ -30,6 +30,7 @@ def test_wheel_contents(venv):
     assert "robocon/configs/goldrush.toml" in names and "robocon/configs/minibot.toml" in names
     assert "robocon/examples/demo.toml" in names and "robocon/examples/prospector.py" in names
     assert "robocon/robot/__init__.py" in names and "robocon/engine/match.py" in names
+    assert {"robocon/viewer/page/page.html", "robocon/viewer/page/player.js"} <= set(names)
     tops = {name.split("/")[0] for name in names}
     assert tops <= {"robocon"} | {n for n in tops if n.endswith(".dist-info")}
 
@@ -53,6 +54,10 @@ def test_installed_cli_from_another_folder(venv, tmp_path):
     demo = subprocess.run([robocon, "record", "-q", "--duration", "10", "-o", "demo.mcap"], cwd=tmp_path,
                           capture_output=True, text=True, timeout=300)
     assert demo.returncode == 0, demo.stderr
+    page = subprocess.run([robocon, "export", "demo.mcap"], cwd=tmp_path, capture_output=True, text=True,
+                          timeout=300)
+    assert page.returncode == 0, page.stderr
+    assert "window.robocon" in (tmp_path / "demo.html").read_text()
     # No top-level `robot` package is installed (Robot Framework owns that name).
     probe = subprocess.run([str(bin_dir / "python"), "-c", "import robot"], cwd="/", capture_output=True, text=True)
     assert "ModuleNotFoundError" in probe.stderr

@@ -225,6 +225,10 @@ class MatchView:
         times = self._console_times.get(zone)
         return 0 if times is None else int(np.searchsorted(times, int(t_ns), "right"))
 
+    def console_lines(self, zone: int) -> list[ConsoleLine]:
+        """Every console line of robot `zone`, in time order."""
+        return list(self._console.get(zone, []))
+
     def console(self, zone: int, t_ns: int, limit: int = 200) -> tuple[list[ConsoleLine], int]:
         """(the last `limit` console lines of robot `zone` at or before t, how many there are)."""
         n = self.console_count(zone, t_ns)
@@ -240,6 +244,17 @@ class MatchView:
             return RobotState(zone, program, RobotStatus.FINISHED, f"exit code {finish.data.get('exit_code', 0)}",
                               None, None)
         return RobotState(zone, program, RobotStatus.RUNNING if t_ns >= self.start_ns else "waiting", "", None, None)
+
+    def robot_changes(self, zone: int) -> list[tuple[int, RobotState]]:
+        """[(t_ns, state from t on)]: every time robot `zone`'s state changes (start, finish, crash)."""
+        times = sorted({self.start_ns} | {e.t_ns for e in (self._crashes.get(zone), self._finishes.get(zone))
+                                            if e is not None})
+        out: list[tuple[int, RobotState]] = []
+        for t in times:
+            state = self.robot_state(zone, t)
+            if not out or out[-1][1] != state:
+                out.append((t, state))
+        return out
 
     def crashes_upto(self, t_ns: int) -> list[Event]:
         """The robots' crash events at or before t, in time order."""
@@ -309,6 +324,10 @@ class MatchView:
         sel = np.arange(lo, hi)
         sel = sel[self._mark_mask(zone, kind)[lo:hi]]
         return [self._describe(int(j)) for j in sel]
+
+    def marks(self) -> list[Mark]:
+        """Every event on the timeline, described, in time order."""
+        return [self._describe(j) for j in range(len(self._mark_t))]
 
     def _describe(self, j: int) -> Mark:
         t, z, k = int(self._mark_t[j]), int(self._mark_zone[j]), KINDS[int(self._mark_kind[j])]

@@ -1,0 +1,278 @@
+"""`robocon export`: a match file as one offline HTML page (issue 13).
+
+The page's data is checked against the hand-made match of test_viewer (numbers worked out there
+by hand) and against MatchView; the page itself for being one self-contained file (nothing
+fetched, no script or style from anywhere), for keeping untrusted text as text, and for being
+the same bytes for the same match file. The page playing in a browser is test_export_browser.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import math
+import subprocess
+import sys
+import zlib
+from dataclasses import replace
+from html.parser import HTMLParser
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from robocon.cli import cli
+from robocon.formats.records import Result
+from robocon.formats.writer import MatchWriter
+from robocon.viewer import geometry as G
+from robocon.viewer.export import default_output, export_file, export_html, page_data
+from robocon.viewer.model import MatchView
+from test_viewer import REJECTED, SEC, SEEN_TOKEN, SEEN_WALL, STEP, make_log, robot_poses, scene, see_record, \
+    write_match
+
+
+class Page(HTMLParser):
+    """The elements of a page: (tag, attrs) in order, and the text of each script element."""
+
+    def __init__(self, text: str):
+        super().__init__()
+        self.elements: list[tuple[str, dict]] = []
+        self.scripts: list[tuple[dict, str]] = []
+        self._script = None
+        self.feed(text)
+
+    def handle_starttag(self, tag, attrs):
+        self.elements.append((tag, dict(attrs)))
+        if tag == "script":
+            self._script = (dict(attrs), [])
+
+    def handle_data(self, data):
+        if self._script is not None:
+            self._script[1].append(data)
+
+    def handle_endtag(self, tag):
+        if tag == "script" and self._script is not None:
+            self.scripts.append((self._script[0], "".join(self._script[1])))
+            self._script = None
+
+    def data(self) -> dict:
+        return json.loads(next(text for attrs, text in self.scripts if attrs.get("id") == "robocon-data"))
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        blob = next(text for attrs, text in self.scripts if attrs.get("id") == "robocon-arrays")
+        raw = zlib.decompress(base64.b64decode(blob.strip()))
+        out = {}
+        for name, entry in self.data()["arrays"].items():
+            dtype = np.dtype({"f4": "<f4", "f8": "<f8", "i4": "<i4", "u1": "u1"}[entry["dtype"]])
+            count = int(np.prod(entry["shape"]))
+            out[name] = np.frombuffer(raw, dtype, count, entry["offset"]).reshape(entry["shape"])
+        return out
+
+
+# -- what the page holds ---------------------------------------------------------------------------
+
+def test_the_page_holds_every_pose_of_every_step_exactly(tmp_path):
+    view = MatchView(make_log(seconds=3))
+    page = Page(export_html(view, "m.mcap"))
+    arrays, data = page.arrays(), page.data()
+    assert arrays["times"].tolist() == [k * STEP for k in range(3 * 64 + 1)]
+    poses = arrays["poses"]  # body-major: [body, (x, y, theta), step]
+    assert poses.shape == (4, 3, 193)
+    # Robot 0 drives east from (-2, 0) at 0.4 m/s: at step 64 (1 s) it is at (-1.6, 0).
+    assert poses[0, :, 64].tolist() == pytest.approx([-1.6, 0.0, 0.0], abs=1e-6)
+    assert poses[1, :, 128].tolist() == pytest.approx([0.0, 1.6, -math.pi / 2], abs=1e-6)
+    np.testing.assert_array_equal(poses.transpose(2, 0, 1), view.poses)
+    assert data["start"] == 0 and data["end"] == 3 * SEC and data["complete"] is True
+
+
+def test_the_page_holds_the_viewers_boxes_and_arena():
+    view = MatchView(make_log(seconds=1))
+    arrays, data = (lambda p: (p.arrays(), p.data()))(Page(export_html(view, "m.mcap")))
+    inst = G.build_instances(view.scene)
+    np.testing.assert_array_equal(arrays["inst_body"], inst.body)
+    np.testing.assert_array_equal(arrays["inst_colour"], inst.colour)
+    np.testing.assert_allclose(arrays["inst_offset"][:, :3], inst.offset, atol=1e-6)
+    # Floor, ground, four walls, two zones; then a border and a body per wall marker (2 markers).
+    assert arrays["static_scale"].shape == (8 + 4, 3)
+    assert arrays["static_scale"][0].tolist() == pytest.approx([6.0, 6.0, 0.02])
+    zone0 = arrays["static_offset"][6]
+    assert zone0[:3].tolist() == pytest.approx([-2.75, 0.0, 0.002])  # zone 0's rect: x -3..-2.5, y -1..1
+    assert arrays["static_colour"][6].tolist() == [255, 214, 0]  # yellow (1.0, 0.84, 0.0)
+    # The wall markers face +x (yaw 0) on the west wall, with their codes as labels.
+    assert data["scene"]["marker_codes"] == [0, 3] and data["scene"]["marker_first"] == 8
+    assert arrays["static_offset"][8:, 3].tolist() == pytest.approx([0, 0, 0, 0], abs=1e-6)
+    assert [m["text"] for m in data["scene"]["marker_labels"]] == ["0", "3"]
+    assert [b["label"] for b in data["scene"]["bodies"]] == ["robot 0", "robot 1", "32", "45"]
+
+
+def test_the_page_holds_each_see_with_its_beams_reasons_and_what_it_saw():
+    rec = see_record(1, 2 * SEC, seen=(SEEN_WALL, SEEN_TOKEN), rejected=(REJECTED,))
+    view = MatchView(make_log(seconds=3, sees=[rec]))
+    page = Page(export_html(view, "m.mcap"))
+    arrays, (see,) = page.arrays(), page.data()["sees"]
+    assert see["t"] == 2 * SEC and see["zone"] == 1
+    # The frustum (8 segments), a line to each of the 2 markers returned, an X (2) on the rejected one.
+    assert see["segments"] == [0, 12]
+    segs, cols = G.beam_segments([rec])
+    np.testing.assert_array_equal(arrays["beam_segments"], segs)
+    assert arrays["beam_colours"][8].tolist() == [51, 255, 89]  # a seen line: SEEN_COLOUR
+    assert see["labels"] == [["\u2717 45: occluded by token 32", 1.0, -0.945, 0.105]]
+    assert see["codes"] == [3] and see["bodies"] == [2]
+    assert see["fov"] == pytest.approx(2 * math.atan(240 / 463))
+
+
+def test_the_page_holds_consoles_robot_states_scores_and_events():
+    view = MatchView(make_log(seconds=5))
+    data = page_data(view, "m.mcap")[0]
+    console0 = data["consoles"]["0"]
+    assert console0[0] == [0, "status", "program started: bot0.py", ""]
+    assert console0[1] == [20_000, "stdout", "hello", "bot0.py:3"]
+    assert [row[1] for row in console0[-3:]] == ["traceback", "traceback", "error"]
+    robot0 = data["robots"][0]
+    assert [(c["t"], c["status"]) for c in robot0["changes"]] == [(0, "running"), (3 * SEC, "crashed")]
+    assert robot0["changes"][1]["detail"] == "ZeroDivisionError at bot0.py:9: division by zero"
+    assert robot0["changes"][1]["traceback"].endswith("ZeroDivisionError: division by zero")
+    # Team 2 gets 1 point at 0.5 s, team 0 five at 1 s.
+    k = data["scores"]["times"].index(SEC)
+    assert data["scores"]["values"][k] == [5, 0, 1, 0]
+    assert data["scores"]["values"][data["scores"]["times"].index(SEC // 2)] == [0, 0, 1, 0]
+    marks = {(t, zone, kind) for t, zone, kind, _ in data["marks"]}
+    assert (2 * SEC, 1, "print") in marks and (3 * SEC, 0, "error") in marks and (SEC, 0, "score") in marks
+    assert [m[3] for m in data["marks"] if m[:3] == [2 * SEC, 1, "print"]] == \
+        ["robot 1 printed: robot one here (bot1.py:4)"]
+    assert data["speeds"][0] == 0.1 and data["speeds"][-1] == 16
+
+
+def test_header_has_the_facts_and_the_final_result_its_breakdown():
+    text = export_html(MatchView(make_log(seconds=5)), "m.mcap")
+    header = text[text.index("<header"):text.index("</header>")]
+    assert "<h1>m.mcap</h1>" in header and "180 s match" in header and "seed 0" in header
+    assert "robot 0 \u00b7 bot0.py" in header and "robot 1 \u00b7 bot1.py" in header
+    final = text[text.index("<details id=\"final\">"):text.index("</details>")]
+    assert "token 32 (ore)" in final and "+5" in final and "status: complete" in final
+
+
+# -- matches that end early ----------------------------------------------------------------------
+
+def test_a_cut_off_file_exports_with_a_notice_of_where_it_ends(tmp_path):
+    partial = write_match(tmp_path / "m.mcap", seconds=10, finish=False, until=4)
+    out = export_file(partial, tmp_path / "m.html")
+    text = out.read_text()
+    data = Page(text).data()
+    assert data["complete"] is False and data["recorded_until"] == 4.0 and data["end"] == 4 * SEC
+    assert "This match file is cut off: it shows the match up to 4 s (of 10 s), its last complete second." in text
+    assert "recorded until 4.00 s" in text
+
+
+def test_an_aborted_match_exports_with_where_and_why_it_was_aborted(tmp_path):
+    w = MatchWriter(tmp_path / "a.mcap")
+    w.inputs({"version": "test", "seed": 3, "config": {"duration": 10.0}, "files": {}})
+    w.scene(scene())
+    for step in range(2 * 64 + 1):
+        w.poses(step * STEP, step, robot_poses(step * STEP))
+        if step and step % 64 == 0:
+            w.state_hash(step * STEP, step // 64, "0" * 64)
+    abort = {"message": "robot 0 took over 10 s of real time in one call", "file": "bot0.py", "line": 7}
+    w.result(2 * SEC, Result.from_json({"status": "aborted", "recorded_until": 2.0, "breakdown": [], "robots": [],
+                                        "scores": {"0": 0, "1": 0, "2": 0, "3": 0}, "abort": abort}))
+    w.finish()
+    text = export_file(tmp_path / "a.mcap").read_text()
+    assert ("The recording was aborted at 2 s: robot 0 took over 10 s of real time in one call (bot0.py:7)"
+            in text)
+    assert "aborted \u2014 recorded until 2.00 s" in text and "seed 3" in text
+    assert Page(text).data()["complete"] is False
+
+
+# -- one file, nothing fetched, text stays text, same bytes ----------------------------------------
+
+def test_the_demo_page_is_one_small_file_that_fetches_nothing(demo_mcap, tmp_path):
+    text = export_file(demo_mcap, tmp_path / "demo.html").read_text()
+    assert len(text.encode()) < 10_000_000
+    page = Page(text)
+    # Every script and style is inline: no element names anything to load.
+    for tag, attrs in page.elements:
+        assert not {"src", "href", "srcset", "data", "poster"} & set(attrs), (tag, attrs)
+        assert tag not in ("link", "iframe", "object", "embed", "img", "base"), tag
+    assert [a.get("type") for a, _ in page.scripts] == ["application/json", "application/octet-stream", None]
+    for needle in ("http://", "https://", "@import", "url(", "import(", "fetch(", "XMLHttpRequest", "WebSocket"):
+        assert needle not in text, needle
+    data = page.data()
+    assert data["end"] == 180 * SEC and len(data["sees"]) > 100 and data["complete"] is True
+
+
+def test_two_exports_of_one_file_are_byte_identical(demo_mcap, tmp_path):
+    a = export_file(demo_mcap, tmp_path / "a.html").read_bytes()
+    b = export_file(demo_mcap, tmp_path / "b.html").read_bytes()
+    assert a == b
+
+
+def test_untrusted_text_in_the_match_stays_text(tmp_path):
+    evil = "</script><script>alert(1)</script><!--"
+    log = make_log(seconds=2)
+    log.logs[0] = replace(log.logs[0], text=evil)
+    robots = log.scene.robots
+    log.scene = replace(log.scene, robots=(replace(robots[0], program="<img src=x onerror=alert(1)>.py"),
+                                           *robots[1:]))
+    page = Page(export_html(MatchView(log), "<b>m</b>.mcap"))
+    assert len(page.scripts) == 3
+    assert not any(tag == "img" for tag, _ in page.elements)
+    assert page.data()["consoles"]["0"][1][2] == evil
+    assert page.data()["robots"][0]["program"] == "<img src=x onerror=alert(1)>.py"
+
+
+def test_the_export_reads_formats_only(demo_mcap, tmp_path):
+    """The export, like the viewer, never imports the engine (nor viser: it serves nothing)."""
+    code = ("import sys; from robocon.viewer.export import export_file; "
+            f"export_file({str(demo_mcap)!r}, {str(tmp_path / 'x.html')!r}); "
+            "bad = sorted(m for m in sys.modules if m.startswith(('robocon.engine', 'viser', 'greenlet', 'pymunk')));"
+            "print(bad)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"
+
+
+# -- the command line ----------------------------------------------------------------------------
+
+def test_cli_export_writes_beside_the_file_or_to_o(tmp_path, monkeypatch):
+    write_match(tmp_path / "m.mcap", seconds=2)
+    monkeypatch.chdir(tmp_path)
+    runner = CliRunner()
+    done = runner.invoke(cli, ["export", "m.mcap"])
+    assert done.exit_code == 0, done.output
+    assert default_output("m.mcap") == Path("m.html") and (tmp_path / "m.html").exists()
+    assert done.output.startswith("m.html: ")
+    done = runner.invoke(cli, ["export", "m.mcap", "-o", "other.html"])
+    assert done.exit_code == 0 and (tmp_path / "other.html").read_bytes() == (tmp_path / "m.html").read_bytes()
+
+
+def run_cli(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "robocon", *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=120)
+
+
+@pytest.mark.parametrize("content", [b"\x89MCAP0\r\n garbage", b"not a match file at all", None])
+def test_cli_bad_files_get_the_same_one_line_error_as_replay(tmp_path, content):
+    if content is None:  # a real match file cut before its first whole second
+        write_match(tmp_path / "full.mcap", seconds=3)
+        content = (tmp_path / "full.mcap").read_bytes()[:300]
+    (tmp_path / "bad.mcap").write_bytes(content)
+    export = run_cli("export", "bad.mcap", cwd=tmp_path)
+    replay = run_cli("replay", "bad.mcap", "--port", "0", cwd=tmp_path)
+    assert export.returncode == replay.returncode == 2
+    assert len(export.stderr.strip().splitlines()) == 1 and export.stderr.startswith("robocon: error: bad.mcap: ")
+    assert export.stderr == replay.stderr
+    assert not (tmp_path / "bad.html").exists()
+
+
+def test_cli_refuses_outputs_it_cannot_write(tmp_path):
+    write_match(tmp_path / "m.mcap", seconds=1)
+    missing = run_cli("export", "m.mcap", "-o", "nowhere/m.html", cwd=tmp_path)
+    assert missing.returncode == 2
+    assert missing.stderr == "robocon: error: nowhere/m.html: cannot write the page: no such folder 'nowhere'\n"
+    itself = run_cli("export", "m.mcap", "-o", "m.mcap", cwd=tmp_path)
+    assert itself.returncode == 2 and "is the match file itself" in itself.stderr
+    assert (tmp_path / "m.mcap").read_bytes()[:8] == b"\x89MCAP0\r\n"
+    absent = run_cli("export", "absent.mcap", cwd=tmp_path)
+    assert absent.returncode == 2
+    assert absent.stderr == "robocon: error: absent.mcap: cannot read: No such file or directory\n"

@@ -1,0 +1,301 @@
+"""export_html: a match as one self-contained HTML page that plays it offline (`robocon export`).
+
+The page is the viewer without a server. Everything it shows is computed here, from the same
+MatchView and geometry the live viewer uses: the arena's boxes, every box of every body and its
+colour, each see()'s beams and rejection labels, the consoles, the score samples, the timeline's
+events, the final result. A small WebGL player (the files in page/) draws and plays it in the
+browser: it only looks things up by time, as MatchView does for the live viewer.
+
+One file, nothing fetched: the player's scripts and styles are inlined, the data is JSON in the
+page, and the arrays (the poses of every body at every physics step, the instance table, the
+beams) are one zlib stream in base64 that the browser inflates with its own DecompressionStream.
+No text from the match file ever becomes markup: the JSON is escaped so that it cannot end its
+script element, fragments rendered here are HTML-escaped and the player writes text with
+textContent. The same match file gives the same bytes (sorted JSON keys, fixed zlib level, no
+clock, no paths beyond the file's own name).
+"""
+
+from __future__ import annotations
+
+import base64
+import contextlib
+import html
+import json
+import math
+import os
+import re
+import tempfile
+import zlib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+import robocon
+from robocon.formats.reader import read_match
+from robocon.formats.summary import summarize
+from robocon.formats.units import NS
+
+from . import geometry as G
+from . import panels as P
+from .model import KINDS, MatchView
+
+PAGE = Path(__file__).with_name("page")
+SCRIPTS = ("gl.js", "timeline.js", "player.js")  # inlined in this order
+FORMAT = 1  # of the page's data, for scripts that read it (window.robocon.data.format)
+ZLIB_LEVEL = 6  # level 9 is three times slower for 1 % less
+# Overview camera fits are tabulated for these canvas aspects (width / height); the page
+# interpolates between them.
+OVERVIEW_ASPECTS = tuple(round(0.25 * 1.1 ** k, 4) for k in range(32))
+
+
+@dataclass
+class Blob:
+    """Numpy arrays packed one after another (8-byte aligned), with a table of where each is."""
+
+    parts: list[bytes] = field(default_factory=list)
+    table: dict[str, dict] = field(default_factory=dict)
+    size: int = 0
+
+    _DTYPES = {"<f4": "f4", "<f8": "f8", "<i4": "i4", "|u1": "u1"}
+
+    def add(self, name: str, array: np.ndarray) -> None:
+        array = np.ascontiguousarray(array)
+        code = self._DTYPES[array.dtype.str]
+        self.table[name] = {"dtype": code, "offset": self.size, "shape": list(array.shape)}
+        data = array.tobytes()
+        pad = -len(data) % 8
+        self.parts.append(data + b"\0" * pad)
+        self.size += len(data) + pad
+
+    def encoded(self) -> str:
+        """The packed arrays, zlib-compressed and base64-encoded."""
+        return base64.b64encode(zlib.compress(b"".join(self.parts), ZLIB_LEVEL)).decode("ascii")
+
+
+def _round(values, digits: int = 4) -> list:
+    return [round(float(v), digits) for v in values]
+
+
+def _yaw_of(wxyz: np.ndarray) -> np.ndarray:
+    """Yaw (radians) of rotations about +z given as (N, 4) wxyz quaternions."""
+    return 2.0 * np.arctan2(wxyz[:, 3].astype(np.float64), wxyz[:, 0].astype(np.float64))
+
+
+# -- the scene ------------------------------------------------------------------------------
+
+
+def _scene(view: MatchView, blob: Blob) -> dict:
+    """The static boxes (arena, wall markers) and the body instances, as arrays in the blob."""
+    arena = view.scene.arena
+    boxes = G.arena_boxes(arena)
+    codes, mpos, mwxyz, mscale = G.wall_marker_instances(arena)
+    n_static = len(boxes) + len(mpos)
+    offset = np.zeros((n_static, 4), np.float32)  # x, y, z centre, yaw
+    scale = np.zeros((n_static, 3), np.float32)
+    colour = np.zeros((n_static, 3), np.uint8)
+    for k, box in enumerate(boxes):
+        offset[k, :3], scale[k], colour[k] = box.position, box.size, box.colour
+    m0 = len(boxes)
+    offset[m0:, :3], offset[m0:, 3], scale[m0:] = mpos, _yaw_of(mwxyz), mscale
+    colour[m0:] = G.wall_marker_colours(codes, frozenset())
+    blob.add("static_offset", offset)
+    blob.add("static_scale", scale)
+    blob.add("static_colour", colour)
+
+    inst = G.build_instances(view.scene)
+    body_offset = np.zeros((len(inst), 4), np.float32)
+    body_offset[:, :3], body_offset[:, 3] = inst.offset, inst.yaw
+    blob.add("inst_body", inst.body.astype(np.int32))
+    blob.add("inst_offset", body_offset)
+    blob.add("inst_scale", inst.scale)
+    blob.add("inst_colour", inst.colour)
+
+    heights = G.label_anchor_heights(view.scene)
+    bodies = [{"kind": b.kind, "ident": b.ident, "label_z": round(float(heights[i]), 4),
+               "label": f"robot {b.ident}" if b.kind == "robot" else str(b.ident)}
+              for i, b in enumerate(view.bodies)]
+    marker_labels = []
+    for k in arena.wall_markers:
+        c = np.asarray(k.centre, np.float64)
+        n = np.array([float(k.normal[0]), float(k.normal[1]), 0.0])
+        marker_labels.append({"text": str(k.code), "position": _round(c + 0.03 * n + (0, 0, 0.2))})
+    size = float(arena.size)
+    fits = []
+    for aspect in OVERVIEW_ASPECTS:
+        position, look_at = G.overview_camera(size, aspect, G.VIEW_FOV)
+        fits.append([aspect, *_round(position, 5)])
+    return {
+        "arena_size": size,
+        "bodies": bodies,
+        "marker_codes": [int(c) for c in codes],
+        "marker_first": m0,  # index of the first wall marker border among the static boxes
+        "marker_labels": marker_labels,
+        "halos": [[int(b), int(i), *_round(inst.halo_scale[b])] for b, i in sorted(inst.halo_of.items())],
+        "colours": {"seen": P.css_rgb(G.SEEN_COLOUR), "rejected": P.css_rgb(G.REJECTED_COLOUR)},
+        "camera": {"fov": G.VIEW_FOV, "overview": fits, "look_at": _round(look_at, 5),
+                   "follow": dict(G.FOLLOW_CAMERA), "default_fov": G.vertical_fov(G.DEFAULT_INTRINSICS)},
+    }
+
+
+def _poses(view: MatchView, blob: Blob) -> None:
+    """Every body's pose at every physics step, body-major: poses[b, (x, y, theta), step]."""
+    blob.add("times", view.times.astype(np.float64))
+    blob.add("poses", np.asarray(view.poses, np.float32).reshape(view.n_frames, len(view.bodies), 3)
+             .transpose(1, 2, 0))
+
+
+# -- vision ---------------------------------------------------------------------------------
+
+
+def _sees(view: MatchView, blob: Blob) -> list[dict]:
+    """Each see() (in capture order): its robot, time, beams (a range of the segment arrays),
+    rejection labels, what it saw (wall marker codes, token bodies) and its camera's vertical fov."""
+    segments, colours, out = [], [], []
+    for t, rec in zip(view.see_times.tolist(), view.sees):
+        segs, cols = G.beam_segments([rec])
+        out.append({
+            "t": int(t), "zone": rec.zone, "segments": [sum(len(x) for x in segments), len(segs)],
+            "labels": [["\u2717 " + text, *_round(pos)] for text, pos in G.rejected_labels([rec], view.bodies)],
+            "codes": sorted({int(m["code"]) for m in rec.seen if m.get("body") is None}),
+            "bodies": sorted({int(m["body"]) for m in rec.seen if m.get("body") is not None}),
+            "fov": G.vertical_fov(rec.camera),
+        })
+        segments.append(segs)
+        colours.append(cols[:, 0, :])
+    blob.add("beam_segments", np.concatenate(segments) if segments else np.zeros((0, 2, 3), np.float32))
+    blob.add("beam_colours", np.concatenate(colours) if colours else np.zeros((0, 3), np.uint8))
+    return out
+
+
+# -- consoles, robots, scores, events -------------------------------------------------------
+
+
+def _consoles(view: MatchView) -> dict[str, list]:
+    return {str(z): [[c.t_ns, str(c.stream), c.text, c.where] for c in view.console_lines(z)] for z in view.zones}
+
+
+def _robots(view: MatchView) -> list[dict]:
+    out = []
+    for robot in view.robots:
+        changes = []
+        for t, state in view.robot_changes(robot.zone):
+            traceback = state.error.traceback.rstrip() if state.error is not None else ""
+            changes.append({"t": t, "status": str(state.status), "detail": state.detail, "traceback": traceback})
+        out.append({"zone": robot.zone, "program": robot.program or "", "colour": P.css_rgb(G.team_colour(robot.zone)),
+                    "camera": None if robot.camera is None else robot.camera.to_json(), "changes": changes})
+    return out
+
+
+def _scores(view: MatchView) -> dict:
+    return {"times": view.score_times.tolist(), "values": view.score_values.tolist(),
+            "teams": [{"team": team, "colour": P.css_rgb(G.team_colour(team))}
+                      for team in range(view.score_values.shape[1])]}
+
+
+def _marks(view: MatchView) -> list[list]:
+    return [[m.t_ns, -1 if m.zone is None else m.zone, m.kind, m.text] for m in view.marks()]
+
+
+# -- the static parts of the page -----------------------------------------------------------
+
+
+def _header_html(view: MatchView, title: str) -> str:
+    """The match's facts: file, length, seed, status, programs, and the notices about the file."""
+    summary = summarize(view.log)
+    if summary.get("complete", True):
+        state = "complete"
+    else:
+        state = f"{summary.get('status', 'incomplete')} \u2014 recorded until {summary['recorded_until']:.2f} s"
+    version = view.log.inputs.get("version")
+    facts = [f"{summary['duration']:g} s match", f"seed {summary['seed']}", state]
+    if version:
+        facts.append(f"robocon {version}")
+    parts = [f"<h1>{html.escape(title)}</h1><div class='facts'>"
+             + " \u00b7 ".join(f"<span>{html.escape(f)}</span>" for f in facts) + "</div><div class='programs'>"]
+    for robot in view.robots:
+        colour = P.css_rgb(G.team_colour(robot.zone))
+        parts.append(f"<span class='program'><span class='chip' style='background:{colour}'>"
+                     f"</span>robot {robot.zone} \u00b7 {html.escape(robot.program or '')}</span>")
+    parts.append("</div>")
+    parts += [P.notice_html(n) for n in view.notices()]
+    return "".join(parts)
+
+
+def page_data(view: MatchView, title: str) -> tuple[dict, Blob]:
+    """(the page's JSON data, its arrays) for a match."""
+    blob = Blob()
+    _poses(view, blob)
+    data = {
+        "format": FORMAT,
+        "title": title,
+        "start": view.start_ns,
+        "end": view.end_ns,
+        "complete": bool(view.log.complete),
+        "recorded_until": float(view.log.recorded_until),
+        "second": NS,
+        "scene": _scene(view, blob),
+        "sees": _sees(view, blob),
+        "robots": _robots(view),
+        "consoles": _consoles(view),
+        "scores": _scores(view),
+        "marks": _marks(view),
+        "kinds": list(KINDS),
+        "kind_labels": {label: kind for label, kind in P.KIND_LABELS.items()},
+        "speeds": list(P.SPEEDS),
+        "console_lines": P.CONSOLE_LINES,
+        "stream_style": dict(P.STREAM_STYLE),
+    }
+    data["arrays"] = blob.table
+    return data, blob
+
+
+def _script_json(obj) -> str:
+    """JSON that can stand inside a <script> element: no '<', '>' or '&' (so no '</script>')."""
+    text = json.dumps(obj, sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
+    return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
+
+
+def export_html(view: MatchView, title: str) -> str:
+    """The whole page for `view`, titled `title` (the match file's name)."""
+    data, blob = page_data(view, title)
+    parts = {
+        "title": html.escape(title),
+        "generator": html.escape(f"robocon {robocon.__version__}"),
+        "style": (PAGE / "page.css").read_text(encoding="utf-8"),
+        "header": _header_html(view, title),
+        "final": P.final_html(view),
+        "data": _script_json(data),
+        "blob": blob.encoded(),
+        "scripts": "\n".join((PAGE / name).read_text(encoding="utf-8") for name in SCRIPTS),
+    }
+    template = (PAGE / "page.html").read_text(encoding="utf-8")
+    # One pass, so that nothing substituted is scanned for placeholders again.
+    return re.sub(r"\{\{(\w+)\}\}", lambda m: parts[m.group(1)], template)
+
+
+def default_output(path) -> Path:
+    """Where `robocon export FILE` writes: FILE with its suffix replaced by .html."""
+    return Path(str(path)).with_suffix(".html")
+
+
+def export_file(path, output=None) -> Path:
+    """Read the match file `path` and write its page to `output` (default: default_output);
+    MatchFileError (one line) if it cannot be read. The page is written beside its final name
+    and renamed, so an older page of that name survives until the new one is whole."""
+    view = MatchView(read_match(path))
+    target = Path(str(output)) if output is not None else default_output(path)
+    text = export_html(view, Path(str(path)).name)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".partial", dir=target.absolute().parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
+            f.write(text)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # as an ordinary new file (mkstemp makes it private)
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+    return target
