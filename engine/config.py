@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from robocon.formats.errors import RoboconError
 from robocon.formats.units import MATCH_SECONDS, TEAMS, TOKEN_CODES, TOKEN_CODES_TEXT
 
 # --------------------------------------------------------------------------------------------------
@@ -163,7 +164,7 @@ class MatchConfig:
     warnings: tuple[str, ...] = ()
 
 
-class ConfigError(Exception):
+class ConfigError(RoboconError):
     """A bad configuration, as one line: '<file>: <where> <what is wrong>; <what is allowed>'.
 
     e.g. "match.toml: [[robots]] 2: zone: 5 is out of range; allowed: an integer 0-3"

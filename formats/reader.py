@@ -23,6 +23,7 @@ from mcap.records import Attachment, Channel, Chunk, DataEnd, Header, Message, M
 from mcap.stream_reader import StreamReader, breakup_chunk
 
 from . import schema as S
+from .errors import RoboconError
 from .records import (DataFile, Event, LogLine, Result, Scene, ScoreSample, SeeRecord, StateHash, Status, is_int,
                       is_num)
 from .units import NS
@@ -52,7 +53,7 @@ class _StrictReader(StreamReader):
         return record
 
 
-class MatchFileError(Exception):
+class MatchFileError(RoboconError):
     """The file is not a readable match file; str() is one line naming the file and the problem."""
 
     def __init__(self, path: str, problem: str):

@@ -1,7 +1,9 @@
 """The `robocon` command line (SPEC 8).
 
 Exit status: 0 success, 1 failure (e.g. the wall-clock backstop), 2 bad usage or bad input
-(one line, no traceback), 130 interrupted.
+(one line, no traceback), 130 interrupted. Every error of robocon's own (formats.errors.RoboconError:
+a bad config, a bad match file, a port in use, nothing recorded...) is shown and mapped to its
+exit status in one place, _Commands.invoke.
 """
 
 from __future__ import annotations
@@ -14,19 +16,26 @@ from pathlib import Path
 import click
 
 import robocon
+from robocon.formats.errors import RoboconError
 from robocon.formats.records import RobotStatus, Status, Stream
 from robocon.formats.units import NS, TEAM_NAMES, TEAMS
 
 HASH_SEED_COMMANDS = {"verify"}
 
 
-class BadInput(click.ClickException):
-    """Bad input: one line on stderr and exit status 2."""
+class BadInput(RoboconError):
+    """Bad usage the command line itself finds (exit status 2)."""
 
-    exit_code = 2
 
-    def show(self, file=None):
-        click.echo(f"robocon: error: {self.format_message()}", err=True)
+class _Commands(click.Group):
+    """The command group: a RoboconError from any command is one line on stderr and its exit status."""
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except RoboconError as exc:
+            click.echo(f"robocon: error: {exc}", err=True)
+            ctx.exit(exc.exit_status)
 
 
 def _check_writable(output: str, what: str = "the match file") -> None:
@@ -119,7 +128,7 @@ def _headline(summary: dict, path) -> str:
     return f"{path}: {summary['duration']:g} s match, seed {summary['seed']}, {state}"
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.group(cls=_Commands, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(robocon.__version__, prog_name="robocon")
 def cli():
     """robocon: simulate Hills Road RoboCon 2019 "Gold Rush" matches.
@@ -156,19 +165,16 @@ def _match_options(command):
 
 
 def _load(programs, match_file, seed, duration, output):
-    """The MatchConfig the options describe, or a one-line BadInput."""
-    from robocon.engine.config import ConfigError, load_match, match_from_programs, with_overrides
+    """The MatchConfig the options describe (ConfigError or BadInput if it cannot be)."""
+    from robocon.engine.config import load_match, match_from_programs, with_overrides
 
     if programs and match_file:
         raise BadInput("give robot programs or --match, not both")
-    try:
-        if programs:
-            match = match_from_programs(list(programs), Path.cwd())
-        else:
-            match = load_match(match_file if match_file else _demo_match())
-        match = with_overrides(match, seed=seed, duration=duration)
-    except ConfigError as exc:
-        raise BadInput(str(exc)) from None
+    if programs:
+        match = match_from_programs(list(programs), Path.cwd())
+    else:
+        match = load_match(match_file if match_file else _demo_match())
+    match = with_overrides(match, seed=seed, duration=duration)
     _check_writable(output)
     return match
 
@@ -184,15 +190,11 @@ def _record(match, output, as_json, quiet, wall_limit, memory_limit, pace=None, 
         printer = on_print
         on_print = lambda lines: progress.around_print(lambda: [printer(*line) for line in lines])  # noqa: E731
 
-    from robocon.supervisor import RecordingFailed, record as supervised_record
+    from robocon.supervisor import record as supervised_record
 
     try:
         outcome = supervised_record(match, output, on_print=on_print, on_progress=progress.update,
                                     wall_limit=wall_limit, memory_limit=memory_limit * 1024**2, pace=pace)
-    except RecordingFailed as exc:
-        progress.clear()
-        click.echo(f"robocon: error: {exc}", err=True)
-        return 1
     finally:
         progress.clear()
 
@@ -239,13 +241,10 @@ def run(programs, match_file, seed, duration, output, as_json, quiet, wall_limit
     The viewer can be paused and scrubbed back while the match goes on. When the match is over
     the viewer stays up until Ctrl-C.
     """
-    from robocon.viewer.server import ViewerError, start_live
+    from robocon.viewer.server import start_live
 
     match = _load(programs, match_file, seed, duration, output)
-    try:
-        live = start_live(output, host, port, ready=lambda url: click.echo(f"robocon: viewer at {url}", err=True))
-    except ViewerError as exc:
-        raise BadInput(str(exc)) from None
+    live = start_live(output, host, port, ready=lambda url: click.echo(f"robocon: viewer at {url}", err=True))
     status = 1
     try:
         status = _record(match, output, as_json, quiet, wall_limit, memory_limit, pace=speed, progress_bar=False)
@@ -266,12 +265,9 @@ def run(programs, match_file, seed, duration, output, as_json, quiet, wall_limit
 @click.option("--port", default=8080, show_default=True, type=int, help="Port (0: any free port).")
 def replay(file, host, port):
     """Play a match file in the browser: pause, scrub, speed, vision beams, consoles, scores."""
-    from robocon.viewer.server import ViewerError, serve
+    from robocon.viewer.server import serve
 
-    try:
-        serve(file, host, port, ready=lambda url: click.echo(f"robocon: viewer at {url} (Ctrl-C to stop)"))
-    except ViewerError as exc:
-        raise BadInput(str(exc)) from None
+    serve(file, host, port, ready=lambda url: click.echo(f"robocon: viewer at {url} (Ctrl-C to stop)"))
 
 
 @cli.command()
@@ -305,13 +301,10 @@ def export(file, output):
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 def info(file, as_json):
     """Summarise a match file: scores, breakdown and how each robot ended."""
-    from robocon.formats.reader import MatchFileError, read_match
+    from robocon.formats.reader import read_match
     from robocon.formats.summary import summarize
 
-    try:
-        log = read_match(file)
-    except MatchFileError as exc:
-        raise BadInput(str(exc)) from None
+    log = read_match(file)
     summary = summarize(log)
     if as_json:
         click.echo(json.dumps(summary))
@@ -343,12 +336,9 @@ def verify(file, wall_limit, memory_limit):
     Exit status 0 if identical, 1 if not (naming the first divergent second and what differs).
     """
     from robocon.engine.verify import verify as verify_file
-    from robocon.formats.reader import MatchFileError
 
     try:
         verdict = verify_file(file, wall_limit=wall_limit, memory_limit=memory_limit * 1024**2)
-    except MatchFileError as exc:
-        raise BadInput(str(exc)) from None
     except KeyboardInterrupt:
         click.echo("robocon: verify interrupted", err=True)
         sys.exit(130)

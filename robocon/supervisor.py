@@ -25,13 +25,16 @@ from pathlib import Path
 from typing import Callable
 
 from robocon.engine.worker import HEARTBEAT_BYTES
+from robocon.formats.errors import RoboconError
 from robocon.formats.records import Abort, Recording, Result, Status
 
 _FRAME = re.compile(r'^\s*File "([^"/][^"]*)", line (\d+)')
 
 
-class RecordingFailed(Exception):
+class RecordingFailed(RoboconError):
     """Nothing usable was recorded (the child died before its first simulated second)."""
+
+    exit_status = 1
 
 
 def record(match, output: str | Path, *, on_print=None, on_progress=None, wall_limit: float = 10.0,

@@ -98,3 +98,15 @@ def test_ctrl_c_finishes_the_file(tmp_path):
     summary = json.loads(run(["info", "i.mcap", "--json"], tmp_path).stdout)
     assert summary["complete"] is False and 0 < summary["recorded_until"] < 180
     assert summary["status"] == "interrupted"
+
+
+def test_every_error_of_robocons_own_has_one_base_and_an_exit_status():
+    from robocon.engine.config import ConfigError
+    from robocon.formats.errors import RoboconError
+    from robocon.formats.reader import MatchFileError
+    from robocon.supervisor import RecordingFailed
+    from robocon.viewer.server import ViewerError
+
+    statuses = {cls.__name__: cls.exit_status for cls in (ConfigError, MatchFileError, ViewerError, RecordingFailed)}
+    assert statuses == {"ConfigError": 2, "MatchFileError": 2, "ViewerError": 2, "RecordingFailed": 1}
+    assert all(issubclass(cls, RoboconError) for cls in (ConfigError, MatchFileError, ViewerError, RecordingFailed))

@@ -17,6 +17,7 @@ from typing import Callable
 
 import viser
 
+from robocon.formats.errors import RoboconError
 from robocon.formats.reader import MatchFileError, read_match
 from robocon.formats.units import NS
 
@@ -26,7 +27,7 @@ from .model import MatchView
 POLL_SECONDS = 0.5
 
 
-class ViewerError(Exception):
+class ViewerError(RoboconError):
     """The viewer cannot start; str() is one line (a port in use, a bad match file...)."""
 
 
