@@ -22,11 +22,10 @@ import time
 import types
 from collections.abc import MutableMapping
 
-from greenlet import getcurrent
-
 from robocon.engine.scheduler import ProgramExit
 from robocon.formats.records import Stream
 from robocon.formats.units import EPOCH_NS, NS
+from robocon.robot.context import current_context
 
 _RANDOM_FUNCS = (
     "seed random uniform triangular randint choice randrange sample shuffle choices normalvariate "
@@ -35,8 +34,8 @@ _RANDOM_FUNCS = (
 ).split()
 
 
-def _ctx():
-    return getattr(getcurrent(), "robocon_context", None)
+_ctx = current_context  # the running robot's context, None outside robot code
+_PATCHED = "_robocon_patched"  # marks the replacement time.time while patched() is in force
 
 
 def _make_time_functions(orig):
@@ -412,7 +411,14 @@ def make_datetime_module():
 
 @contextlib.contextmanager
 def patched():
-    """Install the robot-aware replacements for the duration of a match, then restore."""
+    """Install the robot-aware replacements for the duration of a match, then restore.
+
+    They replace process-wide functions, so they cannot nest: a second patched() while one is
+    in force (a match inside a match) raises RuntimeError rather than saving the replacements
+    as the originals."""
+    if getattr(time.time, _PATCHED, False):
+        raise RuntimeError("robocon's robot-aware patches are already in force: one match runs at a time "
+                           "in a process, never one inside another")
     saved = []
 
     def replace(obj, name, value):
@@ -422,6 +428,7 @@ def patched():
     time_orig = {name: getattr(time, name) for name in dir(time) if not name.startswith("_")}
     for name, func in _make_time_functions(time_orig).items():
         replace(time, name, func)
+    setattr(time.time, _PATCHED, True)
     for name, func in _make_random_functions(random._inst).items():
         replace(random, name, func)
     replace(random, "Random", _SeededRandom)

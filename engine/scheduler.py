@@ -14,22 +14,17 @@ import sys
 import time
 from dataclasses import dataclass
 
-from greenlet import GreenletExit, getcurrent, greenlet
+from greenlet import GreenletExit, getcurrent
 
 from robocon.formats.records import EventKind, RobotStatus, Stream
 from robocon.formats.units import NS
+from robocon.robot.context import ContextGreenlet
 
 _wall = time.perf_counter  # bound before any patching: the backstop measures real time
 
 MAX_LINE = 10_000   # characters of a printed line kept in one log line
 CUT = f" [robocon: line cut at {MAX_LINE} characters]"
 LINE_CAP, BYTE_CAP = 1_000_000, 50_000_000   # per robot; past either, lines are counted, not kept
-
-
-class RobotGreenlet(greenlet):
-    """A greenlet that carries its robot's context; `robot` and the patched `time` look it up."""
-
-    robocon_context = None
 
 
 @dataclass(frozen=True)
@@ -65,7 +60,8 @@ class Backstop(Exception):
 
 
 class RobotContext:
-    """Everything one robot's program can reach: its clock, actuators, streams and output."""
+    """Everything one robot's program can reach: its clock, actuators, streams and output. The
+    robot module sees it through the robocon.robot.context.RobotContext protocol."""
 
     def __init__(self, zone, program, config, mode, costs: Costs, rng: random.Random, noise, sink,
                  numpy_seed=(0,)):
@@ -243,8 +239,7 @@ class Scheduler:
 
     def start(self, ctx, run):
         """Create the robot's greenlet; `run()` is its whole life (load and run the program)."""
-        g = RobotGreenlet(run, parent=self.main)
-        g.robocon_context = ctx
+        g = ContextGreenlet(run, self.main, ctx)
         ctx.parent = self.main
         ctx.greenlet = g
 

@@ -8,9 +8,9 @@ share the one module.
 
 import math
 
-from greenlet import getcurrent
-
+from robocon.formats.records import EventKind as _EventKind
 from robocon.robot import vision
+from robocon.robot.context import current_context as _current_context
 from robocon.robot.vision import (
     MARKER_ARENA,
     MARKER_TOKEN,
@@ -52,7 +52,7 @@ class NoCameraPresent(Exception):
 
 
 def _context():
-    ctx = getattr(getcurrent(), "robocon_context", None)
+    ctx = _current_context()
     if ctx is None:
         raise RuntimeError("the robot module only works inside a robocon match (robocon record my_robot.py)")
     return ctx
@@ -154,7 +154,7 @@ class GPIOPin:
             raise ValueError(f"invalid pin mode {value!r}; use OUTPUT, INPUT, INPUT_ANALOG or INPUT_PULLUP")
         self._ctx.api()
         self._mode = value
-        self._ctx.event("gpio_mode", pin=self._number, mode=_PIN_MODES[value])
+        self._ctx.event(_EventKind.GPIO_MODE, pin=self._number, mode=_PIN_MODES[value])
 
     @property
     def digital(self):
@@ -169,7 +169,7 @@ class GPIOPin:
             raise ValueError(f"pin {self._number}: digital write needs mode OUTPUT (mode is {self._mode_name()})")
         self._ctx.api()
         self._output = bool(value)
-        self._ctx.event("gpio_write", pin=self._number, value=self._output)
+        self._ctx.event(_EventKind.GPIO_WRITE, pin=self._number, value=self._output)
 
     @property
     def analog(self):
@@ -237,7 +237,7 @@ class Robot:
             raise RuntimeError("call R.init() before R.wait_start()")
         if not self._started:
             self._started = True
-            self._ctx.event("wait_start")
+            self._ctx.event(_EventKind.WAIT_START)
 
     def see(self, res=(640, 480), stats=False, save=True):
         """Take a picture and return the markers in it (a list of `robot.vision.Marker`).
