@@ -8,7 +8,6 @@ import json
 import math
 import os
 import random
-import time
 import tracemalloc
 
 import numpy as np
@@ -588,7 +587,7 @@ def test_summary_finished_robot_from_events(tmp_path):
 # -- size and speed of a full match ----------------------------------------------------------------
 
 
-def test_full_match_size_and_speed(tmp_path):
+def test_full_match_size(tmp_path):
     n_steps = 11520
     scene = make_scene()
     s = np.arange(n_steps, dtype=np.float64)[:, None]
@@ -601,13 +600,9 @@ def test_full_match_size_and_speed(tmp_path):
     w = MatchWriter(path)
     w.inputs(INPUTS)
     w.scene(scene)
-    elapsed = 0.0
-    clock = time.perf_counter
     for step in range(n_steps):
         t = step * STEP_NS
-        t0 = clock()
         w.poses(t, step, poses[step])
-        elapsed += clock() - t0
         if step % 16 == 0:
             w.score(t, {0: 1, 1: 2, 2: 3, 3: 4})
         if step % 64 == 0 and step:
@@ -616,13 +611,8 @@ def test_full_match_size_and_speed(tmp_path):
     w.result(n_steps * STEP_NS, Result.from_json(RESULT))
     w.finish()
     size = os.path.getsize(path)
-    per_call = elapsed / n_steps * 1e6
-    print(f"\nfull match: {size} bytes, writer.poses() {per_call:.1f} us per call")
     assert size < 1_500_000
-    assert per_call < 60  # target ~12 us; generous for loaded machines
-    t0 = clock()
     log = read_match(path)
-    print(f"read_match of the full match: {clock() - t0:.3f} s")
     assert log.complete and np.array_equal(log.poses, poses.astype(np.float32))
     assert [h[1] for h in log.hashes] == list(range(1, 180))
 

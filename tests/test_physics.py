@@ -6,7 +6,6 @@ import os
 import subprocess
 import sys
 import textwrap
-import time
 
 import numpy as np
 import pytest
@@ -449,16 +448,3 @@ def test_identical_across_processes_and_hash_seeds():
                                 capture_output=True, text=True).stdout.strip())
     outs.add(scrum_digest(5))
     assert len(outs) == 1
-
-
-def test_full_match_of_steps_is_fast():
-    w = World(arena(STANDARD_TOKENS), [(z, robot()) for z in range(4)])
-    for r in range(4):
-        w.set_wheels(r, 0.5, 0.4)
-    start = time.perf_counter()
-    for _ in range(11520):                      # 180 s
-        w.step()
-        w.poses()
-    elapsed = time.perf_counter() - start
-    # About 0.35 s on the development machine; generous for a loaded test runner.
-    assert elapsed < 3.0

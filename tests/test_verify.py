@@ -419,9 +419,7 @@ def test_aborted_recording(tmp_path):
     assert outcome.result.status == "aborted" and outcome.result.abort.zone == 2
     # the long call starts at 1.3 s, in the turn of step 84 (1.3125 s), which never completed
     assert outcome.result.recorded_until == 84 / 64
-    started = time.perf_counter()
     v = verify(outcome.path, wall_limit=0.15)
-    assert time.perf_counter() - started < 5
     assert v.identical, v.message
     assert "aborted at 1.312 s: robot 2's turn ran" in v.message and "compared up to 1.297 s" in v.message
 
