@@ -216,6 +216,8 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
     def sample_scores():
         return _score(world, match, token_zone_rects, left_zone)
 
+    last_sample = scoring.NOTHING_SCORED
+
     wheels_set = [[0.0, 0.0] for _ in contexts]   # the motor values each robot's wheels were set from
     writer.poses(0, 0, world.poses())
     # On disk before any program runs: a recording that dies in its first second still leaves a
@@ -243,7 +245,12 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
                 if len(left_zone) < n_robots:
                     _check_left_zone(poses, contexts, robot_sizes, zone_rects, left_zone)
                 if step % SCORE_EVERY == 0:
-                    writer.score(t, sample_scores().scores)
+                    sample = sample_scores()
+                    writer.score(t, sample.scores)
+                    if sample.breakdown != last_sample.breakdown:
+                        for change in scoring.changes(t, last_sample, sample):
+                            writer.score_change(change)
+                    last_sample = sample
                 if pace is not None:
                     ahead = wall_start + t / NS / pace - _wall()
                     if ahead > 0:
@@ -269,6 +276,9 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
             recorder.deliver()
 
     scored = sample_scores()
+    if scored.breakdown != last_sample.breakdown:  # ended between two samples (interrupted, aborted)
+        for change in scoring.changes(t, last_sample, scored):
+            writer.score_change(change)
     result = Result(
         status=status,
         recorded_until=t / NS,

@@ -15,11 +15,11 @@ Conventions:
 from __future__ import annotations
 
 import math
-from typing import Collection, Iterable, NamedTuple, Sequence
+from typing import Collection, Iterable, Mapping, NamedTuple, Sequence
 
 import numpy as np
 
-from robocon.formats.records import BreakdownItem, ScoredFor
+from robocon.formats.records import BreakdownItem, ChangeReason, ScoreChange, ScoredFor
 from robocon.formats.units import TEAMS, token_owner
 
 NUM_TEAMS = len(TEAMS)
@@ -52,16 +52,31 @@ class Candidate(NamedTuple):
     kind: str
 
 
+class TokenScoring(NamedTuple):
+    """How one token stands for scoring at a moment: the zone it lies fully in (None if none), the
+    teams whose robots control it (ascending), and what it scores (None: nothing)."""
+
+    zone: int | None
+    by: tuple[int, ...]
+    item: BreakdownItem | None
+
+
 class ScoreResult(NamedTuple):
     """Scores of all four teams and the entries that make them up.
 
     ``breakdown`` holds BreakdownItems: first one per token that has
     a candidate, by ascending code ("void" entries have team None and points 0), then one
     "left zone" entry per team that left its zone, by ascending team (code None).
+    ``tokens`` says how every token stood (code -> TokenScoring), for `changes`.
     """
 
     scores: dict[int, int]
     breakdown: list[BreakdownItem]
+    tokens: Mapping[int, TokenScoring] = {}
+
+
+NOTHING_SCORED = ScoreResult({team: 0 for team in TEAMS}, [], {})
+_NO_TOKEN = TokenScoring(None, (), None)
 
 
 def token_points(code: int, team: int, kind: str) -> int:
@@ -216,9 +231,12 @@ def score(
 
     scores = {team: 0 for team in TEAMS}
     breakdown = []
+    states = {}
     holding = zones_holding(tokens, zone_rects)
     for code, in_zone in sorted(zip(codes, holding), key=lambda pair: pair[0]):
-        entry = resolve_token(code, in_zone, controllers.get(code, ()))
+        by = controllers.get(code, ())
+        entry = resolve_token(code, in_zone, by)
+        states[code] = TokenScoring(in_zone, tuple(sorted(by)), entry)
         if entry is None:
             continue
         breakdown.append(entry)
@@ -227,7 +245,36 @@ def score(
     for team in left:
         breakdown.append(BreakdownItem(None, team, LEFT_ZONE_POINTS, ScoredFor.LEFT_ZONE))
         scores[team] += LEFT_ZONE_POINTS
-    return ScoreResult(scores, breakdown)
+    return ScoreResult(scores, breakdown, states)
+
+
+def changes(t_ns: int, before: ScoreResult, after: ScoreResult) -> list[ScoreChange]:
+    """Why the score changed from sample `before` to sample `after` (taken at t_ns): a ScoreChange
+    for every token whose breakdown item differs, by ascending code, then one per team whose
+    left-zone point is new, by ascending team. Use NOTHING_SCORED before the first sample."""
+    out = []
+    for code in sorted(after.tokens):
+        was, now = before.tokens.get(code, _NO_TOKEN), after.tokens[code]
+        if was.item == now.item:
+            continue
+        why = []
+        if was.zone != now.zone:
+            if was.zone is not None:
+                why.append(ChangeReason.LEFT_ZONE)
+            if now.zone is not None:
+                why.append(ChangeReason.ENTERED_ZONE)
+        if set(now.by) - set(was.by):
+            why.append(ChangeReason.CONTROL_GAINED)
+        if set(was.by) - set(now.by):
+            why.append(ChangeReason.CONTROL_LOST)
+        if now.item is not None and now.item.kind == ScoredFor.VOID:
+            why.append(ChangeReason.VOIDED)
+        out.append(ScoreChange(t_ns, code, was.item, now.item, tuple(why), now.zone, was.zone, now.by, was.by))
+    had = {item.team for item in before.breakdown if item.kind == ScoredFor.LEFT_ZONE}
+    for item in after.breakdown:
+        if item.kind == ScoredFor.LEFT_ZONE and item.team not in had:
+            out.append(ScoreChange(t_ns, None, None, item, (ChangeReason.LEFT_ZONE_POINT,)))
+    return out
 
 
 def _check_team(team: int, what: str) -> int:

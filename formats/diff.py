@@ -49,6 +49,8 @@ def compare(rec: MatchLog, sim: MatchLog, steps: int | None = None, *, ignore_ve
     _compare_series(diffs, "score", [(t, s) for t, s in rec.scores if _upto(t, cut)],
                     [(t, s) for t, s in sim.scores if _upto(t, cut)])
     _compare_hashes(diffs, rec.hashes, sim.hashes, cut)
+    _compare_series(diffs, "score change", [(c.t_ns, c.to_json()) for c in rec.score_changes if _upto(c.t_ns, cut)],
+                    [(c.t_ns, c.to_json()) for c in sim.score_changes if _upto(c.t_ns, cut)])
     other_a = {**rec.other, S.SEE: [(r.t_capture, r.to_json()) for r in rec.sees]}
     other_b = {**sim.other, S.SEE: [(r.t_capture, r.to_json()) for r in sim.sees]}
     for topic in sorted(set(other_a) | set(other_b)):

@@ -24,8 +24,8 @@ from mcap.stream_reader import StreamReader, breakup_chunk
 
 from . import schema as S
 from .errors import RoboconError
-from .records import (DataFile, Event, LogLine, Result, Scene, ScoreSample, SeeRecord, StateHash, Status, is_int,
-                      is_num)
+from .records import (DataFile, Event, LogLine, Result, Scene, ScoreChange, ScoreSample, SeeRecord, StateHash,
+                      Status, is_int, is_num)
 from .units import NS
 
 _MAGIC = b"\x89MCAP0\r\n"
@@ -86,6 +86,8 @@ class MatchLog:
     other: dict[str, list[tuple[int, Any]]] = field(default_factory=dict)  # JSON channels of no record type
     # Data files the programs read from their folders: path -> bytes, or a folder's names.
     files: dict[str, bytes | list[str]] = field(default_factory=dict)
+    # Why the score changed, at the score samples where it did (older files have none).
+    score_changes: list[ScoreChange] = field(default_factory=list)
 
 
 def _check_chunk(chunk: Chunk, file_size: int) -> None:
@@ -290,6 +292,7 @@ def read_match_bytes(data: bytes, name: str = "<bytes>", *, essentials_only: boo
     scores: list[ScoreSample] = []
     hashes: list[StateHash] = []
     sees: list[SeeRecord] = []
+    score_changes: list[ScoreChange] = []
     other: dict[str, list[tuple[int, Any]]] = {}
     files: dict[str, bytes | list[str]] = {}
     bad = 0
@@ -311,6 +314,8 @@ def read_match_bytes(data: bytes, name: str = "<bytes>", *, essentials_only: boo
                 scores.append(ScoreSample.from_json(t_ns, obj))
             elif topic == S.HASH:
                 hashes.append(StateHash.from_json(t_ns, obj))
+            elif topic == S.SCORE_CHANGE:
+                score_changes.append(ScoreChange.from_json(t_ns, obj))
             elif topic == S.SEE:
                 sees.append(SeeRecord.from_json(obj))
             elif topic == S.SOURCE:
@@ -373,4 +378,4 @@ def read_match_bytes(data: bytes, name: str = "<bytes>", *, essentials_only: boo
     return MatchLog(path=name, inputs=inputs, sources=sources, scene=scene, pose_times=pose_times,
                     poses=poses, logs=logs, events=events, scores=scores, hashes=hashes, result=result,
                     complete=complete, truncated=truncated, recorded_until=recorded_until, notes=notes,
-                    pose_steps=pose_steps, sees=sees, other=other, files=files)
+                    pose_steps=pose_steps, sees=sees, other=other, files=files, score_changes=score_changes)

@@ -76,6 +76,17 @@ class ScoredFor(StrEnum):
     VOID = "void"                     # controlled by two or more robots: nothing (team None)
 
 
+class ChangeReason(StrEnum):
+    """Why a token's scoring (or a team's left-zone point) changed between two score samples."""
+
+    ENTERED_ZONE = "entered zone"     # the token now lies fully in a zone (ScoreChange.zone)
+    LEFT_ZONE = "left zone"           # it no longer lies fully in the zone it was in (was_zone)
+    CONTROL_GAINED = "control gained" # a robot touches it that did not
+    CONTROL_LOST = "control lost"     # a robot that touched it no longer does
+    VOIDED = "voided"                 # two or more robots control it: it scores nothing
+    LEFT_ZONE_POINT = "left-zone point"  # the team's robot has been entirely outside its zone (code None)
+
+
 # foxglove.LogLevel of each stream on /log (INFO, WARNING, ERROR).
 LOG_LEVELS = {Stream.STDOUT: 2, Stream.STDERR: 3, Stream.TRACEBACK: 4}
 _STREAM_OF_LEVEL = {level: stream for stream, level in LOG_LEVELS.items()}
@@ -201,6 +212,56 @@ class BreakdownItem:
                  "malformed breakdown item")
         kind = obj["for"]
         return cls(obj["code"], obj["team"], obj["points"], ScoredFor(kind) if kind in tuple(ScoredFor) else kind)
+
+
+def _item(obj: Any) -> BreakdownItem | None:
+    return None if obj is None else BreakdownItem.from_json(obj)
+
+
+def _teams(x: Any) -> bool:
+    return isinstance(x, list) and all(is_int(v) for v in x)
+
+
+@dataclass(frozen=True)
+class ScoreChange:
+    """Why the score changed at a score sample (/robocon/score_change): token `code` (None for a
+    team's left-zone point) scored `before` at the previous sample and `after` at this one
+    (None: nothing), because of `why` (ChangeReasons); `zone` and `by` say where the token is now
+    (the zone it lies fully in, the teams whose robots control it), `was_zone` and `was_by`
+    where it was. Written by the engine with every score sample whose breakdown changed."""
+
+    t_ns: int
+    code: int | None
+    before: BreakdownItem | None
+    after: BreakdownItem | None
+    why: tuple[str, ...] = ()
+    zone: int | None = None
+    was_zone: int | None = None
+    by: tuple[int, ...] = ()
+    was_by: tuple[int, ...] = ()
+
+    def deltas(self) -> dict[int, int]:
+        """team -> points this change gave (negative: took) that team."""
+        out: dict[int, int] = {}
+        for item, sign in ((self.before, -1), (self.after, 1)):
+            if item is not None and item.team is not None and item.points:
+                out[item.team] = out.get(item.team, 0) + sign * item.points
+        return {team: d for team, d in out.items() if d}
+
+    def to_json(self) -> dict:
+        return {"code": self.code, "before": None if self.before is None else self.before.to_json(),
+                "after": None if self.after is None else self.after.to_json(), "why": list(self.why),
+                "zone": self.zone, "was_zone": self.was_zone, "by": list(self.by), "was_by": list(self.was_by)}
+
+    @classmethod
+    def from_json(cls, t_ns: int, obj: Any) -> ScoreChange:
+        _require(isinstance(obj, dict) and "code" in obj and _opt(obj["code"], is_int)
+                 and _opt(obj.get("zone"), is_int) and _opt(obj.get("was_zone"), is_int)
+                 and isinstance(obj.get("why", []), list) and all(_is_str(w) for w in obj.get("why", []))
+                 and _teams(obj.get("by", [])) and _teams(obj.get("was_by", [])), "malformed score change")
+        why = tuple(ChangeReason(w) if w in tuple(ChangeReason) else w for w in obj.get("why", []))
+        return cls(t_ns, obj["code"], _item(obj.get("before")), _item(obj.get("after")), why, obj.get("zone"),
+                   obj.get("was_zone"), tuple(obj.get("by", [])), tuple(obj.get("was_by", [])))
 
 
 @dataclass(frozen=True)

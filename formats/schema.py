@@ -29,6 +29,7 @@ HASH = "/robocon/hash"
 RESULT = "/robocon/result"
 SEE = "/robocon/see"
 FILE = "/robocon/file"
+SCORE_CHANGE = "/robocon/score_change"
 FOX_LOG = "/log"
 FOX_TF = "/tf"
 FOX_SCENE = "/scene"
@@ -222,6 +223,16 @@ SEE_SCHEMA = _obj(
                 "facing the camera within the field of view with the reason it was not returned")
 
 
+_ITEM = {"type": ["object", "null"]}  # a result's breakdown item, or null: nothing scored
+_TEAMS = {"type": "array", "items": _ZONE}
+SCORE_CHANGE_SCHEMA = _obj(
+    {"code": {"type": ["integer", "null"]}, "before": _ITEM, "after": _ITEM, "why": {"type": "array", "items": _STR},
+     "zone": {"type": ["integer", "null"]}, "was_zone": {"type": ["integer", "null"]}, "by": _TEAMS, "was_by": _TEAMS},
+    title="robocon.ScoreChange",
+    description="Why the score sample of the same time changed: a token's breakdown item before and after, "
+                "why, and its zone and controlling teams now and before (code null: a left-zone point)")
+
+
 FILE_SCHEMA = {
     "type": "object", "title": "robocon.File",
     "description": "A data file (its bytes, base64) or a folder (its names) of a program's folder, as the "
@@ -262,6 +273,7 @@ CHANNELS: tuple[ChannelSpec, ...] = (
     _json_channel(RESULT, RESULT_SCHEMA),
     _json_channel(SEE, SEE_SCHEMA),
     _json_channel(FILE, FILE_SCHEMA),
+    _json_channel(SCORE_CHANGE, SCORE_CHANGE_SCHEMA),
 )
 
 # Channels the reader does not need to decode (Foxglove copies of data it has in its own form).

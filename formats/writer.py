@@ -15,7 +15,7 @@ from mcap.writer import CompressionType, IndexType, Writer
 
 from . import foxglove
 from . import schema as S
-from .records import DataFile, Event, LogLine, Result, Scene, ScoreSample, SeeRecord, StateHash
+from .records import DataFile, Event, LogLine, Result, Scene, ScoreChange, ScoreSample, SeeRecord, StateHash
 
 # Chunks end only where flush() (every simulated second) or finish() ends them.
 _CHUNK_SIZE = 1 << 40
@@ -149,6 +149,10 @@ class MatchWriter:
     def score(self, t_ns: int, scores: Mapping[int, int]) -> None:
         """A live score sample: team -> points."""
         self.write_json(S.SCORE, t_ns, ScoreSample(t_ns, scores).to_json())
+
+    def score_change(self, change: ScoreChange) -> None:
+        """Why the score changed at the sample of change.t_ns (written after that sample)."""
+        self.write_json(S.SCORE_CHANGE, change.t_ns, change.to_json())
 
     def state_hash(self, t_ns: int, second: int, digest: str) -> None:
         """The state hash of one simulated second."""

@@ -19,7 +19,7 @@ from robocon.formats.reader import read_match
 
 # (python, pymunk, numpy) -> SHA-256 of the first 10 s of examples/demo.toml.
 DEMO_10S = {
-    ("3.11.7", "7.4.0", "2.4.6"): "42d9bef896f8d4dc5ddf05e3db494e904846c6e75e092a0705e05d3d96d6cb99",
+    ("3.11.7", "7.4.0", "2.4.6"): "57156966b0a6edb72e55e00d73d285ab43dcc2ead6db2c07d4e9053dd9b2f80a",
 }
 
 

@@ -17,7 +17,7 @@ from mcap.writer import Writer
 
 from robocon.formats import schema as S
 from robocon.formats.reader import MatchFileError, read_match, read_match_bytes
-from robocon.formats.records import Event, LogLine, Result, Scene
+from robocon.formats.records import BreakdownItem, Event, LogLine, Result, Scene, ScoreChange
 from robocon.formats.summary import summarize
 from robocon.formats.writer import MatchWriter
 
@@ -445,7 +445,7 @@ def test_truncated_at_every_offset(tmp_path):
     src = tmp_path / "small.mcap"
     _, exp = write_match(src, n_steps=27, scene=scene, crash_step=12, finish_step=20, steps_per_second=8)
     data = src.read_bytes()
-    assert len(data) < 20000
+    assert len(data) < 21000  # the channels' schemas alone are most of it
     refused, seen = 0, set()
     for size in range(len(data)):
         log = check_prefix("cut.mcap", exp, 5, sps=8, data=data[:size])
@@ -689,3 +689,38 @@ def test_pose_record_naming_one_past_the_last_body(tmp_path):
     assert log.poses[1].tolist() == [[-2.75, 0.0, 0.0], [0.5, 0.25, 1.0]]
     (note,) = log.notes
     assert note.startswith("1 pose records") and "beyond the 2 bodies" in note
+
+
+def test_score_changes_round_trip_and_old_files_have_none(tmp_path):
+    """A /robocon/score_change record comes back as written (the reasons as words of the file, a
+    change giving points to two teams), a malformed one is skipped with a note, and a file
+    without the channel (written before it existed) reads with no changes."""
+    path = tmp_path / "changes.mcap"
+    w = MatchWriter(path)
+    w.inputs(INPUTS)
+    w.scene(TWO_BODIES)
+    w.poses(0, 0, np.zeros((2, 3)))
+    took = ScoreChange(16 * STEP_NS, 48, BreakdownItem(48, 0, -2, "zone"), BreakdownItem(48, 2, 3, "control"),
+                       ("left zone", "control gained"), None, 0, (2,), ())
+    left = ScoreChange(16 * STEP_NS, None, None, BreakdownItem(None, 2, 1, "left zone"), ("left-zone point",))
+    w.score(16 * STEP_NS, {0: 0, 1: 0, 2: 4, 3: 0})
+    w.score_change(took)
+    w.score_change(left)
+    w.write_json(S.SCORE_CHANGE, 16 * STEP_NS, {"code": "48", "before": None, "after": None})
+    w.finish()
+    (first, _), _, _ = raw_messages(path, S.SCORE_CHANGE)
+    assert first.topic == "/robocon/score_change"
+    log = read_match(path)
+    assert log.score_changes == [took, left]
+    assert [c.deltas() for c in log.score_changes] == [{0: 2, 2: 3}, {2: 1}]
+    assert log.score_changes[0].why == ("left zone", "control gained")
+    assert "1 messages could not be decoded and were skipped" in log.notes
+    # A file of an earlier version: no such channel at all.
+    old = tmp_path / "old.mcap"
+    w = MatchWriter(old)
+    w._channels.pop(S.SCORE_CHANGE)
+    w.inputs(INPUTS)
+    w.scene(TWO_BODIES)
+    w.poses(0, 0, np.zeros((2, 3)))
+    w.finish()
+    assert read_match(old).score_changes == []

@@ -112,6 +112,18 @@ def test_worked_scoring_example(tmp_path):
                    (48, 2, 3, "control"), (None, 2, 1, "left zone")}
     # The live score was sampled every 0.25 s: 4 samples in 1 s, each already 8/0/4/0.
     assert [s for _, s in log.scores] == [{0: 8, 1: 0, 2: 4, 3: 0}] * 4
+    # Why, with the first sample (0.25 s): every token in zone 0 entered it, 48 is touched by
+    # robot 2 (+3; the contact has nudged it 8 cm east by then, over the zone's inner edge), and
+    # team 2 has its left-zone point. Nothing changes after that.
+    assert [(c.t_ns, c.code, c.after.team, c.after.points, c.why, c.zone, c.by) for c in log.score_changes] == [
+        (250_000_000, 32, 0, 5, ("entered zone",), 0, ()),
+        (250_000_000, 42, 0, 7, ("entered zone",), 0, ()),
+        (250_000_000, 45, 0, -2, ("entered zone",), 0, ()),
+        (250_000_000, 48, 2, 3, ("control gained",), None, (2,)),
+        (250_000_000, 51, 0, -2, ("entered zone",), 0, ()),
+        (250_000_000, None, 2, 1, ("left-zone point",), None, ()),
+    ]
+    assert all(c.before is None for c in log.score_changes)
 
 
 def test_match_file_contents(simulate):
@@ -309,6 +321,11 @@ def test_left_zone_point_from_three_steps_outside(simulate):
     # The live score (every 16 steps) has it from the first sample after step 53: 1.0 s.
     scores = [s["scores"]["0"] for s in json_records(outcome.path, "/robocon/score")]
     assert scores == [0, 0, 0, 1, 1, 1, 1, 1]
+    # The change is written with that sample, and says why.
+    assert json_records(outcome.path, "/robocon/score_change") == [
+        {"code": None, "before": None, "after": {"code": None, "team": 0, "points": 1, "for": "left zone"},
+         "why": ["left-zone point"], "zone": None, "was_zone": None, "by": [], "was_by": []}]
+    assert [c.t_ns for c in log.score_changes] == [1_000_000_000]
 
 
 def test_zone_points_at_each_zones_inner_edge(tmp_path):

@@ -8,12 +8,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import STANDARD
-from robocon.formats.records import BreakdownItem
+from robocon.formats.records import BreakdownItem, ScoreChange
 from robocon.formats.units import token_owner
 from robocon.engine.scoring import (
+    NOTHING_SCORED,
     Candidate,
     RobotState,
     TokenState,
+    changes,
     fully_in_zone,
     outside_zone,
     resolve_token,
@@ -407,3 +409,81 @@ def test_outside_zone_agrees_with_polygon_distance(x, y, heading, length, width)
         assert outside_zone(corners, ZONES[0])
     elif gap == 0.0:
         assert not outside_zone(corners, ZONES[0])
+
+
+# -- why the score changed between two samples -------------------------------------------------
+
+def test_changes_from_nothing_name_each_token_and_why():
+    # Ore 32 fully in zone 0 (+5 team 0); gold 45 touched by robot 1 (+3 team 1); ore 33 untouched
+    # in the open (nothing: no change); team 2's robot has left its zone (+1).
+    now = score([tok(32, -2.75, 0.0), tok(45, 0.0, 0.0), tok(33, 1.0, 1.0)], ZONES, [(1, 45)], [2])
+    got = changes(250_000_000, NOTHING_SCORED, now)
+    assert got == [
+        ScoreChange(250_000_000, 32, None, entry(32, 0, 5, "zone"), ("entered zone",), zone=0),
+        ScoreChange(250_000_000, 45, None, entry(45, 1, 3, "control"), ("control gained",), by=(1,)),
+        ScoreChange(250_000_000, None, None, entry(None, 2, 1, "left zone"), ("left-zone point",)),
+    ]
+    assert [c.deltas() for c in got] == [{0: 5}, {1: 3}, {2: 1}]
+    # The same moment again: nothing changed, and a left-zone point is new only once.
+    assert changes(500_000_000, now, now) == []
+
+
+def test_a_token_pushed_into_a_zone_and_let_go():
+    # Robot 0 pushes ore 32 (+1 team 0), then it is fully in zone 0 and still touched (+5: zone
+    # beats control), then the robot backs off (still +5: no change).
+    pushed = score([tok(32, -2.3, 0.0)], ZONES, [(0, 32)], [])
+    home = score([tok(32, -2.75, 0.0)], ZONES, [(0, 32)], [])
+    left = score([tok(32, -2.75, 0.0)], ZONES, [], [])
+    assert changes(1, pushed, home) == [
+        ScoreChange(1, 32, entry(32, 0, 1, "control"), entry(32, 0, 5, "zone"), ("entered zone",), zone=0,
+                    by=(0,), was_by=(0,))]
+    assert changes(1, pushed, home)[0].deltas() == {0: 4}
+    assert changes(2, home, left) == []
+
+
+def test_fools_gold_taken_out_of_a_zone_by_its_owner():
+    # Team 2's gold 48 in zone 0 (-2 team 0); robot 2 pulls it out: +3 team 2, and team 0 gets its
+    # 2 back. One change gives points to both teams.
+    before = score([tok(48, -2.75, 0.0)], ZONES, [], [])
+    after = score([tok(48, -2.3, 0.0)], ZONES, [(2, 48)], [])
+    [change] = changes(5, before, after)
+    assert change == ScoreChange(5, 48, entry(48, 0, -2, "zone"), entry(48, 2, 3, "control"),
+                                 ("left zone", "control gained"), was_zone=0, by=(2,))
+    assert change.deltas() == {0: 2, 2: 3}
+
+
+def test_a_second_robot_voids_a_token_and_leaving_it_gives_it_back():
+    one = score([tok(36, 0.0, 0.0)], ZONES, [(1, 36)], [])
+    two = score([tok(36, 0.0, 0.0)], ZONES, [(1, 36), (3, 36)], [])
+    back = score([tok(36, 0.0, 0.0)], ZONES, [(3, 36)], [])
+    [void] = changes(1, one, two)
+    assert void == ScoreChange(1, 36, entry(36, 1, 1, "control"), entry(36, None, 0, "void"),
+                               ("control gained", "voided"), by=(1, 3), was_by=(1,))
+    assert void.deltas() == {1: -1}
+    [regained] = changes(2, two, back)
+    assert regained == ScoreChange(2, 36, entry(36, None, 0, "void"), entry(36, 3, 1, "control"),
+                                   ("control lost",), by=(3,), was_by=(1, 3))
+    assert regained.deltas() == {3: 1}
+
+
+def test_the_changes_add_up_to_the_score_differences():
+    """Over a run of samples, every team's score moves by exactly what the changes say."""
+    frames = [
+        ([tok(32, 0.0, 0.0), tok(42, 1.0, 0.0)], [], []),
+        ([tok(32, -2.3, 0.0), tok(42, 1.0, 0.0)], [(0, 32)], []),
+        ([tok(32, -2.75, 0.0), tok(42, 1.0, 0.0)], [(0, 32), (1, 42)], [0]),
+        ([tok(32, -2.75, 0.0), tok(42, 2.75, 0.0)], [(1, 42), (2, 42)], [0, 1]),
+        ([tok(32, -2.75, 0.0), tok(42, 2.75, 0.0)], [], [0, 1]),
+    ]
+    last = NOTHING_SCORED
+    for t, (tokens, touching, left) in enumerate(frames):
+        now = score(tokens, ZONES, touching, left)
+        moved = {team: now.scores[team] - last.scores[team] for team in range(4)}
+        said = {team: 0 for team in range(4)}
+        for change in changes(t, last, now):
+            for team, d in change.deltas().items():
+                said[team] += d
+        assert said == moved, t
+        last = now
+    # The last frame: 32 in zone 0 (+5), 42 (team 0's gold) in zone 2 (-2 team 2), both left-zone points.
+    assert last.scores == {0: 6, 1: 1, 2: -2, 3: 0}
