@@ -92,6 +92,7 @@ class RobotConfig:
     drive: Drive
     camera: Camera
     gpio: tuple[Pin, Pin, Pin, Pin]
+    python: int | str = "auto"   # 2, 3 or "auto": how its program is read (SPEC 3, "Python 2 programs")
 
 
 @dataclass(frozen=True)
@@ -196,6 +197,7 @@ class Field:
     default: Any = _MISSING  # only for keys that no built-in file holds
     optional: bool = False  # may be absent (a row key with no default; None in the resolved config)
     nullable: bool = False  # may be null in from_dict data (JSON has null, TOML does not)
+    values: tuple = ()  # the exact values allowed, for a key whose values differ in type (python)
 
 
 def F(kind: type, rng: str = "", unit: str = "", desc: str = "", **kw: Any) -> Field:
@@ -225,6 +227,8 @@ class Rows:
 
 
 ROBOT_SCHEMA: dict = {
+    "python": F(object, desc="how the program is read: Python 2, Python 3, or whichever it is",
+                values=(2, 3, "auto"), optional=True),
     "start": {
         "x": F(float, "[-100, 100]", "m", "metres into the arena from the zone's wall"),
         "y": F(float, "[-100, 100]", "m", "metres along the wall, left positive looking in"),
@@ -403,6 +407,9 @@ def _fmt_num(v: float) -> str:
 def _allowed(field: Field, name: str) -> str:
     if field.allowed:
         return field.allowed
+    if field.values:
+        shown = [json.dumps(v) for v in field.values]
+        return ", ".join(shown[:-1]) + " or " + shown[-1]
     unit = f" ({field.unit})" if field.unit else ""
     if field.kind is bool:
         return "true or false"
@@ -440,6 +447,10 @@ def _check_field(v: Any, field: Field, src: _Src, path: tuple[str, ...]) -> None
     name = path[-1]
     allowed = "allowed: " + _allowed(field, name)
     if v is None and field.nullable and src.allow_none:
+        return
+    if field.values:
+        if not any(v == x and type(v) is type(x) for x in field.values):
+            raise _fail(src, path, f"{_show(v)} is not one of the choices", allowed)
         return
     kind = field.kind
     ok = (
@@ -615,6 +626,7 @@ def _build_robot(d: dict, srcs: Sequence[_Src]) -> RobotConfig:
             latency=float(c["latency"]),
         ),
         gpio=tuple(pins),  # type: ignore[arg-type]
+        python=d["python"],
     )
 
 
@@ -912,6 +924,7 @@ def _robot_to_dict(c: RobotConfig) -> dict:
         "drive": dataclasses.asdict(c.drive),
         "camera": dataclasses.asdict(c.camera),
         "gpio": {str(i + 1): dataclasses.asdict(p) for i, p in enumerate(c.gpio)},
+        "python": c.python,
     }
 
 

@@ -29,10 +29,14 @@ def _has_docstring(body):
 
 
 class _Instrumenter(ast.NodeTransformer):
+    def __init__(self, calls: bool = True):
+        self.calls = calls
+
     def _function(self, node):
         self.generic_visit(node)
-        at = 1 if _has_docstring(node.body) else 0
-        node.body.insert(at, _call(TICK, node.body[0]))
+        if self.calls:
+            at = 1 if _has_docstring(node.body) else 0
+            node.body.insert(at, _call(TICK, node.body[0]))
         return node
 
     visit_FunctionDef = _function
@@ -54,6 +58,8 @@ class _Instrumenter(ast.NodeTransformer):
 
     def visit_Lambda(self, node):
         self.generic_visit(node)
+        if not self.calls:
+            return node
         tick = ast.Call(ast.Name(TICK, ast.Load()), [], [])
         pair = ast.Tuple([tick, node.body], ast.Load())
         node.body = ast.copy_location(ast.Subscript(pair, ast.Constant(1), ast.Load()), node.body)
@@ -66,13 +72,18 @@ class _Instrumenter(ast.NodeTransformer):
         return node
 
 
-def instrument(tree: ast.Module) -> ast.Module:
-    """Return `tree` with the time-charging calls inserted (the tree is modified in place)."""
-    tree = _Instrumenter().visit(tree)
+def instrument(tree: ast.Module, calls: bool = True) -> ast.Module:
+    """Return `tree` with the time-charging calls inserted (the tree is modified in place).
+    calls=False charges loops only, not calls (for helpers that stand in for builtins)."""
+    tree = _Instrumenter(calls).visit(tree)
     return ast.fix_missing_locations(tree)
+
+
+def compile_tree(tree: ast.Module, filename: str, calls: bool = True):
+    """Instrument and compile a parsed program (a Python 2 one arrives translated)."""
+    return compile(instrument(tree, calls), filename, "exec", dont_inherit=True)
 
 
 def compile_program(source: str, filename: str):
     """Parse, instrument and compile a program's source; SyntaxError propagates as Python raises it."""
-    tree = ast.parse(source, filename=filename)
-    return compile(instrument(tree), filename, "exec", dont_inherit=True)
+    return compile_tree(ast.parse(source, filename=filename), filename)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import importlib.metadata
 import math
 import os
 import platform
@@ -64,8 +65,8 @@ class _Recorder:
     def event(self, t, zone, kind, **fields):
         self.writer.event(t, zone, kind, **fields)
 
-    def source(self, t, zone, path, text):
-        self.writer.source(t, zone, path, text)
+    def source(self, t, zone, path, text, python=None):
+        self.writer.source(t, zone, path, text, python)
 
     def file(self, t, zone, path, value):
         self.writer.file(t, zone, path, value)
@@ -74,6 +75,15 @@ class _Recorder:
 def source_name(match: MatchConfig, program_path: Path) -> str:
     """A program's path relative to the match's base folder, in POSIX form: what the log shows."""
     return os.path.relpath(program_path, match.base_dir).replace(os.sep, "/")
+
+
+def _version(distribution: str) -> str:
+    """An installed distribution's version (fissix translates Python 2 programs: its version can
+    change what they become)."""
+    try:
+        return importlib.metadata.version(distribution)
+    except importlib.metadata.PackageNotFoundError:
+        return "none"
 
 
 def robot_streams(seed: int, zone: int):
@@ -169,7 +179,8 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
     writer.inputs({
         "version": robocon.__version__,
         # What else decides the numbers: a file re-simulated under other versions may differ.
-        "runtime": {"python": platform.python_version(), "pymunk": pymunk.version, "numpy": np.__version__},
+        "runtime": {"python": platform.python_version(), "pymunk": pymunk.version, "numpy": np.__version__,
+                    "fissix": _version("fissix")},
         "seed": match.seed,
         "config": to_dict(match),
         "files": dict(match.files),

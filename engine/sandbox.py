@@ -9,8 +9,11 @@ appear in its tracebacks, by paths relative to the match's base folder.
 
 from __future__ import annotations
 
+import ast
 import builtins
+import functools
 import gc
+import importlib.resources
 import importlib.util
 import linecache
 import os
@@ -21,7 +24,8 @@ from pathlib import Path, PurePosixPath
 
 from greenlet import GreenletExit
 
-from robocon.engine.instrument import CHECK, ITER, TICK, compile_program
+from robocon.engine import python2
+from robocon.engine.instrument import CHECK, ITER, TICK, compile_tree
 from robocon.engine.patches import make_datetime_module, robot_open
 from robocon.engine.process import DataFiles, ProcessView
 from robocon.engine.scheduler import ProgramExit
@@ -66,6 +70,9 @@ class Program:
         self.builtins = b
         self._iter = _make_tick_iter(ctx)
         self._code_cache = {} if code_cache is None else code_cache
+        self.python = getattr(ctx.config, "python", "auto")   # the robot config's `python` key
+        self._python2_modules: dict[str, frozenset] = {}      # module name -> its __future__ features
+        self._runtime: dict | None = None                     # python2_runtime.py, run for this robot
 
     # -- sources --------------------------------------------------------------------------
     def _rel(self, *parts) -> str:
@@ -79,7 +86,6 @@ class Program:
         # traceback.print_exc() in a program reads its lines through linecache: from here, never
         # from a disk path that would depend on the folder robocon runs in.
         linecache.cache[rel] = (len(text), None, text.splitlines(True), rel)
-        self.ctx.sink.source(self.ctx.clock, self.ctx.zone, rel, text)
         return text
 
     def _find(self, dotted: str):
@@ -122,13 +128,9 @@ class Program:
         if found is None:
             raise ModuleNotFoundError(f"No module named {dotted!r}", name=dotted)
         rel, is_package = found
-        code = self._compile(rel)
-        module = types.ModuleType(dotted)
-        package = dotted if is_package else parent
-        module.__dict__.update(self._globals(dotted, rel, package))
+        code, module = self._module(dotted, rel, dotted if is_package else parent)
         if is_package:
             module.__path__ = [str(PurePosixPath(rel).parent)]
-        self.modules[dotted] = module
         try:
             exec(code, module.__dict__)
         except BaseException:
@@ -138,16 +140,55 @@ class Program:
             setattr(self.modules[parent], child, module)
         return module
 
+    def _module(self, name: str, rel: str, package):
+        """Compile the module at `rel` and make its (empty) module `name`: (code, module)."""
+        code, version, features = self._compile(rel)
+        module = types.ModuleType(name)
+        module.__dict__.update(self._globals(name, rel, package))
+        if version == 2:
+            runtime = self._python2_runtime()
+            module.__dict__.update(runtime["HELPERS"])
+            module.__dict__["__builtins__"] = runtime["BUILTINS"]
+            self._python2_modules[name] = features
+        self.modules[name] = module
+        return code, module
+
     def _compile(self, rel: str):
+        """(code, 2 or 3, __future__ features) of a module; its source goes to the match file
+        first, noting when it is read as Python 2."""
         text = self._read(rel)
-        key = (rel, text)
-        code = self._code_cache.get(key)
-        if code is None:
-            code = self._code_cache[key] = compile_program(text, rel)
-        return code
+        key = (rel, text, self.python, "__main__" in self._python2_modules)
+        entry = self._code_cache.get(key)
+        try:
+            if entry is None:
+                prefer = 2 if "__main__" in self._python2_modules else 3
+                version, tree, features = python2.choose(text, rel, self.python, prefer)
+                entry = self._code_cache[key] = (compile_tree(tree, rel), version, features)
+        except python2.Python2Error:
+            self.ctx.sink.source(self.ctx.clock, self.ctx.zone, rel, text, python=2)
+            raise
+        except SyntaxError:
+            self.ctx.sink.source(self.ctx.clock, self.ctx.zone, rel, text)
+            raise
+        self.ctx.sink.source(self.ctx.clock, self.ctx.zone, rel, text, python=entry[1] if entry[1] == 2 else None)
+        return entry
+
+    def _python2_runtime(self) -> dict:
+        """python2_runtime.py's names, run in this robot's space (made on first use)."""
+        if self._runtime is None:
+            namespace = {"__name__": "python2_runtime", "__builtins__": self.builtins, TICK: self.ctx.tick,
+                         ITER: self._iter, CHECK: self.ctx.check}
+            exec(_runtime_code(), namespace)
+            self._runtime = namespace
+        return self._runtime
 
     # -- builtins ---------------------------------------------------------------------------
     def _import(self, name, globals=None, locals=None, fromlist=(), level=0):
+        features = self._python2_modules.get((globals or {}).get("__name__"))
+        if features is not None and not level:
+            module = self._python2_import(name, globals, fromlist, features)
+            if module is not None:
+                return module
         if level:
             package = (globals or {}).get("__package__")
             if not package or package.partition(".")[0] not in self.modules:
@@ -177,6 +218,19 @@ class Program:
                     self._load(f"{name}.{item}")
         return module
 
+    def _python2_import(self, name, globals, fromlist, features):
+        """What `import name` meant in a Python 2 module, where it differs: first the program's
+        own module beside it in its package (an implicit relative import), then Python 2's view
+        of a standard module that changed (string, time, sys, Queue...). None: as in Python 3."""
+        top = name.partition(".")[0]
+        package = globals.get("__package__")
+        if package and "absolute_import" not in features and self._find(f"{package}.{top}"):
+            module = self._load(f"{package}.{name}")
+            return module if fromlist else self.modules[f"{package}.{top}"]
+        if name == top and self._find(top) is None:
+            return self._python2_runtime()["module"](top)
+        return None
+
     def _print(self, *args, **kwargs):
         ctx = self.ctx
         ctx.in_print = True
@@ -192,10 +246,7 @@ class Program:
         ctx = self.ctx
         ctx.event(EventKind.STARTED, program=ctx.program)
         try:
-            code = self._compile(self.main)
-            module = types.ModuleType("__main__")
-            module.__dict__.update(self._globals("__main__", self.main, None))
-            self.modules["__main__"] = module
+            code, module = self._module("__main__", self.main, None)
             exec(code, module.__dict__)
             self._finished(0)
         except ProgramExit as exc:
@@ -250,6 +301,13 @@ class Program:
         ctx.set_motor(2, 0.0)
 
 
+@functools.lru_cache(maxsize=1)
+def _runtime_code():
+    """python2_runtime.py compiled as robot code: its loops charge time, calls to it do not."""
+    text = importlib.resources.files("robocon.engine").joinpath("python2_runtime.py").read_text("utf-8")
+    return compile_tree(ast.parse(text), "<python2 runtime>", calls=False)
+
+
 def _own_robot_module(shared):
     """This robot's `robot` and `robot.vision`: the same classes, its own module state (a program
     may retune its focal-length tables, as the 2019 docs suggest, without touching another's)."""
@@ -290,6 +348,9 @@ def _make_tick_iter(ctx):
 def describe_error(exc: BaseException, sources: dict[str, str]) -> ErrorRecord:
     """The error record of SPEC 8: type, message, file, line and a traceback of the robot's own
     frames only (paths relative to the base folder; never the simulator's or absolute paths)."""
+    if isinstance(exc, python2.Python2Error):
+        # One line: the file, the line and what cannot be translated (the robot never started).
+        return ErrorRecord(type(exc).__name__, exc.what, exc.filename, exc.lineno, f"{exc}\n")
     lines_of = {path: text.splitlines() for path, text in sources.items()}
     frames = [
         (f.f_code.co_filename, lineno, f.f_code.co_name)

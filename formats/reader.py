@@ -88,6 +88,7 @@ class MatchLog:
     files: dict[str, bytes | list[str]] = field(default_factory=dict)
     # Why the score changed, at the score samples where it did (older files have none).
     score_changes: list[ScoreChange] = field(default_factory=list)
+    python2: set[str] = field(default_factory=set)   # sources that were read as Python 2
 
 
 def _check_chunk(chunk: Chunk, file_size: int) -> None:
@@ -295,6 +296,7 @@ def read_match_bytes(data: bytes, name: str = "<bytes>", *, essentials_only: boo
     score_changes: list[ScoreChange] = []
     other: dict[str, list[tuple[int, Any]]] = {}
     files: dict[str, bytes | list[str]] = {}
+    python2: set[str] = set()
     bad = 0
     for topic, encoding, t_ns, payload in messages:
         if essentials_only and topic not in _ESSENTIALS:
@@ -322,6 +324,8 @@ def read_match_bytes(data: bytes, name: str = "<bytes>", *, essentials_only: boo
                 if not (isinstance(obj["path"], str) and isinstance(obj["text"], str)):
                     raise ValueError("malformed source")
                 sources[obj["path"]] = obj["text"]
+                if obj.get("python") == 2:
+                    python2.add(obj["path"])
             elif topic == S.FILE:
                 record = DataFile.from_json(obj)
                 files[record.path] = record.value
@@ -378,4 +382,5 @@ def read_match_bytes(data: bytes, name: str = "<bytes>", *, essentials_only: boo
     return MatchLog(path=name, inputs=inputs, sources=sources, scene=scene, pose_times=pose_times,
                     poses=poses, logs=logs, events=events, scores=scores, hashes=hashes, result=result,
                     complete=complete, truncated=truncated, recorded_until=recorded_until, notes=notes,
-                    pose_steps=pose_steps, sees=sees, other=other, files=files, score_changes=score_changes)
+                    pose_steps=pose_steps, sees=sees, other=other, files=files, score_changes=score_changes,
+                    python2=python2)

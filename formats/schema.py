@@ -178,8 +178,10 @@ INPUTS_SCHEMA = _obj(
     {"version": _STR, "seed": _INT, "config": {"type": "object"},
      "files": {"type": "object", "additionalProperties": _STR}},
     title="robocon.Inputs", description="Everything needed to re-simulate the match (with the sources)")
-SOURCE_SCHEMA = _obj({"zone": _ZONE, "path": _STR, "text": _STR}, title="robocon.Source",
-                     description="A program or helper module as it was loaded")
+SOURCE_SCHEMA = _obj({"zone": _ZONE, "path": _STR, "text": _STR, "python": {"enum": [2]}},
+                     ["zone", "path", "text"], title="robocon.Source",
+                     description="A program or helper module as it was loaded (python: 2 when it was read "
+                                 "as Python 2 and translated)")
 SCENE_SCHEMA = _obj(
     {"arena": {"type": "object"},
      "bodies": {"type": "array", "items": _obj(

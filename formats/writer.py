@@ -66,9 +66,13 @@ class MatchWriter:
         """The match inputs (version, seed, resolved config, config files), at t=0."""
         self.write_json(S.INPUTS, 0, data)
 
-    def source(self, t_ns: int, zone: int, path: str, text: str) -> None:
-        """A program or helper module's source, written as soon as it is loaded."""
-        self.write_json(S.SOURCE, t_ns, {"zone": zone, "path": path, "text": text})
+    def source(self, t_ns: int, zone: int, path: str, text: str, python: int | None = None) -> None:
+        """A program or helper module's source, written as soon as it is loaded; python=2 notes
+        that it was read as Python 2 (and translated)."""
+        record = {"zone": zone, "path": path, "text": text}
+        if python is not None:
+            record["python"] = int(python)
+        self.write_json(S.SOURCE, t_ns, record)
 
     def file(self, t_ns: int, zone: int, path: str, value: bytes | list[str]) -> None:
         """A data file (bytes) or a folder (a list of names) a program first read from its folder."""

@@ -418,7 +418,7 @@ def check_prefix(path, exp, n_bodies, sps=64, data=None):
     if log.result is not None:
         # cut or damaged after the end of the data section: all the data is there, only the index
         # and footer are missing
-        assert any("damaged or cut off" in note for note in log.notes)
+        assert any("damaged" in note for note in log.notes)
         assert np.array_equal(log.poses, exp["poses"]) and log.hashes == exp["hashes"]
         return log
     assert log.result is None

@@ -142,8 +142,10 @@ def test_match_file_contents(simulate):
 
     import pymunk
 
+    import fissix
+
     assert log.inputs["runtime"] == {"python": platform.python_version(), "pymunk": pymunk.version,
-                                     "numpy": np.__version__}
+                                     "numpy": np.__version__, "fissix": fissix.__version__}
     assert set(log.sources) == {"main.py", "helper.py"}
     # Poses every step: 3 s at 64 Hz, plus the pose at t = 0.
     assert len(log.pose_times) == 3 * 64 + 1

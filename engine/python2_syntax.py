@@ -1,0 +1,181 @@
+"""Python 2's syntax in Python 3's, with fissix (the maintained fork of lib2to3): stage 1 of
+engine/python2.py, imported only when a program needs it.
+
+Stock fissix fixers translate what is only spelled differently (`except E, e`, `raise E, msg`, exec
+and backticks, `<>`, `0777`, `10L`, tuple parameters, `__metaclass__`, `ur""`...); our print fixer
+turns every print statement into a call of the runtime's `__py2_print__`. Tabs in indentation are
+expanded as Python 2 read them. `syntax()` returns the Python 3 text and, for each of its lines, the
+original line it came from.
+"""
+
+from __future__ import annotations
+
+import functools
+import operator
+
+from fissix import fixer_base, pygram, pytree
+from fissix.fixer_util import Comma, Name
+from fissix.fixes import (fix_apply, fix_except, fix_exec, fix_funcattrs, fix_getcwdu, fix_metaclass,
+                          fix_methodattrs, fix_ne, fix_numliterals, fix_raise, fix_repr, fix_sys_exc, fix_throw,
+                          fix_tuple_params, fix_xreadlines)
+from fissix.pgen2 import parse, token, tokenize
+from fissix.refactor import RefactoringTool, _detect_future_features
+
+from robocon.engine.python2 import PRINT, Python2Error
+
+
+class _FixPrint(fixer_base.BaseFix):
+    """`print a, b,` -> `__py2_print__(None, True, a, b)`; `print >>f, x` -> `__py2_print__(f, False, x)`.
+
+    Every print statement becomes a call, even `print("a", "b")`, which Python 2 printed as the tuple
+    ('a', 'b'): the parenthesised expression is one item, as it was."""
+
+    BM_compatible = True
+    PATTERN = """simple_stmt< any* bare='print' any* > | print_stmt"""
+
+    def transform(self, node, results):
+        bare = results.get("bare")
+        if bare:
+            bare.replace(_call(PRINT, [Name("None"), Name("False")], bare.prefix))
+            return None
+        args = node.children[1:]
+        target = Name("None")
+        comma = False
+        if args and args[-1] == Comma():
+            args = args[:-1]
+            comma = True
+        if args and args[0] == pytree.Leaf(token.RIGHTSHIFT, ">>"):
+            target = args[1].clone()
+            args = args[3:]
+        items = [arg.clone() for arg in args if arg != Comma()]
+        return _call(PRINT, [target, Name("True" if comma else "False"), *items], node.prefix)
+
+
+def _call(name: str, args: list, prefix: str):
+    nodes = []
+    for i, arg in enumerate(args):
+        arg.prefix = "" if i == 0 else " "
+        if i:
+            nodes.append(Comma())
+        nodes.append(arg)
+    arglist = pytree.Node(pygram.python_symbols.arglist, nodes) if len(nodes) > 1 else nodes[0]
+    trailer = pytree.Node(pygram.python_symbols.trailer,
+                          [pytree.Leaf(token.LPAR, "("), arglist, pytree.Leaf(token.RPAR, ")")])
+    return pytree.Node(pygram.python_symbols.power, [Name(name), trailer], prefix=prefix)
+
+
+class _FixStringPrefix(fixer_base.BaseFix):
+    """`ur"..."` is not Python 3; `u"..."` is, and means what it meant."""
+
+    BM_compatible = True
+    PATTERN = "STRING"
+
+    def transform(self, node, results):
+        if node.value[:2].lower() == "ur":
+            new = node.clone()
+            new.value = node.value[1:]
+            return new
+        return None
+
+
+_FIXERS = (fix_apply.FixApply, fix_except.FixExcept, fix_exec.FixExec, fix_funcattrs.FixFuncattrs,
+           fix_getcwdu.FixGetcwdu, fix_metaclass.FixMetaclass, fix_methodattrs.FixMethodattrs, fix_ne.FixNe,
+           fix_numliterals.FixNumliterals, fix_raise.FixRaise, fix_repr.FixRepr, fix_sys_exc.FixSysExc,
+           fix_throw.FixThrow, fix_tuple_params.FixTupleParams, fix_xreadlines.FixXreadlines, _FixPrint,
+           _FixStringPrefix)
+
+
+class _Tool(RefactoringTool):
+    """A RefactoringTool with our fixer list, in a fixed order."""
+
+    def get_fixers(self):
+        pre, post = [], []
+        for cls in _FIXERS:
+            fixer = cls(self.options, self.fixer_log)
+            (pre if fixer.order == "pre" else post).append(fixer)
+        by_order = operator.attrgetter("run_order")
+        return sorted(pre, key=by_order), sorted(post, key=by_order)
+
+    def log_error(self, msg, *args, **kwargs):
+        raise RuntimeError(msg % args)
+
+
+@functools.lru_cache(maxsize=2)
+def _tool(print_function: bool) -> _Tool:
+    return _Tool([], {"print_function": print_function})
+
+
+def _parse(source: str, filename: str, features: frozenset):
+    """The fissix tree of Python 2 source; Python2Error if it is not Python 2."""
+    tool = _tool("print_function" in features)
+    try:
+        return tool.driver.parse_string(source)
+    except parse.ParseError as exc:
+        line = exc.context[1][0] if exc.context else None
+        raise Python2Error(filename, line, f"invalid syntax (as Python 2) near {exc.value!r}") from None
+    except (tokenize.TokenError, IndentationError, SyntaxError) as exc:
+        line = getattr(exc, "lineno", None) or (exc.args[1][0] if len(exc.args) > 1 else None)
+        raise Python2Error(filename, line, f"{exc.args[0]} (as Python 2)") from None
+
+
+def _expand_indent_tabs(tree) -> None:
+    """Python 2 read a tab in indentation as up to the next multiple of 8 columns; Python 3 refuses
+    to mix tabs and spaces. Expand them where they indent (never inside strings)."""
+    at_line_start = True
+    for leaf in tree.leaves():
+        prefix = leaf.prefix
+        if "\t" in prefix:
+            head, nl, tail = prefix.rpartition("\n")
+            if nl or at_line_start:
+                leaf.prefix = head + nl + tail.expandtabs(8)
+        if leaf.type == token.INDENT and "\t" in leaf.value:
+            leaf.value = leaf.value.expandtabs(8)
+        at_line_start = leaf.type in (token.NEWLINE, token.INDENT, token.DEDENT) or leaf.value.endswith("\n")
+
+
+def _line_map(tree) -> list[int]:
+    """lines[n] = the original line that output line n (from 1) of str(tree) came from: that of the
+    first original token on it (a line a fixer inserted belongs to the line of its tokens)."""
+    lines = [0, 0]
+    for leaf in tree.leaves():
+        lines.extend([0] * leaf.prefix.count("\n"))
+        if lines[-1] == 0 and leaf.lineno:
+            lines[-1] = leaf.lineno
+        for k in range(leaf.value.count("\n")):
+            lines.append(leaf.lineno + k + 1 if leaf.type == token.STRING and leaf.lineno else 0)
+    last = 1
+    for n in range(1, len(lines)):
+        if lines[n]:
+            last = lines[n]
+        else:
+            lines[n] = last
+    return lines
+
+
+def future_features(source: str) -> frozenset:
+    """The `from __future__ import` features a module names (print_function, division...)."""
+    return frozenset(_detect_future_features(source))
+
+
+def syntax(source: str, filename: str) -> tuple[str, list[int], frozenset]:
+    """(Python 3 text, original line of each of its lines (from 1), __future__ features) of Python 2
+    source. Raises Python2Error if it is not Python 2 or a fixer fails on it."""
+    text = source if source.endswith("\n") else source + "\n"
+    features = future_features(text)
+    tree = _parse(text, filename, features)
+    _expand_indent_tabs(tree)
+    try:
+        _tool("print_function" in features).refactor_tree(tree, filename)
+    except Exception as exc:   # a fixer that cannot handle a construct
+        raise Python2Error(filename, None, f"cannot run as Python 2: the translation failed ({exc})") from None
+    return str(tree), _line_map(tree), features
+
+
+def parses(source: str) -> bool:
+    """Whether the source is valid Python 2."""
+    text = source if source.endswith("\n") else source + "\n"
+    try:
+        _parse(text, "<source>", future_features(text))
+    except Python2Error:
+        return False
+    return True
