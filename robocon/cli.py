@@ -280,7 +280,6 @@ def export(file, output):
     The page needs nothing else (no robocon, no Python, no network): send it to someone and they
     double-click it to watch the match, scrub it, read the consoles and the score.
     """
-    from robocon.formats.reader import MatchFileError
     from robocon.viewer.export import default_output, export_file
 
     target = Path(output) if output else default_output(file)
@@ -288,9 +287,7 @@ def export(file, output):
         raise BadInput(f"{target}: is the match file itself; choose another name with -o")
     _check_writable(str(target), "the page")
     try:
-        written = export_file(file, target)
-    except MatchFileError as exc:
-        raise BadInput(str(exc)) from None
+        written = export_file(file, target)  # a MatchFileError is shown as replay shows it
     except OSError as exc:
         raise BadInput(f"{target}: cannot write the page: {exc.strerror or exc}") from None
     click.echo(f"{written}: {written.stat().st_size / 1e6:.1f} MB, opens in a browser without robocon")
