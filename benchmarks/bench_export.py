@@ -54,9 +54,10 @@ def main() -> int:
         from robocon.viewer.export import export_html
         from robocon.viewer.model import MatchView
 
-        view = MatchView(read_match(path))
+        log = read_match(path)
+        view = MatchView(log)
         start = time.perf_counter()
-        export_html(view, path.name)
+        export_html(log, path.name)
         build = time.perf_counter() - start
     export, info = statistics.median(exports), statistics.median(infos)
     print(f"file                     {path.name}: {view.end_ns / NS:g} s, {view.n_frames} frames, "
@@ -65,7 +66,7 @@ def main() -> int:
     print(f"robocon export (median)  {export:.3f} s                 target < 5 s")
     print(f"robocon info (median)    {info:.3f} s")
     print(f"export / info            {export / info:.2f}x")
-    print(f"export_html alone        {build:.3f} s (file already read and indexed)")
+    print(f"export_html alone        {build:.3f} s (file already read)")
     return 0
 
 

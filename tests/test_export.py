@@ -23,10 +23,11 @@ import pytest
 from click.testing import CliRunner
 
 from robocon.cli import cli
-from robocon.formats.records import Result
+from robocon.formats.records import LogLine, Result
 from robocon.formats.writer import MatchWriter
 from robocon.viewer import geometry as G
-from robocon.viewer.export import default_output, export_file, export_html, page_data
+from robocon.viewer.export import MAX_PRINTED_LINES, Gap, default_output, export_file, export_html, page_data, \
+    thin_logs
 from robocon.viewer.model import MatchView
 from test_viewer import REJECTED, SEC, SEEN_TOKEN, SEEN_WALL, STEP, make_log, robot_poses, scene, see_record, \
     write_match
@@ -56,12 +57,15 @@ class Page(HTMLParser):
             self.scripts.append((self._script[0], "".join(self._script[1])))
             self._script = None
 
+    def inflated(self, element_id: str) -> bytes:
+        return zlib.decompress(base64.b64decode(next(text for attrs, text in self.scripts
+                                                     if attrs.get("id") == element_id).strip()))
+
     def data(self) -> dict:
-        return json.loads(next(text for attrs, text in self.scripts if attrs.get("id") == "robocon-data"))
+        return json.loads(self.inflated("robocon-data"))
 
     def arrays(self) -> dict[str, np.ndarray]:
-        blob = next(text for attrs, text in self.scripts if attrs.get("id") == "robocon-arrays")
-        raw = zlib.decompress(base64.b64decode(blob.strip()))
+        raw = self.inflated("robocon-arrays")
         out = {}
         for name, entry in self.data()["arrays"].items():
             dtype = np.dtype({"f4": "<f4", "f8": "<f8", "i4": "<i4", "u1": "u1"}[entry["dtype"]])
@@ -74,7 +78,7 @@ class Page(HTMLParser):
 
 def test_the_page_holds_every_pose_of_every_step_exactly(tmp_path):
     view = MatchView(make_log(seconds=3))
-    page = Page(export_html(view, "m.mcap"))
+    page = Page(export_html(view.log, "m.mcap"))
     arrays, data = page.arrays(), page.data()
     assert arrays["times"].tolist() == [k * STEP for k in range(3 * 64 + 1)]
     poses = arrays["poses"]  # body-major: [body, (x, y, theta), step]
@@ -88,7 +92,7 @@ def test_the_page_holds_every_pose_of_every_step_exactly(tmp_path):
 
 def test_the_page_holds_the_viewers_boxes_and_arena():
     view = MatchView(make_log(seconds=1))
-    arrays, data = (lambda p: (p.arrays(), p.data()))(Page(export_html(view, "m.mcap")))
+    arrays, data = (lambda p: (p.arrays(), p.data()))(Page(export_html(view.log, "m.mcap")))
     inst = G.build_instances(view.scene)
     np.testing.assert_array_equal(arrays["inst_body"], inst.body)
     np.testing.assert_array_equal(arrays["inst_colour"], inst.colour)
@@ -109,7 +113,7 @@ def test_the_page_holds_the_viewers_boxes_and_arena():
 def test_the_page_holds_each_see_with_its_beams_reasons_and_what_it_saw():
     rec = see_record(1, 2 * SEC, seen=(SEEN_WALL, SEEN_TOKEN), rejected=(REJECTED,))
     view = MatchView(make_log(seconds=3, sees=[rec]))
-    page = Page(export_html(view, "m.mcap"))
+    page = Page(export_html(view.log, "m.mcap"))
     arrays, (see,) = page.arrays(), page.data()["sees"]
     assert see["t"] == 2 * SEC and see["zone"] == 1
     # The frustum (8 segments), a line to each of the 2 markers returned, an X (2) on the rejected one.
@@ -145,7 +149,7 @@ def test_the_page_holds_consoles_robot_states_scores_and_events():
 
 
 def test_header_has_the_facts_and_the_final_result_its_breakdown():
-    text = export_html(MatchView(make_log(seconds=5)), "m.mcap")
+    text = export_html(make_log(seconds=5), "m.mcap")
     header = text[text.index("<header"):text.index("</header>")]
     assert "<h1>m.mcap</h1>" in header and "180 s match" in header and "seed 0" in header
     assert "robot 0 \u00b7 bot0.py" in header and "robot 1 \u00b7 bot1.py" in header
@@ -184,6 +188,39 @@ def test_an_aborted_match_exports_with_where_and_why_it_was_aborted(tmp_path):
     assert Page(text).data()["complete"] is False
 
 
+def test_a_flood_of_prints_keeps_its_first_and_last_lines_and_says_what_is_left_out():
+    log = make_log(seconds=5)
+    flood = [LogLine(1_000 * k, 1, "stdout", f"line {k}", "bot1.py", 5) for k in range(MAX_PRINTED_LINES + 29)]
+    log.logs = sorted(log.logs + flood, key=lambda line: line.t_ns)
+    thinned, (gap,) = thin_logs(log)
+    assert gap == Gap(1, 30, 1_000 * (MAX_PRINTED_LINES // 2), 1_000 * (MAX_PRINTED_LINES // 2 + 29))
+    kept = [line.text for line in thinned.logs if line.zone == 1]
+    half = MAX_PRINTED_LINES // 2
+    assert kept[:half] == [f"line {k}" for k in range(half)]
+    assert kept[half:-1] == [f"line {k}" for k in range(half + 30, MAX_PRINTED_LINES + 29)]
+    assert kept[-1] == "robot one here"  # robot 1's own line at 2 s
+    assert [line for line in thinned.logs if line.zone == 0] == [line for line in log.logs if line.zone == 0]
+    text = export_html(log, "m.mcap")
+    notice = (f"Robot 1 printed {MAX_PRINTED_LINES + 30:,} lines: this page leaves out 30 of them, printed from "
+              f"{half * 1_000 / SEC:.3f} s to {(half + 29) * 1_000 / SEC:.3f} s")
+    assert notice in text
+    console = Page(text).data()["consoles"]["1"]
+    at = next(k for k, line in enumerate(console) if line[1] == "status" and "leaves out" in line[2])
+    assert console[at][0] == half * 1_000 and console[at - 1][2] == f"line {half - 1}"
+    assert console[at + 1][2] == f"line {half + 30}"
+    marks = [m for m in Page(text).data()["marks"] if m[1] == 1 and m[2] == "print"]
+    assert len(marks) == MAX_PRINTED_LINES  # one for each line kept
+
+
+def test_tracebacks_are_never_left_out():
+    log = make_log(seconds=5)
+    log.logs = [LogLine(k, 0, "traceback" if k % 2 else "stdout", f"t{k}", "bot0.py", 1) for k in range(40)]
+    thinned, (gap,) = thin_logs(log, limit=10)
+    assert [line.text for line in thinned.logs if line.stream == "traceback"] == [f"t{k}" for k in range(1, 40, 2)]
+    assert gap.count == 10 and [line.text for line in thinned.logs if line.stream == "stdout"] == \
+        ["t0", "t2", "t4", "t6", "t8", "t30", "t32", "t34", "t36", "t38"]
+
+
 # -- one file, nothing fetched, text stays text, same bytes ----------------------------------------
 
 def test_the_demo_page_is_one_small_file_that_fetches_nothing(demo_mcap, tmp_path):
@@ -194,7 +231,7 @@ def test_the_demo_page_is_one_small_file_that_fetches_nothing(demo_mcap, tmp_pat
     for tag, attrs in page.elements:
         assert not {"src", "href", "srcset", "data", "poster"} & set(attrs), (tag, attrs)
         assert tag not in ("link", "iframe", "object", "embed", "img", "base"), tag
-    assert [a.get("type") for a, _ in page.scripts] == ["application/json", "application/octet-stream", None]
+    assert [a.get("type") for a, _ in page.scripts] == ["application/octet-stream", "application/octet-stream", None]
     for needle in ("http://", "https://", "@import", "url(", "import(", "fetch(", "XMLHttpRequest", "WebSocket"):
         assert needle not in text, needle
     data = page.data()
@@ -214,9 +251,11 @@ def test_untrusted_text_in_the_match_stays_text(tmp_path):
     robots = log.scene.robots
     log.scene = replace(log.scene, robots=(replace(robots[0], program="<img src=x onerror=alert(1)>.py"),
                                            *robots[1:]))
-    page = Page(export_html(MatchView(log), "<b>m</b>.mcap"))
+    text = export_html(log, "<b>m</b>.mcap")
+    page = Page(text)
     assert len(page.scripts) == 3
-    assert not any(tag == "img" for tag, _ in page.elements)
+    assert not any(tag == "img" or "onerror" in attrs for tag, attrs in page.elements)
+    assert "<h1>&lt;b&gt;m&lt;/b&gt;.mcap</h1>" in text and "&lt;img src=x onerror=alert(1)&gt;.py" in text
     assert page.data()["consoles"]["0"][1][2] == evil
     assert page.data()["robots"][0]["program"] == "<img src=x onerror=alert(1)>.py"
 

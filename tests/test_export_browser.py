@@ -7,11 +7,13 @@ of the poses MatchView gives for those times) and not where nothing moves; check
 scoreboard changes at the demo's first score change and a console line appears at the time it
 was printed, not a nanosecond before; drives the keyboard shortcuts; and compares the page's
 answers (frame, scores, console lengths, robot states, next event) with MatchView's at many times.
-Skipped only when /usr/bin/chromium is absent.
+A hand-made match cut off after 4 s shows where it ends, and its crash at 3 s in the console at
+3 s, traceback highlighted. Skipped only when /usr/bin/chromium is absent.
 """
 
 from __future__ import annotations
 
+import contextlib
 import random
 
 import numpy as np
@@ -20,6 +22,7 @@ import pytest
 from robocon.formats.reader import read_match
 from robocon.viewer.export import export_file
 from robocon.viewer.model import MatchView
+from test_viewer import write_match
 from test_viewer_browser import ARGS, CHROMIUM, box_diff, png, pytestmark, settled_screenshot  # noqa: F401
 
 SEC = 1_000_000_000
@@ -32,12 +35,12 @@ def exported(demo_mcap, tmp_path_factory):
     return page, MatchView(read_match(demo_mcap))
 
 
-@pytest.fixture
-def page(exported):
-    """The exported demo open in Chromium, offline; yields (page, view, refused requests)."""
+@contextlib.contextmanager
+def opened(path):
+    """A page open in Chromium from file://, offline; yields (page, refused requests). Fails if
+    the page raised an error."""
     from playwright.sync_api import sync_playwright
 
-    path, view = exported
     refused = []
 
     def route(request_route):
@@ -59,10 +62,18 @@ def page(exported):
             pg.goto(path.as_uri())
             pg.wait_for_function("window.robocon && window.robocon.match !== undefined", timeout=30_000)
             pg.locator("#scene").wait_for(state="visible")
-            yield pg, view, refused
+            yield pg, refused
             assert not errors, errors
         finally:
             browser.close()
+
+
+@pytest.fixture
+def page(exported):
+    """The exported demo open in Chromium, offline; yields (page, view, refused requests)."""
+    path, view = exported
+    with opened(path) as (pg, refused):
+        yield pg, view, refused
 
 
 def state(pg) -> dict:
@@ -193,3 +204,29 @@ def test_the_page_answers_as_matchview_does(page):
         assert next_mark == view.next_mark(t) and prev_see == view.prev_mark(t, 1, "see"), t
         expected = [view.latest_see(z, t) for z in view.zones]
         assert sees == [None if r is None else r.t_capture for r in expected], t
+
+
+def test_a_crash_and_a_cut_off_file_show_where_they_happen(tmp_path):
+    """The hand-made match of test_viewer, cut after its 4th second: robot 0 crashes at 3 s."""
+    partial = write_match(tmp_path / "m.mcap", seconds=10, finish=False, until=4)
+    with opened(export_file(partial, tmp_path / "m.html")) as (pg, refused):
+        notice = "This match file is cut off: it shows the match up to 4 s (of 10 s), its last complete second."
+        assert pg.get_by_text(notice).is_visible()
+        assert "the recording ends at 4.00 s" in pg.locator("#time").inner_text()
+        assert "truncated \u2014 recorded until 4.00 s" in pg.locator("#header").inner_text()
+        seek(pg, 3 * SEC - 1)
+        assert pg.locator("#console .crash").count() == 0
+        assert "running" in pg.locator("#console .console-head").inner_text()
+        seek(pg, 3 * SEC)
+        crash = pg.locator("#console .crash")
+        assert crash.inner_text().startswith(
+            "\u26a0 crashed at 3.000 s: ZeroDivisionError at bot0.py:9: division by zero")
+        assert "line 9" in crash.locator("pre").inner_text()
+        assert "status-crashed" in pg.get_by_role("tab", name="Robot 0").get_attribute("class")
+        assert "status-crashed" not in (pg.get_by_role("tab", name="Robot 1").get_attribute("class") or "")
+        traceback = pg.locator("#console .line.traceback")
+        assert traceback.count() == 2 and traceback.first.inner_text().endswith("Traceback (most recent call last):")
+        assert traceback.first.evaluate("(e) => getComputedStyle(e).color") == "rgb(255, 107, 107)"
+        pg.keyboard.press("End")
+        assert state(pg)["t"] == 4 * SEC
+    assert refused == []

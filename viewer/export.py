@@ -6,13 +6,14 @@ colour, each see()'s beams and rejection labels, the consoles, the score samples
 events, the final result. A small WebGL player (the files in page/) draws and plays it in the
 browser: it only looks things up by time, as MatchView does for the live viewer.
 
-One file, nothing fetched: the player's scripts and styles are inlined, the data is JSON in the
-page, and the arrays (the poses of every body at every physics step, the instance table, the
-beams) are one zlib stream in base64 that the browser inflates with its own DecompressionStream.
-No text from the match file ever becomes markup: the JSON is escaped so that it cannot end its
-script element, fragments rendered here are HTML-escaped and the player writes text with
-textContent. The same match file gives the same bytes (sorted JSON keys, fixed zlib level, no
-clock, no paths beyond the file's own name).
+One file, nothing fetched: the player's scripts and styles are inlined; the data (JSON) and the
+arrays (the poses of every body at every physics step, the instance table, the beams) are two
+zlib streams in base64 that the browser inflates with its own DecompressionStream. No text from
+the match file ever becomes markup: it travels in base64, the fragments rendered here are
+HTML-escaped, and the player writes text with textContent. A robot that floods its output keeps
+its first and last MAX_PRINTED_LINES / 2 lines in the page (a notice says what is left out), so
+that the page stays small enough to send. The same match file gives the same bytes (sorted JSON
+keys, fixed zlib level, no clock, no paths beyond the file's own name).
 """
 
 from __future__ import annotations
@@ -26,13 +27,14 @@ import os
 import re
 import tempfile
 import zlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 import robocon
-from robocon.formats.reader import read_match
+from robocon.formats.reader import MatchLog, read_match
+from robocon.formats.records import Stream
 from robocon.formats.summary import summarize
 from robocon.formats.units import NS
 
@@ -44,6 +46,7 @@ PAGE = Path(__file__).with_name("page")
 SCRIPTS = ("gl.js", "timeline.js", "player.js")  # inlined in this order
 FORMAT = 1  # of the page's data, for scripts that read it (window.robocon.data.format)
 ZLIB_LEVEL = 6  # level 9 is three times slower for 1 % less
+MAX_PRINTED_LINES = 20_000  # a robot's printed lines (stdout, stderr) a page holds at most
 # Overview camera fits are tabulated for these canvas aspects (width / height); the page
 # interpolates between them.
 OVERVIEW_ASPECTS = tuple(round(0.25 * 1.1 ** k, 4) for k in range(32))
@@ -70,7 +73,45 @@ class Blob:
 
     def encoded(self) -> str:
         """The packed arrays, zlib-compressed and base64-encoded."""
-        return base64.b64encode(zlib.compress(b"".join(self.parts), ZLIB_LEVEL)).decode("ascii")
+        return _encoded(b"".join(self.parts))
+
+
+def _encoded(data: bytes) -> str:
+    return base64.b64encode(zlib.compress(data, ZLIB_LEVEL)).decode("ascii")
+
+
+@dataclass(frozen=True)
+class Gap:
+    """Printed lines of one robot that a page leaves out: how many, from when to when (ns)."""
+
+    zone: int
+    count: int
+    first_ns: int
+    last_ns: int
+
+    def text(self) -> str:
+        return (f"robot {self.zone} printed {self.count + MAX_PRINTED_LINES:,} lines: this page leaves out "
+                f"{self.count:,} of them, printed from {self.first_ns / NS:.3f} s to {self.last_ns / NS:.3f} s "
+                "(robocon replay of the match file shows them all)")
+
+
+def thin_logs(log: MatchLog, limit: int = MAX_PRINTED_LINES) -> tuple[MatchLog, list[Gap]]:
+    """The log with at most `limit` printed lines per robot, its first and last limit / 2
+    (tracebacks are always kept), and what was left out."""
+    printed: dict[int, list[int]] = {}
+    for i, line in enumerate(log.logs):
+        if line.stream != Stream.TRACEBACK:
+            printed.setdefault(line.zone, []).append(i)
+    drop: set[int] = set()
+    gaps = []
+    for zone, idx in sorted(printed.items()):
+        if len(idx) > limit:
+            cut = idx[limit // 2:len(idx) - limit // 2]
+            drop.update(cut)
+            gaps.append(Gap(zone, len(cut), log.logs[cut[0]].t_ns, log.logs[cut[-1]].t_ns))
+    if not drop:
+        return log, []
+    return replace(log, logs=[line for i, line in enumerate(log.logs) if i not in drop]), gaps
 
 
 def _round(values, digits: int = 4) -> list:
@@ -171,8 +212,13 @@ def _sees(view: MatchView, blob: Blob) -> list[dict]:
 # -- consoles, robots, scores, events -------------------------------------------------------
 
 
-def _consoles(view: MatchView) -> dict[str, list]:
-    return {str(z): [[c.t_ns, str(c.stream), c.text, c.where] for c in view.console_lines(z)] for z in view.zones}
+def _consoles(view: MatchView, gaps: list[Gap]) -> dict[str, list]:
+    out = {str(z): [[c.t_ns, str(c.stream), c.text, c.where] for c in view.console_lines(z)] for z in view.zones}
+    for gap in gaps:
+        lines = out.setdefault(str(gap.zone), [])
+        at = next((k for k, line in enumerate(lines) if line[0] > gap.first_ns), len(lines))
+        lines.insert(at, [gap.first_ns, "status", f"\u2026 {gap.text()}", ""])
+    return out
 
 
 def _robots(view: MatchView) -> list[dict]:
@@ -200,7 +246,7 @@ def _marks(view: MatchView) -> list[list]:
 # -- the static parts of the page -----------------------------------------------------------
 
 
-def _header_html(view: MatchView, title: str) -> str:
+def _header_html(view: MatchView, title: str, gaps: list[Gap]) -> str:
     """The match's facts: file, length, seed, status, programs, and the notices about the file."""
     summary = summarize(view.log)
     if summary.get("complete", True):
@@ -219,11 +265,12 @@ def _header_html(view: MatchView, title: str) -> str:
                      f"</span>robot {robot.zone} \u00b7 {html.escape(robot.program or '')}</span>")
     parts.append("</div>")
     parts += [P.notice_html(n) for n in view.notices()]
+    parts += [P.notice_html(gap.text()[0].upper() + gap.text()[1:] + ".") for gap in gaps]
     return "".join(parts)
 
 
-def page_data(view: MatchView, title: str) -> tuple[dict, Blob]:
-    """(the page's JSON data, its arrays) for a match."""
+def page_data(view: MatchView, title: str, gaps: list[Gap] = ()) -> tuple[dict, Blob]:
+    """(the page's JSON data, its arrays) for a match; `gaps` are the printed lines left out."""
     blob = Blob()
     _poses(view, blob)
     data = {
@@ -237,7 +284,7 @@ def page_data(view: MatchView, title: str) -> tuple[dict, Blob]:
         "scene": _scene(view, blob),
         "sees": _sees(view, blob),
         "robots": _robots(view),
-        "consoles": _consoles(view),
+        "consoles": _consoles(view, list(gaps)),
         "scores": _scores(view),
         "marks": _marks(view),
         "kinds": list(KINDS),
@@ -250,22 +297,20 @@ def page_data(view: MatchView, title: str) -> tuple[dict, Blob]:
     return data, blob
 
 
-def _script_json(obj) -> str:
-    """JSON that can stand inside a <script> element: no '<', '>' or '&' (so no '</script>')."""
-    text = json.dumps(obj, sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
-    return text.replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
-
-
-def export_html(view: MatchView, title: str) -> str:
-    """The whole page for `view`, titled `title` (the match file's name)."""
-    data, blob = page_data(view, title)
+def export_html(log: MatchLog, title: str) -> str:
+    """The whole page for a match file's log, titled `title` (the file's name)."""
+    log, gaps = thin_logs(log)
+    view = MatchView(log)
+    data, blob = page_data(view, title, gaps)
+    # ASCII with escapes: a lone surrogate (undecodable output a program printed) stays exact.
+    text = json.dumps(data, sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
     parts = {
         "title": html.escape(title),
         "generator": html.escape(f"robocon {robocon.__version__}"),
         "style": (PAGE / "page.css").read_text(encoding="utf-8"),
-        "header": _header_html(view, title),
+        "header": _header_html(view, title, gaps),
         "final": P.final_html(view),
-        "data": _script_json(data),
+        "data": _encoded(text.encode("ascii")),
         "blob": blob.encoded(),
         "scripts": "\n".join((PAGE / name).read_text(encoding="utf-8") for name in SCRIPTS),
     }
@@ -283,9 +328,9 @@ def export_file(path, output=None) -> Path:
     """Read the match file `path` and write its page to `output` (default: default_output);
     MatchFileError (one line) if it cannot be read. The page is written beside its final name
     and renamed, so an older page of that name survives until the new one is whole."""
-    view = MatchView(read_match(path))
+    log = read_match(path)
     target = Path(str(output)) if output is not None else default_output(path)
-    text = export_html(view, Path(str(path)).name)
+    text = export_html(log, Path(str(path)).name)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".partial", dir=target.absolute().parent)
     try:
         with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:

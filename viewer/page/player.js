@@ -585,13 +585,14 @@ const PANELS = [timePanel, visionPanel, consolePanel, scorePanel];
 // -- start ---------------------------------------------------------------------------------------
 
 async function start() {
-  const data = JSON.parse($("robocon-data").textContent);
-  NS = data.second;
   if (typeof DecompressionStream === "undefined") {
     throw new Error("this browser is too old to play the match (it needs DecompressionStream: " +
       "Chrome or Edge 80, Firefox 113, Safari 16.4 or newer)");
   }
-  const buffer = await inflate($("robocon-arrays").textContent.trim());
+  const [text, buffer] = await Promise.all([inflate($("robocon-data").textContent.trim()),
+    inflate($("robocon-arrays").textContent.trim())]);
+  const data = JSON.parse(new TextDecoder().decode(text));
+  NS = data.second;
   const match = new RC.Match(data, unpack(buffer, data.arrays));
   const player = new Player(match);
   return player.api();
