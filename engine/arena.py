@@ -42,20 +42,27 @@ def wrap_angle(theta: float) -> float:
     return math.pi if wrapped == -math.pi else wrapped
 
 
-def zone_rect(arena: ArenaConfig, zone: int) -> tuple[float, float, float, float]:
+# A token pushed hard against a wall sinks a few millimetres into it for a moment (the solver
+# resolves the squeeze over a few steps); it is still in the zone, so the zone rectangle used
+# for tokens reaches this far past its wall. Nothing can really be beyond the wall.
+WALL_ALLOWANCE = 0.05
+
+
+def zone_rect(arena: ArenaConfig, zone: int, beyond_wall: float = 0.0) -> tuple[float, float, float, float]:
     """The floor rectangle ``(xmin, ymin, xmax, ymax)`` of ``zone``: ``zone_width`` along its
-    wall by ``zone_depth`` deep, centred on the wall."""
+    wall by ``zone_depth`` deep, centred on the wall, reaching ``beyond_wall`` metres past the
+    wall (WALL_ALLOWANCE for the tokens in it)."""
     _check_zone(zone)
     half = arena.size / 2
     along = arena.zone_width / 2
     depth = arena.zone_depth
     if zone == 0:
-        return (-half, -along, -half + depth, along)
+        return (-half - beyond_wall, -along, -half + depth, along)
     if zone == 1:
-        return (-along, half - depth, along, half)
+        return (-along, half - depth, along, half + beyond_wall)
     if zone == 2:
-        return (half - depth, -along, half, along)
-    return (-along, -half, along, -half + depth)
+        return (half - depth, -along, half + beyond_wall, along)
+    return (-along, -half - beyond_wall, along, -half + depth)
 
 
 def start_pose(arena: ArenaConfig, zone: int, start: Start) -> tuple[float, float, float]:
@@ -102,56 +109,23 @@ def wall_markers(arena: ArenaConfig) -> list[WallMarker]:
     return markers
 
 
-def rect_corners(x: float, y: float, theta: float, length: float, width: float) -> np.ndarray:
-    """Corners ``(4, 2)`` of a ``length`` (along heading ``theta``) by ``width`` rectangle
-    centred on (x, y), anticlockwise from front-right: front-right, front-left, rear-left,
-    rear-right."""
-    c, s = math.cos(theta), math.sin(theta)
-    hl, hw = length / 2, width / 2
-    fx, fy = hl * c, hl * s      # centre to the middle of the front edge
-    lx, ly = -hw * s, hw * c     # centre to the middle of the left edge
-    return np.array(
-        [
-            [x + fx - lx, y + fy - ly],
-            [x + fx + lx, y + fy + ly],
-            [x - fx + lx, y - fy + ly],
-            [x - fx - lx, y - fy - ly],
-        ]
-    )
+def box_corners(poses, length, width) -> np.ndarray:
+    """Corners ``(n, 4, 2)`` of boxes ``length`` along their heading by ``width`` across, at
+    ``poses`` ``(n, 3)`` (x, y, theta), anticlockwise from front-right: front-right, front-left,
+    rear-left, rear-right. ``length`` and ``width`` are one size for all or one per box.
 
-
-def inside_rect(corners: np.ndarray, rect: tuple[float, float, float, float]) -> bool:
-    """True if every corner lies in the axis-aligned ``rect`` (boundary included)."""
-    xmin, ymin, xmax, ymax = rect
-    xs, ys = corners[:, 0], corners[:, 1]
-    return bool(
-        xs.min() >= xmin and xs.max() <= xmax and ys.min() >= ymin and ys.max() <= ymax
-    )
-
-
-def overlaps_rect(corners: np.ndarray, rect: tuple[float, float, float, float]) -> bool:
-    """True if the convex quadrilateral ``corners`` and the axis-aligned ``rect`` share any
-    point (boundary included), by the separating-axis test: they are disjoint exactly when
-    their projections are disjoint on one of the two world axes or one of the quad's edge
-    normals (all four are tried, so any convex quadrilateral works)."""
-    xmin, ymin, xmax, ymax = rect
-    corners = np.asarray(corners, dtype=float)
-    if (
-        corners[:, 0].max() < xmin
-        or corners[:, 0].min() > xmax
-        or corners[:, 1].max() < ymin
-        or corners[:, 1].min() > ymax
-    ):
-        return False
-    box = np.array([[xmin, ymin], [xmax, ymin], [xmax, ymax], [xmin, ymax]])
-    edges = np.roll(corners, -1, axis=0) - corners
-    for ex, ey in edges:
-        axis = np.array([-ey, ex])
-        p = corners @ axis
-        q = box @ axis
-        if p.max() < q.min() or q.max() < p.min():
-            return False
-    return True
+    The one footprint rule: robots, tokens, start poses and contacts all use it. Sines and
+    cosines go through libm (the math module), which is the same on every machine.
+    """
+    poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+    theta = poses[:, 2].tolist()
+    cos = np.array([math.cos(t) for t in theta])[:, None]
+    sin = np.array([math.sin(t) for t in theta])[:, None]
+    hl = (np.asarray(length, dtype=float) / 2).reshape(-1, 1)
+    hw = (np.asarray(width, dtype=float) / 2).reshape(-1, 1)
+    lx = hl * np.array([1.0, 1.0, -1.0, -1.0])   # box frame: x along the heading, y to its left
+    ly = hw * np.array([-1.0, 1.0, 1.0, -1.0])
+    return np.stack([poses[:, :1] + cos * lx - sin * ly, poses[:, 1:2] + sin * lx + cos * ly], axis=2)
 
 
 def _check_zone(zone: int) -> None:

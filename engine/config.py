@@ -26,6 +26,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from robocon.engine.arena import box_corners
 from robocon.formats.errors import RoboconError
 from robocon.formats.units import MATCH_SECONDS, TEAMS, TOKEN_CODES, TOKEN_CODES_TEXT
 
@@ -700,9 +703,8 @@ def _resolve_arena(layers: Sequence[tuple[_Src, dict]]) -> ArenaConfig:
             raise _fail(row, ("code",), f"{t.code} is already used by [[tokens]] {seen[t.code] + 1}",
                         f"allowed: each code {TOKEN_CODES.start}-{TOKEN_CODES.stop - 1} at most once")
         seen[t.code] = i
-        th = math.radians(t.heading)
-        reach = arena.token_size / 2 * (abs(math.cos(th)) + abs(math.sin(th)))
-        out_x, out_y = abs(t.x) + reach > half + 1e-9, abs(t.y) + reach > half + 1e-9
+        corners = box_corners([(t.x, t.y, math.radians(t.heading))], arena.token_size, arena.token_size)[0]
+        out_x, out_y = (bool(np.abs(corners[:, k]).max() > half + 1e-9) for k in (0, 1))
         if out_x or out_y:
             raise _fail(row, ("x" if out_x else "y",),
                         f"token {t.code} at ({_fmt_num(t.x)}, {_fmt_num(t.y)}) is not inside the "
@@ -714,13 +716,7 @@ def _resolve_arena(layers: Sequence[tuple[_Src, dict]]) -> ArenaConfig:
 
 def _footprint(start: Start, body: BodySize) -> list[tuple[float, float]]:
     """Body corners in the zone frame (x into the arena from the wall, y along it)."""
-    th = math.radians(start.heading)
-    c, s = math.cos(th), math.sin(th)
-    out = []
-    for u, v in ((1, 1), (1, -1), (-1, -1), (-1, 1)):
-        dx, dy = u * body.length / 2, v * body.width / 2
-        out.append((start.x + c * dx - s * dy, start.y + s * dx + c * dy))
-    return out
+    return box_corners([(start.x, start.y, math.radians(start.heading))], body.length, body.width)[0].tolist()
 
 
 def _check_start(cfg: RobotConfig, meta: dict, arena: ArenaConfig, zone: int, fallback: _Src) -> str | None:

@@ -10,7 +10,6 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import importlib.metadata
-import math
 import os
 import platform
 import random
@@ -217,8 +216,8 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
 
     a = match.arena
     zone_rects = [arena_geometry.zone_rect(a, z) for z in TEAMS]
-    token_zone_rects = [_through_the_wall(rect, z) for z, rect in enumerate(zone_rects)]
-    robot_sizes = [(r.config.body.length, r.config.body.width) for r in match.robots]
+    token_zone_rects = [arena_geometry.zone_rect(a, z, arena_geometry.WALL_ALLOWANCE) for z in TEAMS]
+    robot_sizes = ([r.config.body.length for r in match.robots], [r.config.body.width for r in match.robots])
     n_robots = len(contexts)
     left_zone: set[int] = set()
     total_steps = max(1, round(match.duration * STEPS_PER_SECOND))
@@ -323,46 +322,16 @@ def _camera(index, ctx, world, scene, writer):
 
 def _check_left_zone(poses, contexts, robot_sizes, zone_rects, left_zone):
     """A team earns its point once its robot has been entirely outside its own zone."""
-    robots = [scoring.RobotState(ctx.zone, arena_geometry.rect_corners(*poses[i], *robot_sizes[i]))
-              for i, ctx in enumerate(contexts) if ctx.zone not in left_zone]
+    lengths, widths = robot_sizes
+    corners = arena_geometry.box_corners(poses[:len(contexts)], lengths, widths)
+    robots = [scoring.RobotState(ctx.zone, corners[i]) for i, ctx in enumerate(contexts) if ctx.zone not in left_zone]
     left_zone.update(scoring.teams_outside(robots, zone_rects))
-
-
-# A token pushed hard against a wall sinks a few millimetres into it for a moment (the solver
-# resolves the squeeze over a few steps); it is still in the zone, so the zone rectangle used
-# for tokens reaches past its wall. Nothing can really be beyond the wall.
-WALL_ALLOWANCE = 0.05
-
-
-def _square_corners(poses, size):
-    """(n, 4, 2) footprint corners of squares of side `size` at poses (n, 3), in the order
-    arena.rect_corners gives them (anticlockwise from front-right), all at once."""
-    theta = poses[:, 2].tolist()
-    cos = np.array([math.cos(t) for t in theta])[:, None]
-    sin = np.array([math.sin(t) for t in theta])[:, None]
-    h = size / 2
-    lx = np.array([h, h, -h, -h])[None, :]
-    ly = np.array([-h, h, h, -h])[None, :]
-    return np.stack([poses[:, :1] + cos * lx - sin * ly, poses[:, 1:2] + sin * lx + cos * ly], axis=2)
-
-
-def _through_the_wall(rect, zone):
-    xmin, ymin, xmax, ymax = rect
-    if zone == 0:
-        xmin -= WALL_ALLOWANCE
-    elif zone == 1:
-        ymax += WALL_ALLOWANCE
-    elif zone == 2:
-        xmax += WALL_ALLOWANCE
-    else:
-        ymin -= WALL_ALLOWANCE
-    return (xmin, ymin, xmax, ymax)
 
 
 def _score(world, match, zone_rects, left_zone):
     poses = world.poses()
     first = sum(1 for b in world.bodies if b.kind == "robot")
-    corners = _square_corners(poses[first:], match.arena.token_size)
+    corners = arena_geometry.box_corners(poses[first:], match.arena.token_size, match.arena.token_size)
     tokens = [scoring.TokenState(b.ident, c) for b, c in zip(world.bodies[first:], corners)]
     touching = [(world.bodies[r].ident, world.bodies[k].ident) for r, k in world.touching()]
     return scoring.score(tokens, zone_rects, touching, left_zone)

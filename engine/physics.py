@@ -18,7 +18,7 @@ import numpy as np
 import pymunk
 import pymunk.batch
 
-from robocon.engine.arena import start_pose
+from robocon.engine.arena import box_corners, start_pose
 from robocon.formats.units import STEP
 
 if TYPE_CHECKING:
@@ -291,12 +291,8 @@ def _boxes_within(ax, ay, ath, ahl, ahw, bx, by, bth, bhl, bhw, gap: float) -> b
         # Corners of q in the frame of p.
         c, s = math.cos(pth), math.sin(pth)
         dx, dy = qx - px, qy - py
-        lx, ly = dx * c + dy * s, dy * c - dx * s
-        rc, rs = math.cos(qth - pth), math.sin(qth - pth)
-        ux, uy = qhl * rc, qhl * rs
-        vx, vy = -qhw * rs, qhw * rc
-        xs = (lx + ux + vx, lx + ux - vx, lx - ux - vx, lx - ux + vx)
-        ys = (ly + uy + vy, ly + uy - vy, ly - uy - vy, ly - uy + vy)
+        corners = box_corners([(dx * c + dy * s, dy * c - dx * s, qth - pth)], 2 * qhl, 2 * qhw)[0]
+        xs, ys = corners[:, 0].tolist(), corners[:, 1].tolist()
         if max(xs) < -phl or min(xs) > phl or max(ys) < -phw or min(ys) > phw:
             separated = True
         for x, y in zip(xs, ys):

@@ -92,15 +92,6 @@ def token_points(code: int, team: int, kind: str) -> int:
     return own if owner == team else fools
 
 
-def fully_in_zone(corners: np.ndarray, zone_rect: Sequence[float]) -> bool:
-    """True if every footprint corner lies inside ``zone_rect`` (boundary inclusive)."""
-    x_min, y_min, x_max, y_max = _check_rect(zone_rect)
-    return all(
-        x_min - EPS <= x <= x_max + EPS and y_min - EPS <= y <= y_max + EPS
-        for x, y in _points(corners)
-    )
-
-
 def token_candidates(code: int, in_zone: int | None, controllers: Collection[int]) -> list[Candidate]:
     """Every way token ``code`` could score, before the once-only and void rules are applied.
 

@@ -80,3 +80,34 @@ def demo_mcap(tmp_path_factory):
 
     outcome = run_match(load_match(examples.path("demo.toml")), tmp_path_factory.mktemp("demo") / "demo.mcap")
     return Path(outcome.path)
+
+
+def box_at(x, y, theta, length, width):
+    """The footprint corners (4, 2) of one box, by the one rule (arena.box_corners)."""
+    from robocon.engine.arena import box_corners
+
+    return box_corners([(x, y, theta)], length, width)[0]
+
+
+def fully_inside(corners, rect):
+    """Whether a footprint lies fully in a rectangle, as scoring decides it for a token."""
+    from robocon.engine.scoring import TokenState, zones_holding
+
+    return zones_holding([TokenState(0, corners)], [rect] * 4) == [0]
+
+
+def overlaps(corners, rect):
+    """Whether a footprint shares a point with a rectangle, as scoring decides it for a robot."""
+    from robocon.engine.scoring import outside_zone
+
+    return not outside_zone(corners, rect)
+
+
+def decode_poses(payload):
+    """(step, keyframe, records) of one /robocon/poses message (the reader decodes them in bulk)."""
+    import numpy as np
+
+    from robocon.formats import schema as S
+
+    step, keyframe, count = S.decode_pose_header(payload)
+    return step, keyframe, np.frombuffer(payload, S.POSE_RECORD, count, S.POSE_HEADER.size)

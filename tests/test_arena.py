@@ -1,19 +1,12 @@
-"""Arena geometry (SPEC 2): zones, start poses, wall markers, token codes, rectangle tests."""
+"""Arena geometry (SPEC 2): zones, start poses, wall markers, box corners and rectangle tests."""
 
 import math
 
 import numpy as np
 import pytest
 
-from robocon.engine.arena import (
-    inside_rect,
-    overlaps_rect,
-    rect_corners,
-    start_pose,
-    wall_markers,
-    wrap_angle,
-    zone_rect,
-)
+from conftest import box_at as rect_corners, fully_inside as inside_rect, overlaps as overlaps_rect
+from robocon.engine.arena import WALL_ALLOWANCE, box_corners, start_pose, wall_markers, wrap_angle, zone_rect
 from robocon.engine.config import ArenaConfig, Start
 
 ARENA = ArenaConfig(
@@ -168,6 +161,29 @@ def test_rect_corners_rotated():
     square = rect_corners(0.0, 0.0, math.pi / 4, 0.2, 0.2)
     r = 0.1 * math.sqrt(2)
     assert square == approx(np.array([[r, 0.0], [0.0, r], [-r, 0.0], [0.0, -r]]))
+
+
+def test_box_corners_of_many_boxes_at_once():
+    # Three boxes of their own sizes in one call: each as if alone, by hand.
+    poses = [(1.0, 2.0, 0.0), (0.0, 0.0, math.pi / 2), (-1.0, 0.5, math.pi)]
+    corners = box_corners(poses, [0.4, 0.4, 0.2], [0.2, 0.2, 0.1])
+    assert corners.shape == (3, 4, 2)
+    assert corners[0] == approx(np.array([[1.2, 1.9], [1.2, 2.1], [0.8, 2.1], [0.8, 1.9]]))
+    assert corners[1] == approx(np.array([[0.1, 0.2], [-0.1, 0.2], [-0.1, -0.2], [0.1, -0.2]]))
+    assert corners[2] == approx(np.array([[-1.1, 0.55], [-1.1, 0.45], [-0.9, 0.45], [-0.9, 0.55]]))
+    # One size for all: the same as each alone, to the bit.
+    same = box_corners(poses, 0.11, 0.11)
+    for pose, c in zip(poses, same):
+        assert np.array_equal(c, box_corners([pose], 0.11, 0.11)[0])
+
+
+def test_zone_rect_beyond_the_wall():
+    # The token rectangle reaches WALL_ALLOWANCE past each zone's wall and nowhere else.
+    assert WALL_ALLOWANCE == 0.05
+    assert zone_rect(ARENA, 0, WALL_ALLOWANCE) == approx((-3.05, -1.0, -2.5, 1.0))
+    assert zone_rect(ARENA, 1, WALL_ALLOWANCE) == approx((-1.0, 2.5, 1.0, 3.05))
+    assert zone_rect(ARENA, 2, WALL_ALLOWANCE) == approx((2.5, -1.0, 3.05, 1.0))
+    assert zone_rect(ARENA, 3, WALL_ALLOWANCE) == approx((-1.0, -3.05, 1.0, -2.5))
 
 
 ZONE = (0.0, 0.0, 1.0, 1.0)

@@ -188,17 +188,6 @@ def test_byte_identical_across_processes(tmp_path):
     assert str(tmp_path).encode() not in a
 
 
-def test_token_corners_all_at_once_equal_rect_corners():
-    from robocon.engine.arena import rect_corners
-    from robocon.engine.match import _square_corners
-
-    rng = np.random.default_rng(1)
-    poses = np.column_stack([rng.uniform(-3, 3, 50), rng.uniform(-3, 3, 50), rng.uniform(-7, 7, 50)])
-    together = _square_corners(poses, 0.11)
-    for pose, corners in zip(poses, together):
-        assert np.array_equal(corners, rect_corners(*pose, 0.11, 0.11))
-
-
 # -- what match.py hands to scoring and to the records, against hand-worked numbers ----------------
 
 

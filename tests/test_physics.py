@@ -13,7 +13,8 @@ import pytest
 from robocon.engine.config import (
     ArenaConfig, BodySize, Camera, Drive, Pin, RobotConfig, Start, TokenPlacement,
 )
-from robocon.engine.arena import inside_rect, rect_corners, zone_rect
+from conftest import box_at as rect_corners, fully_inside as inside_rect
+from robocon.engine.arena import zone_rect
 from robocon.engine.physics import BodyInfo, World
 
 STEPS_PER_S = 64

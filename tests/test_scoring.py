@@ -16,7 +16,6 @@ from robocon.engine.scoring import (
     RobotState,
     TokenState,
     changes,
-    fully_in_zone,
     outside_zone,
     resolve_token,
     score,
@@ -218,7 +217,6 @@ def test_token_straddling_a_zone_edge_scores_no_zone_points():
 ])
 def test_boundary_is_inside(x, y, heading):
     t = tok(40, x, y, heading)
-    assert fully_in_zone(t.corners, ZONES[0])
     assert zones_holding([t], ZONES) == [0]
     assert score([t], ZONES, [], []).breakdown == [entry(40, 0, 5, "zone")]
 
@@ -226,7 +224,7 @@ def test_boundary_is_inside(x, y, heading):
 def test_one_millimetre_over_the_edge_is_outside():
     # Centre -2.554: east face at x = -2.499, 1 mm past the edge.
     t = tok(40, -2.554, 0.0)
-    assert not fully_in_zone(t.corners, ZONES[0])
+    assert zones_holding([t], ZONES) == [None]
     assert score([t], ZONES, [], []).breakdown == []
 
 
@@ -234,8 +232,7 @@ def test_rotated_token_with_a_corner_poking_out():
     # Centre (-2.56, 0), inside zone 0. Unturned its east face is at -2.56 + 0.055 = -2.505: in.
     # Turned 45 deg its east corner is at -2.56 + 0.055 * sqrt(2) = -2.4822 > -2.5: out.
     straight, turned = tok(34, -2.56, 0.0), tok(34, -2.56, 0.0, 45)
-    assert fully_in_zone(straight.corners, ZONES[0])
-    assert not fully_in_zone(turned.corners, ZONES[0])
+    assert zones_holding([straight, turned], ZONES) == [0, None]
     assert score([straight], ZONES, [], []).scores[0] == 5
     assert score([turned], ZONES, [], []).breakdown == []
 
@@ -295,7 +292,7 @@ def test_bad_inputs_are_refused():
     with pytest.raises(ValueError):
         score(t, ZONES[:3], [], [])
     with pytest.raises(ValueError):
-        fully_in_zone(t[0].corners, (1.0, 0.0, 0.0, 1.0))  # x_min > x_max
+        zones_holding(t, [(1.0, 0.0, 0.0, 1.0)] * 4)  # x_min > x_max
 
 
 # ---------------------------------------------------------------- outside_zone
