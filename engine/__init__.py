@@ -1,9 +1,20 @@
-"""The headless engine: configs in, a match log out.
+"""The headless engine: configs in, a match file out (SPEC 5 and 6). It never draws.
 
-scheduler  robot programs as greenlets in simulated time
-sandbox    loading a program and its helper modules, per robot
-physics    the pymunk world (walls, tokens, robots, drive)
-arena      the Gold Rush geometry as plain data
-scoring    the rules of section 2 of the spec
-match      run_match(): the whole match, writing the log
+config      the match, arena and robot configs: TOML loading, validation, the resolved config
+arena       the Gold Rush geometry as plain data (zones, start poses, wall markers, box corners)
+physics     the pymunk world (walls, tokens, robots, drive, contacts)
+scoring     the rules of section 2 of the spec
+vision      the camera model: what see() returns and why the other markers were not
+scheduler   robot programs as greenlets in simulated time; RobotContext, one robot's state
+instrument  rewriting a program's syntax tree so that running it costs simulated time
+sandbox     loading a program and its helper modules, per robot
+process     the fixed process a program sees (argv, cwd, environ, its data files)
+patches     time, random, os and sys made robot-aware for the length of a match
+match       run_match(): the whole match, writing the file
+worker      the child process `robocon record` supervises
+verify      `robocon verify`: re-simulate a file from its own inputs and compare
+
+It may import robocon.formats (the records, units and file format it writes) and robocon.robot
+(the module it installs for programs, whose context protocol it implements); nothing of the
+viewer or the command line.
 """

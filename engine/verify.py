@@ -28,6 +28,7 @@ from typing import Any, NamedTuple
 import robocon
 from robocon.engine.config import ConfigError, from_dict
 from robocon.engine.match import run_match
+from robocon.formats import schema as S
 from robocon.formats.diff import Difference, compare, second_of, seconds_text
 from robocon.formats.reader import MatchFileError, MatchLog, read_match_bytes
 from robocon.formats.records import Status
@@ -81,7 +82,7 @@ def verify(path, *, wall_limit: float = 10.0, memory_limit: int | None = None) -
                     f"{robocon.__version__}: the re-simulation may differ")
     config = log.inputs.get("config")
     if not isinstance(config, dict):
-        raise MatchFileError(name, "its /robocon/inputs record holds no match config")
+        raise MatchFileError(name, f"its {S.INPUTS} record holds no match config")
     span = _span(log)
     if span.ended:
         head.append(f"{name}: the file ends early ({span.ended}); re-simulated and compared up to "

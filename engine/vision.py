@@ -28,7 +28,8 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from robocon.formats.units import TEAMS, TOKEN_CODES, token_kind, token_owner
+from robocon.formats.units import (CAMERA_RESOLUTION, MARKER_BLACK_FRACTION, TEAMS, TOKEN_CODES, token_kind,
+                                   token_owner)
 from robocon.robot.vision import (
     MARKER_ARENA,
     MARKER_TOKEN,
@@ -50,7 +51,6 @@ if TYPE_CHECKING:
 
 TOKEN_FACES = ("top", "+x", "+y", "-x", "-y")
 WALL_FACE = "wall"
-BLACK_FRACTION = 10.0 / 12.0  # the black body's share of a marker's side (the rest is white border)
 
 # Motion blur: a body counts as moving at or above these speeds (SPEC 4, condition 5).
 BLUR_SPEED = 0.02  # m/s
@@ -110,7 +110,7 @@ def camera_intrinsics(camera: Camera, res: tuple[int, int], focal_lengths: dict)
 
 def capture_latency(camera: Camera, res: tuple[int, int]) -> float:
     """Seconds a capture takes: the configured latency (at 640 px width) scaled by image width."""
-    return camera.latency * res[0] / 640
+    return camera.latency * res[0] / CAMERA_RESOLUTION[0]
 
 
 def stats_times(camera: Camera, res: tuple[int, int]) -> dict:
@@ -155,12 +155,12 @@ def build_scene(
     for wm in wall_markers:
         nx, ny = wm.normal
         right = (-ny, nx, 0.0)  # to the right of someone facing the wall from inside the arena
-        walls.append(_square(wm.centre, right, (0.0, 0.0, 1.0), wm.size / 2, wm.size * BLACK_FRACTION / 2))
+        walls.append(_square(wm.centre, right, (0.0, 0.0, 1.0), wm.size / 2, wm.size * MARKER_BLACK_FRACTION / 2))
         wall_normals.append((nx, ny, 0.0))
     wall_pts = np.array(walls, dtype=float).reshape(len(walls), _POINTS, 3)
 
     s = arena.token_size
-    hb, hk = arena.token_marker / 2, arena.token_marker * BLACK_FRACTION / 2
+    hb, hk = arena.token_marker / 2, arena.token_marker * MARKER_BLACK_FRACTION / 2
     # (centre, normal, right, up) in the token frame, z measured from the floor. Side faces are
     # upright; the top face has its principal corner at local (-x, +y), then clockwise from above.
     faces = (
@@ -182,8 +182,8 @@ def build_scene(
         bodies += [n_robots + t] * len(TOKEN_FACES)
         names += list(TOKEN_FACES)
 
-    wall_size = [wm.size * BLACK_FRACTION for wm in wall_markers]
-    token_size = arena.token_marker * BLACK_FRACTION
+    wall_size = [wm.size * MARKER_BLACK_FRACTION for wm in wall_markers]
+    token_size = arena.token_marker * MARKER_BLACK_FRACTION
     infos = []
     for zone in TEAMS:
         per_face = [MarkerInfo(c, MARKER_ARENA, TOKEN_NONE, c, sz) for c, sz in zip(codes, wall_size)]

@@ -1,1 +1,15 @@
-"""The match file: MCAP schema, writer and reader. Imports nothing from the engine."""
+"""The vocabulary every layer speaks: units, records and the match file (SPEC 7).
+
+units     time units, teams and their colours, token codes and owners, camera tables: each once
+records   the typed records that cross the layers (result, scene, events, log lines, see()...)
+errors    RoboconError, the base of robocon's errors, with its exit status
+schema    the file's layout: topics, JSON schemas, the binary pose records
+writer    MatchWriter: records a match into a crash-safe MCAP file
+foxglove  what the file adds for Foxglove Studio (/scene, /tf)
+reader    read_match: a match file, whole or damaged, up to its last whole second
+summary   the JSON summary of SPEC 8 (`record --json`, `info`)
+repair    finishing a recording its process could not finish
+diff      two matches compared record by record (the first moment they part)
+
+It imports nothing of the engine, the robot module, the viewer or the command line.
+"""

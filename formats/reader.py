@@ -333,14 +333,14 @@ def read_match_bytes(data: bytes, name: str = "<bytes>", *, essentials_only: boo
                 try:
                     _check_inputs(obj)
                 except ValueError as exc:
-                    malformed.append(f"/robocon/inputs ({exc})")
+                    malformed.append(f"{S.INPUTS} ({exc})")
                     raise
                 inputs = obj
             elif topic == S.SCENE:
                 try:
                     scene = Scene.from_json(obj)
                 except ValueError as exc:
-                    malformed.append(f"/robocon/scene ({exc})")
+                    malformed.append(f"{S.SCENE} ({exc})")
                     raise
             elif topic == S.RESULT:
                 result = Result.from_json(obj)
@@ -351,15 +351,15 @@ def read_match_bytes(data: bytes, name: str = "<bytes>", *, essentials_only: boo
     if bad:
         notes.append(f"{bad} messages could not be decoded and were skipped")
     if not isinstance(inputs, dict):
-        if malformed and malformed[0].startswith("/robocon/inputs"):
+        if malformed and malformed[0].startswith(S.INPUTS):
             raise MatchFileError(name, f"its {malformed[0]} record is malformed")
-        raise MatchFileError(name, "no /robocon/inputs record (not a robocon match file, or cut off "
+        raise MatchFileError(name, f"no {S.INPUTS} record (not a robocon match file, or cut off "
                                    "before its first second)")
     if scene is None:
-        if any(m.startswith("/robocon/scene") for m in malformed):
-            raise MatchFileError(name, f"its {next(m for m in malformed if m.startswith('/robocon/scene'))} "
+        if any(m.startswith(S.SCENE) for m in malformed):
+            raise MatchFileError(name, f"its {next(m for m in malformed if m.startswith(S.SCENE))} "
                                        "record is malformed")
-        raise MatchFileError(name, "no /robocon/scene record with a body list")
+        raise MatchFileError(name, f"no {S.SCENE} record with a body list")
     n_bodies = len(scene.bodies)
     if len(pose_msgs) * n_bodies > MAX_POSES:
         raise MatchFileError(name, f"{len(pose_msgs)} pose steps of {n_bodies} bodies: more than a "

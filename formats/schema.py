@@ -65,11 +65,6 @@ def dumps(obj: Any) -> bytes:
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), default=_plain).encode("ascii")
 
 
-def body_frame(kind: str, ident: int) -> str:
-    """Frame / entity name of a body: "robot<zone>" or "token<code>"."""
-    return f"{kind}{int(ident)}"
-
-
 def encode_poses(step: int, keyframe: bool, records: np.ndarray) -> bytes:
     """One /robocon/poses message from a POSE_RECORD array."""
     return POSE_HEADER.pack(step, FLAG_KEYFRAME if keyframe else 0, len(records)) + records.tobytes()
@@ -83,12 +78,6 @@ def decode_pose_header(data: bytes) -> tuple[int, bool, int]:
     if len(data) != POSE_HEADER.size + count * POSE_RECORD.itemsize:
         raise ValueError(f"pose message for step {step} declares {count} bodies but has {len(data)} bytes")
     return step, bool(flags & FLAG_KEYFRAME), count
-
-
-def decode_poses(data: bytes) -> tuple[int, bool, np.ndarray]:
-    """(step, keyframe, records) of one /robocon/poses message."""
-    step, keyframe, count = decode_pose_header(data)
-    return step, keyframe, np.frombuffer(data, POSE_RECORD, count, POSE_HEADER.size)
 
 
 # ----------------------------------------------------------------------------------------------

@@ -68,3 +68,16 @@ def token_colour(code: int) -> tuple[float, float, float]:
 # -- matches ---------------------------------------------------------------------------------------
 
 MATCH_SECONDS = 180.0                # a match's length unless its file says otherwise
+
+# -- the camera and the markers (SPEC 4) ----------------------------------------------------------
+
+CAMERA_RESOLUTION = (640, 480)       # see()'s default; the camera's latency is configured at its width
+# Focal lengths (fx, fy) in pixels of the 2019 Raspberry Pi camera, per resolution.
+PI_CAMERA_FOCAL_LENGTHS = {
+    (1920, 1440): (1393, 1395),
+    (1920, 1088): (2431, 2431),
+    (1296, 976): (955, 955),
+    (1296, 736): (962, 962),
+    (640, 480): (463, 463),
+}
+MARKER_BLACK_FRACTION = 10 / 12      # a marker's black body: 10/12 of its side with the white border

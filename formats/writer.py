@@ -113,11 +113,11 @@ class MatchWriter:
         np.copyto(self._rec_p, cur[:, :3])
         if step % S.KEYFRAME_STEPS == 0 or not self._started:
             self._started = True
-            payload = S.POSE_HEADER.pack(step, S.FLAG_KEYFRAME, self._n) + self._rec.tobytes()
+            payload = S.encode_poses(step, True, self._rec)
         else:
             np.not_equal(cur, self._last, out=self._neq)
             idx = self._neq_rows.nonzero()[0]
-            payload = S.POSE_HEADER.pack(step, 0, len(idx)) + self._rec.take(idx).tobytes()
+            payload = S.encode_poses(step, False, self._rec.take(idx))
         # Every body's last written pose now equals its current one (unchanged ones were equal).
         self._cur, self._last = self._last, cur
         self._add(self._poses_id, t_ns, payload, t_ns)

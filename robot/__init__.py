@@ -4,11 +4,16 @@ During a match the engine installs this module as `robot` in `sys.modules`, so t
 `import robot` and `from robot import *` in an unmodified program find it. Every call finds
 its robot through the running coroutine (the one sanctioned lookup), so four programs can
 share the one module.
+
+Inside: this file is the library (Robot, motors, servos, GPIO); vision.py its marker types and
+camera tables; context.py what it needs from the engine (the RobotContext protocol) and how it
+finds it. It imports robocon.formats and nothing of the engine.
 """
 
 import math
 
 from robocon.formats.records import EventKind as _EventKind
+from robocon.formats.units import CAMERA_RESOLUTION as _CAMERA_RESOLUTION
 from robocon.robot import vision
 from robocon.robot.context import current_context as _current_context
 from robocon.robot.vision import (
@@ -239,7 +244,7 @@ class Robot:
             self._started = True
             self._ctx.event(_EventKind.WAIT_START)
 
-    def see(self, res=(640, 480), stats=False, save=True):
+    def see(self, res=_CAMERA_RESOLUTION, stats=False, save=True):
         """Take a picture and return the markers in it (a list of `robot.vision.Marker`).
 
         The picture is taken when see() is called; it returns after the camera's latency, so

@@ -5,25 +5,21 @@ Programs unpack these tuples by position, so the field order is part of the API.
 
 from collections import namedtuple
 
+from robocon.formats.units import MARKER_BLACK_FRACTION as _BLACK, PI_CAMERA_FOCAL_LENGTHS as _PI_TABLE
+
 MARKER_ARENA, MARKER_TOKEN = "arena", "token"
 TOKEN_NONE, TOKEN_ORE, TOKEN_FOOLS_GOLD, TOKEN_GOLD = "none", "ore", "fools-gold", "gold"
 
 # Focal lengths (fx, fy) in pixels of the 2019 Raspberry Pi camera, per resolution.
-picamera_focal_lengths = {
-    (1920, 1440): (1393, 1395),
-    (1920, 1088): (2431, 2431),
-    (1296, 976): (955, 955),
-    (1296, 736): (962, 962),
-    (640, 480): (463, 463),
-}
+picamera_focal_lengths = dict(_PI_TABLE)
 
 # The 2019 library assumed a USB camera behaves like the Pi camera, and so do we.
 usbcamera_focal_lengths = dict(picamera_focal_lengths)
 
 # Marker sizes are of the black body only: 10/12 of the side with its white border.
 marker_sizes = {
-    MARKER_ARENA: 0.25 * (10.0 / 12),
-    MARKER_TOKEN: 0.1 * (10.0 / 12),
+    MARKER_ARENA: 0.25 * _BLACK,
+    MARKER_TOKEN: 0.1 * _BLACK,
 }
 
 MarkerInfo = namedtuple("MarkerInfo", "code marker_type token_type offset size")

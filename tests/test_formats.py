@@ -21,6 +21,8 @@ from robocon.formats.records import BreakdownItem, Event, LogLine, Result, Scene
 from robocon.formats.summary import summarize
 from robocon.formats.writer import MatchWriter
 
+from conftest import decode_poses
+
 STEP_NS = 15_625_000  # 1/64 s
 TOKEN_CODES = list(range(32, 41)) + list(range(42, 54))  # the 21 tokens of the standard layout
 
@@ -185,7 +187,7 @@ def test_pose_messages_keyframes_and_changes(match):
     assert len(msgs) == 300
     for s, (ch, m) in enumerate(msgs):
         assert ch.message_encoding == "robocon.poses.v1"
-        step, key, recs = S.decode_poses(m.data)
+        step, key, recs = decode_poses(m.data)
         assert step == s and m.log_time == m.publish_time == s * STEP_NS
         if s % 64 == 0:
             assert key and list(recs["i"]) == list(range(25))
@@ -652,7 +654,7 @@ def test_a_body_that_only_turns_is_written(tmp_path):
     for step, theta in enumerate(headings):
         w.poses(step * STEP_NS, step, np.array([[-2.75, 0.0, theta], [0.0, 0.0, 0.0]]))
     w.finish()
-    changed = [list(S.decode_poses(m.data)[2]["i"]) for _, m in raw_messages(path, S.POSES)]
+    changed = [list(decode_poses(m.data)[2]["i"]) for _, m in raw_messages(path, S.POSES)]
     # Step 0 is a keyframe (both bodies); then only the robot, and only when it turned.
     assert changed == [[0, 1], [0], [], [0], [0]]
     log = read_match(path)

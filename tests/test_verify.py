@@ -37,7 +37,7 @@ from robocon.formats.reader import MatchFileError, read_match, read_match_bytes
 from robocon.formats.records import Abort, Scene
 from robocon.formats.writer import MatchWriter
 from test_fuzz_reader import messages as fuzz_messages, mutate
-from conftest import see_records
+from conftest import decode_poses, see_records
 
 STEP_NS = 15_625_000
 
@@ -239,7 +239,7 @@ def test_tampered_robot_pose(recorded, tmp_path):
     def edit(topic, t, payload):
         if topic != S.POSES or t != 200 * STEP_NS:
             return payload
-        step, keyframe, recs = S.decode_poses(payload)
+        step, keyframe, recs = decode_poses(payload)
         recs = recs.copy()
         recs["p"][recs["i"] == i, 0] += 0.01
         return S.encode_poses(step, keyframe, recs)
@@ -264,7 +264,7 @@ def test_tampered_token_pose(recorded, tmp_path):
     def edit(topic, t, payload):
         if topic != S.POSES or t != 192 * STEP_NS:
             return payload
-        step, keyframe, recs = S.decode_poses(payload)
+        step, keyframe, recs = decode_poses(payload)
         assert keyframe
         recs = recs.copy()
         recs["p"][j, 1] += 0.02
@@ -398,7 +398,7 @@ def test_truncated_file(recorded, tmp_path):
     def edit(topic, t, payload):
         if topic != S.POSES or t != 64 * STEP_NS:
             return payload
-        step, keyframe, recs = S.decode_poses(payload)
+        step, keyframe, recs = decode_poses(payload)
         recs = recs.copy()
         recs["p"][i, 2] += 0.5
         return S.encode_poses(step, keyframe, recs)

@@ -38,7 +38,6 @@ VIEW_FOV = math.radians(75.0)  # the viewer's vertical field of view (viser's de
 # (metres ahead of the robot, height).
 FOLLOW_CAMERA = {"back": 1.6, "height": 1.3, "ahead": 0.4, "look_height": 0.1}
 FRUSTUM_DEPTH = 1.5  # metres drawn of a camera's field of view
-# Pi camera 2019 intrinsics at the default resolution (SPEC 4), for a camera that has no see() yet.
 class Intrinsics(NamedTuple):
     width: int
     height: int
@@ -46,7 +45,8 @@ class Intrinsics(NamedTuple):
     fy: float
 
 
-DEFAULT_INTRINSICS = Intrinsics(640, 480, 463.0, 463.0)
+# For a camera that has no see() yet: the Pi camera at see()'s default resolution.
+DEFAULT_INTRINSICS = Intrinsics(*units.CAMERA_RESOLUTION, *units.PI_CAMERA_FOCAL_LENGTHS[units.CAMERA_RESOLUTION])
 
 
 def unit_cube() -> tuple[np.ndarray, np.ndarray]:
@@ -293,13 +293,6 @@ def frustum_segments(camera: SeeCamera, depth: float = FRUSTUM_DEPTH) -> np.ndar
     return np.asarray(segs, np.float32)
 
 
-def cross_segments(centre, size: float = 0.06) -> np.ndarray:
-    """(2, 2, 3) segments of an upright X centred on a point, facing +x and +y alike."""
-    c = np.asarray(centre, np.float64)
-    d = size / 2
-    return np.asarray([(c + (-d, -d, -d), c + (d, d, d)), (c + (-d, d, d), c + (d, -d, -d))], np.float32)
-
-
 def beam_segments(records: list[SeeRecord]) -> tuple[np.ndarray, np.ndarray]:
     """(segments (N, 2, 3) float32, colours (N, 2, 3) uint8) for see() records: each camera's
     frustum in its team colour, a green line to every marker returned, a red X on every rejected
@@ -319,7 +312,7 @@ def beam_segments(records: list[SeeRecord]) -> tuple[np.ndarray, np.ndarray]:
             cols.append(np.tile(np.array(_rgb8(SEEN_COLOUR), np.uint8), (len(seen), 2, 1)))
         rejected = [m["world"] for m in rec.rejected]
         if rejected:
-            # The same X as cross_segments(), for every rejected marker at once.
+            # An upright X on every rejected marker, facing +x and +y alike.
             c = np.asarray(rejected, np.float64)[:, None, None, :]
             d = 0.06 / 2
             arms = np.array([[(-d, -d, -d), (d, d, d)], [(-d, d, d), (d, -d, -d)]])
@@ -368,7 +361,7 @@ def wall_marker_instances(arena: Arena) -> tuple[np.ndarray, np.ndarray, np.ndar
         pos[i] = c + 0.003 * n
         pos[m + i] = c + 0.006 * n
         scale[i] = (0.004, size, size)
-        scale[m + i] = (0.004, size * 10 / 12, size * 10 / 12)
+        scale[m + i] = (0.004, size * units.MARKER_BLACK_FRACTION, size * units.MARKER_BLACK_FRACTION)
     return codes, pos, yaw_quaternions(yaw), scale
 
 

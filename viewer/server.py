@@ -146,11 +146,6 @@ class LiveViewer:
         self._thread = threading.Thread(target=self._follow, name="robocon-viewer-live", daemon=True)
         self._thread.start()
 
-    @property
-    def finished(self) -> bool:
-        """Whether the final file has been read (the recording is over)."""
-        return self._done.is_set()
-
     def poll(self) -> bool:
         """Read the file again if it changed; True once the final (renamed) file has been read."""
         final_id = _identity(self.path)
