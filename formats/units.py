@@ -56,6 +56,11 @@ def token_owner(code: int) -> int | None:
     return (code - GOLD_CODES.start) // GOLD_PER_TEAM
 
 
+def team_name(team: int) -> str:
+    """A team as every part of robocon names it: its number and its colour, "2 red"."""
+    return f"{team} {TEAM_NAMES[team]}" if team in TEAM_NAMES else str(team)
+
+
 def team_colour(team: int) -> tuple[float, float, float]:
     """A team's colour; grey for anything that is not a team."""
     return TEAM_COLOURS.get(team, NO_TEAM_COLOUR)

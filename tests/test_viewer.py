@@ -23,7 +23,8 @@ import numpy as np
 import pytest
 
 from robocon.formats.reader import MatchLog, read_match
-from robocon.formats.records import Arena, Event, LogLine, Result, Scene, SeeCamera, SeeRecord
+from robocon.formats.records import (Arena, BreakdownItem, Event, LogLine, Result, Scene, ScoreChange, SeeCamera,
+                                     SeeRecord)
 from robocon.formats.writer import MatchWriter
 
 STEP = 15_625_000
@@ -69,6 +70,13 @@ CRASH = {"type": "ZeroDivisionError", "message": "division by zero", "file": "bo
 SCORES = {0.25: {0: 0, 1: 0}, 0.5: {0: 0, 1: 0, 2: 1}, 0.75: {2: 1}, 1.0: {0: 5, 2: 1}}
 
 
+# Why: team 2's left-zone point at 0.5 s; ore 32 pushed into zone 0 by robot 0 at 1 s.
+CHANGES = [
+    ScoreChange(SEC // 2, None, None, BreakdownItem(None, 2, 1, "left zone"), ("left-zone point",)),
+    ScoreChange(SEC, 32, None, BreakdownItem(32, 0, 5, "zone"), ("entered zone", "control gained"), zone=0, by=(0,)),
+]
+
+
 def score_at(seconds: float) -> dict:
     """The score samples of the hand-made match: team 2 gets 1 at 0.5 s, team 0 gets 5 at 1 s."""
     if seconds >= 1.0:
@@ -92,7 +100,7 @@ REJECTED = {"code": 45, "body": 3, "face": 2, "dist": 3.0, "rot_y": 10.0, "world
             "reason": "occluded", "by": 2}
 
 
-def make_log(seconds=5, sees=(), truncated=False, result=True, events=()) -> MatchLog:
+def make_log(seconds=5, sees=(), truncated=False, result=True, events=(), changes=True) -> MatchLog:
     """A MatchLog of the hand-made match, built directly (as read_match would return it)."""
     n = seconds * 64 + 1
     times = np.arange(n, dtype=np.int64) * STEP
@@ -109,7 +117,8 @@ def make_log(seconds=5, sees=(), truncated=False, result=True, events=()) -> Mat
     return MatchLog(path="m.mcap", inputs={"config": {"duration": 180.0}}, sources={}, scene=scene(),
                     pose_times=times, poses=poses, logs=logs, events=evs, scores=scores, hashes=[],
                     result=final if result else None, complete=not truncated, truncated=truncated,
-                    recorded_until=float(seconds), notes=[], sees=list(sees))
+                    recorded_until=float(seconds), notes=[], sees=list(sees),
+                    score_changes=[c for c in CHANGES if changes and c.t_ns <= times[-1]])
 
 
 def write_match(path: Path, seconds=10, finish=True, until=None) -> Path:
@@ -130,12 +139,18 @@ def write_match(path: Path, seconds=10, finish=True, until=None) -> Path:
         w.poses(t, step, robot_poses(t))
         if step and step % 16 == 0:
             w.score(t, score_at(t / 1e9))
+            for change in CHANGES:
+                if change.t_ns == t:
+                    w.score_change(change)
         if step and step % 64 == 0:
             w.state_hash(t, step // 64, "0" * 64)
             w.flush()
     if finish:
         w.result(last * STEP, Result.from_json({"status": "complete", "recorded_until": float(seconds),
-                                                "scores": {"0": 5, "1": 0, "2": 1, "3": 0}, "breakdown": [],
+                                                "scores": {"0": 5, "1": 0, "2": 1, "3": 0},
+                                                "breakdown": [{"code": 32, "team": 0, "points": 5, "for": "zone"},
+                                                              {"code": None, "team": 2, "points": 1,
+                                                               "for": "left zone"}],
                                                 "robots": []}))
         w.finish()
         return path
@@ -203,7 +218,12 @@ def test_next_and_previous_event_for_all_and_per_robot():
     assert v.next_mark(0, zone=1, kind="print") == 2 * SEC
     texts = [m.text for m in v.marks_at(SEC)]
     assert "robot 0 printed: tick 0 (bot0.py:7)" in texts
-    assert "team 0 score 0 \u2192 5" in texts
+    assert "team 0 yellow +5 (0 \u2192 5): token 32 (ore) now in zone 0, now controlled by robot 0" in texts
+    assert [m.text for m in v.marks_at(SEC // 2)] == [
+        "team 2 red +1 (0 \u2192 1): robot 2 has been entirely outside its zone (the left-zone point)"]
+    # A file written before score changes were recorded: the numbers only.
+    old = MatchView(make_log(seconds=5, changes=False))
+    assert "team 0 yellow +5 (0 \u2192 5)" in [m.text for m in old.marks_at(SEC)]
     assert [m.kind for m in v.marks_at(3 * SEC, zone=0, kind="error")] == ["error", "error", "error"]
     assert v.marks_at(2_500_000_000)[0].text == "robot 1 see(): 1 marker (3)"
 
@@ -254,6 +274,48 @@ def test_score_at_a_time_and_final():
     assert v.score_at(SEC) == {0: 5, 1: 0, 2: 1, 3: 0}
     assert v.final.to_json()["scores"] == {"0": 5, "1": 0, "2": 1, "3": 0}
     assert MatchView(make_log(seconds=2, result=False)).final is None
+
+
+def test_score_events_and_the_final_breakdown_with_when_each_line_was_earned():
+    from robocon.viewer.model import MatchView, change_text
+
+    v = MatchView(make_log(seconds=5))
+    assert [(e.t_ns, e.team, e.before, e.after) for e in v.score_events] == [(SEC // 2, 2, 0, 1), (SEC, 0, 0, 5)]
+    assert v.score_events_upto(SEC - 1) == v.score_events[:1]
+    assert v.score_events_upto(5 * SEC) == v.score_events[::-1]  # the newest first
+    assert v.score_events_upto(5 * SEC, limit=1) == v.score_events[1:]
+    [line] = v.final_lines()
+    assert (line.earned_ns, line.text) == (SEC, "token 32 (ore) in zone 0: +5 to team 0 yellow")
+    # Without the file's score changes the moment is not known.
+    assert [x.earned_ns for x in MatchView(make_log(seconds=5, changes=False)).final_lines()] == [None]
+    # A token taken back out after it scored: its final line is not linked to an older moment.
+    back = ScoreChange(2 * SEC, 32, BreakdownItem(32, 0, 5, "zone"), None, ("left zone",), was_zone=0)
+    log = make_log(seconds=5)
+    log.score_changes.append(back)
+    assert [x.earned_ns for x in MatchView(log).final_lines()] == [None]
+
+
+@pytest.mark.parametrize("change, text", [
+    (ScoreChange(0, 45, None, BreakdownItem(45, 1, 7, "zone"), ("entered zone",), zone=1),
+     "token 45 (gold of team 1) now in zone 1"),
+    (ScoreChange(0, 48, BreakdownItem(48, 0, -2, "zone"), BreakdownItem(48, 2, 3, "control"),
+                 ("left zone", "control gained"), was_zone=0, by=(2,)),
+     "token 48 (gold of team 2) out of zone 0, now controlled by robot 2"),
+    (ScoreChange(0, 36, BreakdownItem(36, 1, 1, "control"), BreakdownItem(36, None, 0, "void"),
+                 ("control gained", "voided"), by=(1, 3), was_by=(1,)),
+     "token 36 (ore) controlled by robots 1 and 3: it scores nothing"),
+    (ScoreChange(0, 36, BreakdownItem(36, None, 0, "void"), BreakdownItem(36, 3, 1, "control"), ("control lost",),
+                 by=(3,), was_by=(1, 3)),
+     "token 36 (ore) no longer controlled by robot 1"),
+    (ScoreChange(0, 40, BreakdownItem(40, 2, 1, "control"), None, ("control lost",), was_by=(2,)),
+     "token 40 (ore) no longer controlled by robot 2"),
+    (ScoreChange(0, None, None, BreakdownItem(None, 3, 1, "left zone"), ("left-zone point",)),
+     "robot 3 has been entirely outside its zone (the left-zone point)"),
+])
+def test_what_a_score_change_says(change, text):
+    from robocon.viewer.model import change_text
+
+    assert change_text(change) == text
 
 
 def test_vision_records_by_time():
@@ -524,6 +586,42 @@ def test_app_beams_and_highlights(viser_server):
         assert app._bodies_mesh.batched_scales[12].tolist() == [0, 0, 0]
     finally:
         app.close()
+
+
+def test_app_scoreboard_says_why_and_the_final_breakdown_links_to_when(viser_server):
+    from types import SimpleNamespace
+
+    app = make_app(viser_server, make_log(seconds=5))
+    try:
+        app.seek(SEC)
+        board = app.score_html.content
+        assert re.findall(r"</span> (\d \w+)</td>", board) == ["0 yellow", "1 green", "2 red", "3 blue"]
+        # The latest changes, the newest first, each with a link to its moment.
+        assert re.findall(r"data-seek='([\d.]+)'", board) == ["1.000000", "0.500000"]
+        assert "team 0 yellow +5 (0 \u2192 5): token 32 (ore) now in zone 0" in board
+        final = app.final_html.content
+        assert "team 0 yellow" in final and "team 3 blue" in final
+        assert "data-seek='1.000000'" in final and "token 32 (ore) in zone 0: +5 to team 0 yellow" in final
+        # A click on a link types its time into the Go-to field: the server goes there and pauses.
+        app.toggle_play()
+        app._on_goto(SimpleNamespace(client=object(), target=SimpleNamespace(value="2.500 ")))
+        assert app.cursor == 2_500_000_000 and not app.playing
+        app._on_goto(SimpleNamespace(client=object(), target=SimpleNamespace(value="1:02")))
+        assert app.cursor == 5 * SEC  # clamped to the match
+        app._on_goto(SimpleNamespace(client=object(), target=SimpleNamespace(value="soon")))
+        assert app.cursor == 5 * SEC
+    finally:
+        app.close()
+
+
+def test_go_to_field_reads_times():
+    from robocon.viewer.links import parse_goto, seek_link
+
+    assert [parse_goto(t) for t in ("93.25", " 93.25 s", "1:33.25", "0", "", "x", "nan", "1e999")] == [
+        93.25, 93.25, 93.25, 0.0, None, None, None, None]
+    assert seek_link(93_250_000_000).startswith("<span data-seek='93.250000'")
+    assert ">93.25 s</span>" in seek_link(93_250_000_000)
+    assert "&lt;b&gt;" in seek_link(0, "<b>")
 
 
 def test_app_truncated_notice_and_final_result(viser_server):

@@ -110,7 +110,7 @@ def test_page_connects_renders_and_scrubbing_changes_the_robots(served):
             page.goto(url)
             client = wait_for(lambda: next(iter(app.server.get_clients().values()), None), what="a client")
             # The GUI controls are in the page.
-            for text in ("Time (s)", "Speed", "Loop", "Vision beams", "Robot 0", "Robot 1", "team 3", "match.mcap"):
+            for text in ("Time (s)", "Speed", "Loop", "Vision beams", "Robot 0", "Robot 1", "3 blue", "match.mcap"):
                 page.get_by_text(text, exact=True).first.wait_for(timeout=20_000)
             assert page.get_by_role("button", name="Play").count() == 1
             assert page.get_by_role("button", name="+1 frame").count() == 1

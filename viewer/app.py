@@ -15,11 +15,13 @@ import time
 
 import numpy as np
 import viser
+from viser._messages import RunJavascriptMessage
 
 from robocon.formats.records import RobotStatus
 from robocon.formats.units import NS
 
 from . import geometry as G
+from . import links as L
 from . import panels as P
 from .model import MatchView
 
@@ -123,6 +125,8 @@ class ViewerApp:
             self.loop_checkbox = gui.add_checkbox("Loop", False)
             self.follow_checkbox = gui.add_checkbox("Follow live", self.following, visible=self.live,
                                                     hint="Show the newest time of a match being recorded (L)")
+            self.goto_text = gui.add_text(L.GOTO_LABEL, "", hint="Type a time to go there; a click on a time in "
+                                          "a list, on the event strip or on the score plot fills it in")
         with gui.add_folder("Events"):
             self.robot_dropdown = gui.add_dropdown("Robot", ["all robots"], initial_value="all robots")
             self.kind_dropdown = gui.add_dropdown("Kind", list(P.KIND_LABELS), initial_value="any event")
@@ -145,6 +149,7 @@ class ViewerApp:
         self.speed_dropdown.on_update(self._on_speed)
         self.loop_checkbox.on_update(self._on_loop)
         self.follow_checkbox.on_update(self._on_follow)
+        self.goto_text.on_update(self._on_goto)
         self.event_buttons.on_click(self._on_event_button)
         self.beams_checkbox.on_update(lambda e: self._user(e) and self.redraw())
         self.labels_checkbox.on_update(self._on_labels)
@@ -152,6 +157,9 @@ class ViewerApp:
         self.reset_button.on_click(lambda e: self._overview(e.client))
         self.server.on_client_connect(self._on_connect)
         self._add_hotkeys()
+        # The links' script (see links.py), with viser's own message for page scripts; viser keeps
+        # it for every browser that connects later.
+        self.server._websock_server.queue_message(RunJavascriptMessage(source=L.SCRIPT))
 
     def _add_hotkeys(self) -> None:
         gui = self.server.gui
@@ -235,6 +243,16 @@ class ViewerApp:
     def _on_follow(self, event) -> None:
         if self._user(event):
             self.set_following(bool(event.target.value))
+
+    def _on_goto(self, event) -> None:
+        if not self._user(event):
+            return
+        seconds = L.parse_goto(event.target.value)
+        if seconds is None:
+            return
+        with self._lock:
+            self._pause()
+            self.seek(round(seconds * NS))
 
     def _on_event_button(self, event) -> None:
         self.jump_event(-1 if "previous" in event.target.value else 1)
@@ -669,20 +687,12 @@ class ViewerApp:
 
     def _render_score(self, v: MatchView, t: int) -> None:
         scores = v.score_at(t)
-        key = tuple(sorted(scores.items()))
+        recent = v.score_events_upto(t, P.RECENT_SCORE_EVENTS)
+        key = (tuple(sorted(scores.items())), tuple(id(e) for e in recent))
         if key == self._score_key:
             return
         self._score_key = key
-        programs = {r.zone: r.program or "" for r in v.robots}
-        rows = []
-        for team in sorted(scores):
-            colour = P.css_rgb(G.team_colour(team))
-            rows.append(f"<tr><td><span style='display:inline-block;width:10px;height:10px;background:{colour};"
-                        f"border-radius:2px'></span> team {team}</td>"
-                        f"<td style='color:#666'>{html.escape(programs.get(team, '-'))}</td>"
-                        f"<td style='text-align:right;font-weight:bold;font-size:1.15em'>{scores[team]}</td></tr>")
-        self.score_html.content = ("<table style='width:100%;border-collapse:collapse'>" + "".join(rows)
-                                   + "</table>")
+        self.score_html.content = P.score_html(v, scores, recent)
 
     # -- header ------------------------------------------------------------------------------
 

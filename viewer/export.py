@@ -36,7 +36,7 @@ import robocon
 from robocon.formats.reader import MatchLog, read_match
 from robocon.formats.records import Stream
 from robocon.formats.summary import summarize
-from robocon.formats.units import NS
+from robocon.formats.units import NS, team_name
 
 from . import geometry as G
 from . import panels as P
@@ -235,7 +235,7 @@ def _robots(view: MatchView) -> list[dict]:
 
 def _scores(view: MatchView) -> dict:
     return {"times": view.score_times.tolist(), "values": view.score_values.tolist(),
-            "teams": [{"team": team, "colour": P.css_rgb(G.team_colour(team))}
+            "teams": [{"team": team, "name": team_name(team), "colour": P.css_rgb(G.team_colour(team))}
                       for team in range(view.score_values.shape[1])]}
 
 

@@ -13,10 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from robocon.formats.reader import MatchLog
-from robocon.formats.records import (ErrorRecord, Event, EventKind, LogLine, Result, RobotStatus, SeeRecord,
-                                     Status, Stream)
+from robocon.formats.records import (BreakdownItem, ChangeReason, ErrorRecord, Event, EventKind, LogLine, Result,
+                                     RobotStatus, ScoreChange, ScoredFor, SeeRecord, Status, Stream)
 from robocon.formats.summary import match_duration
-from robocon.formats.units import NS, TEAMS
+from robocon.formats.units import GOLD_CODES, NS, TEAMS, team_name, token_owner
 
 KINDS = ("print", "see", "error", "score")
 # Where a timeline mark points back to.
@@ -55,6 +55,86 @@ class RobotState:
     detail: str  # e.g. "exit code 0" or "ZeroDivisionError at bot.py:5: division by zero"
     error: ErrorRecord | None  # the crash's
     error_t_ns: int | None
+
+
+@dataclass(frozen=True)
+class ScoreEvent:
+    """One team's score changing at a score sample, and why (the file's score changes)."""
+
+    t_ns: int
+    team: int
+    before: int
+    after: int
+    causes: tuple[str, ...]  # one sentence per token (or left-zone point) that moved this team's score
+
+    @property
+    def text(self) -> str:
+        """"team 1 green +3 (11 → 14): token 45 (gold of team 1) now in zone 1"."""
+        head = f"team {team_name(self.team)} {self.after - self.before:+d} ({self.before} → {self.after})"
+        return head + (": " + "; ".join(self.causes) if self.causes else "")
+
+
+@dataclass(frozen=True)
+class FinalLine:
+    """One line of the final breakdown and the moment it was earned (None: not known, e.g. a file
+    written before score changes were recorded)."""
+
+    item: BreakdownItem
+    earned_ns: int | None
+    text: str  # "token 45 (gold of team 1) in zone 1: +7 to team 1 green"
+
+
+def token_text(code: int) -> str:
+    """"token 45 (gold of team 1)", "token 33 (ore)"."""
+    code = int(code)
+    kind = f"gold of team {token_owner(code)}" if code in GOLD_CODES else "ore"
+    return f"token {code} ({kind})"
+
+
+def _robots(zones) -> str:
+    zones = [str(z) for z in zones]
+    listed = zones[0] if len(zones) == 1 else ", ".join(zones[:-1]) + " and " + zones[-1]
+    return ("robot " if len(zones) == 1 else "robots ") + listed
+
+
+def change_text(change: ScoreChange) -> str:
+    """What happened to a token (or a team's robot) at a score change, in words: "token 45 (gold of
+    team 1) now in zone 1", "token 36 (ore) controlled by robots 1 and 3: it scores nothing"."""
+    if change.code is None:
+        team = change.after.team if change.after is not None else None
+        return f"robot {team} has been entirely outside its zone (the left-zone point)"
+    why = set(change.why)
+    parts = []
+    if ChangeReason.LEFT_ZONE in why and change.was_zone is not None:
+        parts.append(f"out of zone {change.was_zone}")
+    if ChangeReason.ENTERED_ZONE in why and change.zone is not None:
+        parts.append(f"now in zone {change.zone}")
+    if ChangeReason.VOIDED in why and change.by:
+        parts.append(f"controlled by {_robots(change.by)}: it scores nothing")
+    else:
+        gained = sorted(set(change.by) - set(change.was_by))
+        lost = sorted(set(change.was_by) - set(change.by))
+        if gained:
+            parts.append(f"now controlled by {_robots(gained)}")
+        if lost:
+            parts.append(f"no longer controlled by {_robots(lost)}")
+    if not parts:  # a reason of a later version, or none given
+        after = change.after
+        parts.append("scores nothing now" if after is None else f"scores {after.points:+d} ({after.kind})")
+    return f"{token_text(change.code)} " + ", ".join(parts)
+
+
+def item_text(item: BreakdownItem) -> str:
+    """A final breakdown line in words."""
+    if item.code is None:
+        return f"robot {item.team} left its zone: {item.points:+d} to team {team_name(item.team)}"
+    what = token_text(item.code)
+    if item.kind == ScoredFor.VOID:
+        return f"{what} controlled by two or more robots: void, it scores nothing"
+    how = {ScoredFor.ZONE: f"in zone {item.team}", ScoredFor.CONTROL: f"controlled by robot {item.team}"}.get(
+        item.kind, str(item.kind))
+    team = "nobody" if item.team is None else f"team {team_name(item.team)}"
+    return f"{what} {how}: {item.points:+d} to {team}"
 
 
 def _where(file: str | None, line: int | None) -> str:
@@ -135,6 +215,47 @@ class MatchView:
         for k, (_, scores) in enumerate(samples):
             for team in TEAMS:
                 self.score_values[k, team] = int(scores.get(team, 0))
+        self.score_changes: list[ScoreChange] = sorted(self.log.score_changes, key=lambda c: c.t_ns)
+        changes_at: dict[int, list[ScoreChange]] = {}
+        for change in self.score_changes:
+            changes_at.setdefault(change.t_ns, []).append(change)
+        # One ScoreEvent per team whose score moved at a sample, with the changes that moved it.
+        self.score_events: list[ScoreEvent] = []
+        self._score_event_at: dict[tuple[int, int], ScoreEvent] = {}
+        previous = np.zeros(len(TEAMS), np.int64)
+        for k in range(len(self.score_times)):
+            t = int(self.score_times[k])
+            for team in np.flatnonzero(self.score_values[k] != previous).tolist():
+                moving = [(c, c.deltas().get(team, 0)) for c in changes_at.get(t, ())]
+                moving = [(c, d) for c, d in moving if d]
+                causes = tuple(change_text(c) + (f" ({d:+d})" if len(moving) > 1 else "") for c, d in moving)
+                event = ScoreEvent(t, team, int(previous[team]), int(self.score_values[k, team]), causes)
+                self.score_events.append(event)
+                self._score_event_at[(t, team)] = event
+            previous = self.score_values[k]
+        self._score_event_times = np.asarray([e.t_ns for e in self.score_events], np.int64)
+
+    def score_events_upto(self, t_ns: int, limit: int = 4) -> list[ScoreEvent]:
+        """The last `limit` score events at or before t, the newest first."""
+        n = int(np.searchsorted(self._score_event_times, int(t_ns), "right"))
+        return self.score_events[max(0, n - limit):n][::-1]
+
+    def final_lines(self) -> list[FinalLine]:
+        """The final breakdown, each line with the moment it was earned: the last score change
+        that gave its token (or its team's left-zone point) what it scores at the end."""
+        result = self.final
+        if result is None:
+            return []
+        out = []
+        for item in result.breakdown:
+            earned = None
+            for change in reversed(self.score_changes):
+                if change.code == item.code and (item.code is not None or
+                                                 (change.after is not None and change.after.team == item.team)):
+                    earned = change.t_ns if change.after == item else None
+                    break
+            out.append(FinalLine(item, earned, item_text(item)))
+        return out
 
     def score_at(self, t_ns: int) -> dict[int, int]:
         """Every team's score at t: the last sample at or before t (all 0 before the first)."""
@@ -351,9 +472,7 @@ class MatchView:
                    (f" ({', '.join(seen)})" if seen else "") + \
                    (f", {len(rec.rejected)} rejected" if rec.rejected else "")
         else:
-            before = self.score_values[i - 1, z] if i > 0 else 0
-            after = self.score_values[i, z]
-            text = f"team {z} score {int(before)} \u2192 {int(after)}"
+            text = self._score_event_at[(t, z)].text
         return Mark(t, zone, k, text)
 
     # -- notices -----------------------------------------------------------------------------

@@ -265,6 +265,14 @@ class Player {
     for (const [value, text] of cameras) $("camera").append(el("option", { value }, text));
     $("camera").addEventListener("change", (e) => this.setCamera(e.target.value));
     $("reset-view").addEventListener("click", () => this.setCamera("overview"));
+    // The final breakdown's times (panels.final_html) go to the moment each line was earned.
+    document.addEventListener("click", (e) => {
+      const link = e.target instanceof Element ? e.target.closest("[data-seek]") : null;
+      if (!link) return;
+      e.preventDefault();
+      this.pause();
+      this.seek(Math.round(parseFloat(link.dataset.seek) * 1e9));
+    });
 
     const tabs = $("console-tabs");
     this.tabs = {};
@@ -574,8 +582,8 @@ function scorePanel(player, m, s) {
   player.keys.score = key;
   const programs = {};
   for (const r of m.data.robots) programs[r.zone] = r.program;
-  $("scoreboard").replaceChildren(...m.data.scores.teams.map(({ team, colour }, i) => el("tr", { "data-team": String(team) },
-    el("td", {}, el("span", { class: "chip", style: `background:${colour}` }), `team ${team}`),
+  $("scoreboard").replaceChildren(...m.data.scores.teams.map(({ team, name, colour }, i) => el("tr", { "data-team": String(team) },
+    el("td", {}, el("span", { class: "chip", style: `background:${colour}` }), `team ${name || team}`),
     el("td", { class: "program" }, programs[team] || "-"),
     el("td", { class: "points" }, String(scores[i])))));
 }
