@@ -30,10 +30,13 @@ from robocon.engine.patches import make_datetime_module, robot_open
 from robocon.engine.process import DataFiles, ProcessView
 from robocon.engine.scheduler import ProgramExit
 from robocon.formats.records import ErrorRecord, EventKind, RobotStatus, Stream
+from robocon.robot import client as robot_client
 
 _real_import = builtins.__import__
 _real_print = builtins.print
-_NEVER_LOCAL = frozenset({"robot"}) | frozenset(sys.builtin_module_names)
+# Served by the simulator whatever sits beside the program: our `robot`, and `RobotClient` (the 2019
+# student simulator's library, whose own RobotClient.py spoke XML-RPC to a server that is gone).
+_NEVER_LOCAL = frozenset({"robot", "RobotClient"}) | frozenset(sys.builtin_module_names)
 
 
 def _no_input(prompt=""):
@@ -59,6 +62,7 @@ class Program:
         self.main = main
         self.folder = str(PurePosixPath(main).parent)
         self.robot_module = _own_robot_module(robot_module)
+        self.robot_client = _own_copy(robot_client, "RobotClient")
         ctx.robot_vision = self.robot_module.vision
         self.modules: dict[str, types.ModuleType] = {}
         self.sources: dict[str, str] = {}
@@ -198,6 +202,8 @@ class Program:
                 self._load(name)
                 return self.modules[name.partition(".")[0]]
         top = name.partition(".")[0]
+        if top == "RobotClient":
+            return self.robot_client
         if top == "robot":
             module = self.robot_module
             if name == "robot.vision" and fromlist:
@@ -306,6 +312,14 @@ def _runtime_code():
     """python2_runtime.py compiled as robot code: its loops charge time, calls to it do not."""
     text = importlib.resources.files("robocon.engine").joinpath("python2_runtime.py").read_text("utf-8")
     return compile_tree(ast.parse(text), "<python2 runtime>", calls=False)
+
+
+def _own_copy(shared: types.ModuleType, name: str) -> types.ModuleType:
+    """A module of this robot's own with the shared one's names (what a program sets on it stays
+    its own)."""
+    module = types.ModuleType(name, shared.__doc__)
+    module.__dict__.update({k: v for k, v in vars(shared).items() if k not in ("__name__", "__doc__")})
+    return module
 
 
 def _own_robot_module(shared):

@@ -7,7 +7,8 @@ share the one module.
 
 Inside: this file is the library (Robot, motors, servos, GPIO); vision.py its marker types and
 camera tables; context.py what it needs from the engine (the RobotContext protocol) and how it
-finds it. It imports robocon.formats and nothing of the engine.
+finds it; client.py `RobotClient`, the 2019 student simulator's library, over this one. It imports
+robocon.formats and nothing of the engine.
 """
 
 import math
