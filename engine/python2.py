@@ -216,7 +216,8 @@ def translate(source: str, filename: str) -> tuple[ast.Module, frozenset]:
         module = ast.parse(out, filename=filename)
     except SyntaxError as exc:
         raise _untranslatable(exc, filename, lines, out) from None
-    _remap(module, lines)
+    if any(n != origin for n, origin in enumerate(lines[1:], 1)):
+        _remap(module, lines)     # only where a fixer added or removed lines
     module = _Meaning("division" in features).visit(module)
     ast.fix_missing_locations(module)
     return module, features

@@ -14,9 +14,9 @@ import functools
 import operator
 
 from fissix import fixer_base, pygram, pytree
-from fissix.fixer_util import Comma, Name
+from fissix.fixer_util import Comma, Name, find_root
 from fissix.fixes import (fix_apply, fix_except, fix_exec, fix_funcattrs, fix_getcwdu, fix_metaclass,
-                          fix_methodattrs, fix_ne, fix_numliterals, fix_raise, fix_repr, fix_sys_exc, fix_throw,
+                          fix_methodattrs, fix_ne, fix_raise, fix_repr, fix_sys_exc, fix_throw,
                           fix_tuple_params, fix_xreadlines)
 from fissix.pgen2 import parse, token, tokenize
 from fissix.refactor import RefactoringTool, _detect_future_features
@@ -64,25 +64,22 @@ def _call(name: str, args: list, prefix: str):
     return pytree.Node(pygram.python_symbols.power, [Name(name), trailer], prefix=prefix)
 
 
-class _FixStringPrefix(fixer_base.BaseFix):
-    """`ur"..."` is not Python 3; `u"..."` is, and means what it meant."""
+def _moves_lines(cls):
+    """A fixer that may add or remove lines: it notes on the tree that the line map is needed."""
 
-    BM_compatible = True
-    PATTERN = "STRING"
+    class Fixer(cls):
+        def transform(self, node, results):
+            find_root(node).lines_moved = True
+            return super().transform(node, results)
 
-    def transform(self, node, results):
-        if node.value[:2].lower() == "ur":
-            new = node.clone()
-            new.value = node.value[1:]
-            return new
-        return None
+    Fixer.__name__ = cls.__name__
+    return Fixer
 
 
-_FIXERS = (fix_apply.FixApply, fix_except.FixExcept, fix_exec.FixExec, fix_funcattrs.FixFuncattrs,
-           fix_getcwdu.FixGetcwdu, fix_metaclass.FixMetaclass, fix_methodattrs.FixMethodattrs, fix_ne.FixNe,
-           fix_numliterals.FixNumliterals, fix_raise.FixRaise, fix_repr.FixRepr, fix_sys_exc.FixSysExc,
-           fix_throw.FixThrow, fix_tuple_params.FixTupleParams, fix_xreadlines.FixXreadlines, _FixPrint,
-           _FixStringPrefix)
+_FIXERS = (fix_apply.FixApply, _moves_lines(fix_except.FixExcept), fix_exec.FixExec, fix_funcattrs.FixFuncattrs,
+           fix_getcwdu.FixGetcwdu, _moves_lines(fix_metaclass.FixMetaclass), fix_methodattrs.FixMethodattrs,
+           fix_ne.FixNe, fix_raise.FixRaise, fix_repr.FixRepr, fix_sys_exc.FixSysExc, fix_throw.FixThrow,
+           _moves_lines(fix_tuple_params.FixTupleParams), fix_xreadlines.FixXreadlines, _FixPrint)
 
 
 class _Tool(RefactoringTool):
@@ -118,26 +115,53 @@ def _parse(source: str, filename: str, features: frozenset):
         raise Python2Error(filename, line, f"{exc.args[0]} (as Python 2)") from None
 
 
-def _expand_indent_tabs(tree) -> None:
-    """Python 2 read a tab in indentation as up to the next multiple of 8 columns; Python 3 refuses
-    to mix tabs and spaces. Expand them where they indent (never inside strings)."""
+def _leaves(tree):
+    """The leaves of a fissix tree in order (without pytree's recursive generators)."""
+    stack = [tree]
+    pop, extend = stack.pop, stack.extend
+    while stack:
+        node = pop()
+        children = node.children
+        if children:
+            extend(reversed(children))
+        elif isinstance(node, pytree.Leaf):
+            yield node
+
+
+def _literals_and_tabs(tree, tabs: bool) -> None:
+    """One pass over the leaves: `0777` -> `0o777` and `10L` -> `10` (Python 2's octal and long
+    literals), `ur"..."` -> `r"..."` (Python 3 has no ur prefix; u alone is fine), and, if the
+    source has tabs, indentation tabs expanded as Python 2 read them (up to the next multiple of
+    8 columns; Python 3 refuses to mix tabs and spaces), never inside strings."""
+    NUMBER, STRING, INDENT = token.NUMBER, token.STRING, token.INDENT
+    line_start = (token.NEWLINE, token.INDENT, token.DEDENT)
     at_line_start = True
-    for leaf in tree.leaves():
-        prefix = leaf.prefix
-        if "\t" in prefix:
-            head, nl, tail = prefix.rpartition("\n")
-            if nl or at_line_start:
-                leaf.prefix = head + nl + tail.expandtabs(8)
-        if leaf.type == token.INDENT and "\t" in leaf.value:
-            leaf.value = leaf.value.expandtabs(8)
-        at_line_start = leaf.type in (token.NEWLINE, token.INDENT, token.DEDENT) or leaf.value.endswith("\n")
+    for leaf in _leaves(tree):
+        kind, value = leaf.type, leaf.value
+        if kind == NUMBER:
+            if value[-1] in "lL":
+                value = value[:-1]
+            if len(value) > 1 and value[0] == "0" and value.isdigit() and value.strip("0"):
+                value = "0o" + value[1:]
+            leaf.value = value
+        elif kind == STRING and value[:2].lower() == "ur":
+            leaf.value = value[1:]
+        if tabs:
+            prefix = leaf.prefix
+            if "\t" in prefix:
+                head, nl, tail = prefix.rpartition("\n")
+                if nl or at_line_start:
+                    leaf.prefix = head + nl + tail.expandtabs(8)
+            if kind == INDENT and "\t" in value:
+                leaf.value = value.expandtabs(8)
+            at_line_start = kind in line_start or value.endswith("\n")
 
 
 def _line_map(tree) -> list[int]:
     """lines[n] = the original line that output line n (from 1) of str(tree) came from: that of the
     first original token on it (a line a fixer inserted belongs to the line of its tokens)."""
     lines = [0, 0]
-    for leaf in tree.leaves():
+    for leaf in _leaves(tree):
         lines.extend([0] * leaf.prefix.count("\n"))
         if lines[-1] == 0 and leaf.lineno:
             lines[-1] = leaf.lineno
@@ -163,12 +187,15 @@ def syntax(source: str, filename: str) -> tuple[str, list[int], frozenset]:
     text = source if source.endswith("\n") else source + "\n"
     features = future_features(text)
     tree = _parse(text, filename, features)
-    _expand_indent_tabs(tree)
+    _literals_and_tabs(tree, "\t" in text)
     try:
         _tool("print_function" in features).refactor_tree(tree, filename)
     except Exception as exc:   # a fixer that cannot handle a construct
         raise Python2Error(filename, None, f"cannot run as Python 2: the translation failed ({exc})") from None
-    return str(tree), _line_map(tree), features
+    out = str(tree)
+    if getattr(tree, "lines_moved", False):
+        return out, _line_map(tree), features
+    return out, list(range(out.count("\n") + 2)), features
 
 
 def parses(source: str) -> bool:

@@ -353,3 +353,21 @@ def test_the_python_key_is_validated(tmp_path, value):
         load_match(match)
     assert str(err.value) == (f'{match}: [[robots]] 1: python: {shown} is not one of the choices; '
                               'allowed: 2, 3 or "auto"')
+
+
+def test_the_hello2019_example_runs_as_python_2(tmp_path):
+    # examples/hello2019.py, recorded as a user would: robocon record examples/hello2019.py
+    from pathlib import Path
+
+    from robocon import examples
+    from robocon.engine.config import match_from_programs, with_overrides
+
+    folder = Path(examples.path("hello2019.py")).parent
+    match = with_overrides(match_from_programs(["hello2019.py"], folder), duration=2)
+    log = read_match(run_match(match, tmp_path / "hello.mcap").path)
+    assert log.python2 == {"hello2019.py"}
+    assert prints(log, 0) == ["Hello, world! I am robot 0", "I drove for 1 second at 50 %"]
+    motors = [(e.data["index"], e.data["value"], e.t_ns) for e in events(log, "motor", 0)]
+    assert [(i, v) for i, v, _ in motors] == [(1, 50.0), (2, 50.0), (1, 0.0), (2, 0.0)]
+    # time.sleep(3 / 2) is time.sleep(1): the motors stop one second (plus the API calls) later.
+    assert 1.0e9 < motors[2][2] - motors[1][2] < 1.001e9
