@@ -1,17 +1,23 @@
 """Benchmark: recording the 180 s demo against the physics-only floor, side by side.
 
-    python benchmarks/bench_record.py [--rounds 3]
+    python benchmarks/bench_record.py [--rounds 3] [--against REV]
 
 The floor is the same pymunk scene (standard arena, the demo's four robots) with every robot
 driving (wheel targets set every step), stepped for 180 s, with no programs, no vision and no
 log. Rounds alternate floor and demo so both see the same machine load; the figures are medians.
 Peak memory is the whole `robocon record` process's maximum resident set, in a child process.
+
+--against REV also records the demo with the code of git revision REV (checked out into a
+temporary worktree), alternating with this tree's in the same rounds, each in a child process of
+its own, and prints the record-time and file-size ratios of this tree to REV.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import os
 import resource
 import statistics
 import subprocess
@@ -48,6 +54,68 @@ def record_demo(match, out: Path) -> float:
     return time.perf_counter() - start
 
 
+# A child that records the demo with whichever `robocon` its sys.path finds first and prints
+# {"seconds": record time, "bytes": file size, "code": the engine file it ran}.
+_CHILD = """
+import json, sys, time
+from pathlib import Path
+from robocon import examples
+from robocon.engine.config import load_match
+from robocon.engine.match import run_match
+match = load_match(examples.path("demo.toml"))
+out = Path(sys.argv[1])
+start = time.perf_counter()
+run_match(match, out)
+print(json.dumps({"seconds": time.perf_counter() - start, "bytes": out.stat().st_size,
+                  "code": sys.modules["robocon.engine.match"].__file__}))
+"""
+REPO = Path(__file__).resolve().parent.parent
+
+
+def _package_shim(tree: Path, into: Path) -> Path:
+    """A folder holding `robocon` as `tree` installs it (pyproject's package-dir map, as links),
+    to put first on a child's sys.path."""
+    package = into / "robocon"
+    package.mkdir(parents=True)
+    for item in (tree / "robocon").iterdir():
+        (package / item.name).symlink_to(item)
+    for name in ("engine", "robot", "formats", "viewer", "configs", "examples"):
+        (package / name).symlink_to(tree / name)
+    return into
+
+
+def record_with(path_dir: Path | None, out: Path) -> dict:
+    env = dict(os.environ)
+    if path_dir is not None:
+        env["PYTHONPATH"] = str(path_dir)
+    # -P and a neutral folder: the current folder (a checkout holding robocon/) must not come first.
+    done = subprocess.run([sys.executable, "-P", "-c", _CHILD, str(out)], env=env, check=True,
+                          capture_output=True, text=True, cwd=out.parent)
+    return json.loads(done.stdout)
+
+
+def compare(rev: str, rounds: int, tmp: Path) -> None:
+    """Record the demo with REV's code and this tree's, alternating, and print the ratios."""
+    tree = tmp / "against"
+    subprocess.run(["git", "-C", str(REPO), "worktree", "add", "--detach", "-q", str(tree), rev], check=True)
+    try:
+        shim = _package_shim(tree, tmp / "shim")
+        runs = {"this": [], rev: []}
+        for _ in range(rounds):
+            runs[rev].append(record_with(shim, tmp / "against.mcap"))
+            runs["this"].append(record_with(None, tmp / "this.mcap"))
+    finally:
+        subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(tree)], check=True)
+    assert all(r["code"].startswith(str(shim)) for r in runs[rev]), "REV's run did not use REV's code"
+    assert not any(r["code"].startswith(str(shim)) for r in runs["this"])
+    this_s = statistics.median(r["seconds"] for r in runs["this"])
+    rev_s = statistics.median(r["seconds"] for r in runs[rev])
+    this_b, rev_b = runs["this"][-1]["bytes"], runs[rev][-1]["bytes"]
+    print(f"demo record, {rev:<14} {rev_s:.3f} s   file {rev_b / 1e6:.3f} MB")
+    print(f"demo record, this tree     {this_s:.3f} s   file {this_b / 1e6:.3f} MB")
+    print(f"this / {rev:<19} time {this_s / rev_s:.3f}x   size {this_b / rev_b:.3f}x   (medians of {rounds})")
+
+
 def peak_memory_mb(out: Path) -> float:
     subprocess.run([sys.executable, "-m", "robocon", "record", "-q", "-o", str(out)], check=True,
                    stdout=subprocess.DEVNULL)
@@ -57,8 +125,13 @@ def peak_memory_mb(out: Path) -> float:
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--against", metavar="REV", help="Also compare with the code of this git revision.")
     args = parser.parse_args()
     match = load_match(examples.path("demo.toml"))
+    if args.against:
+        with tempfile.TemporaryDirectory() as tmp:
+            compare(args.against, args.rounds, Path(tmp))
+        return
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "demo.mcap"
         floors, demos = [], []
