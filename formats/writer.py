@@ -2,11 +2,22 @@
 
 All times are simulated time in integer nanoseconds (log_time = publish_time); nothing here reads the
 wall clock, so identical calls give identical bytes.
+
+The file is a conforming MCAP file (SPEC 7): every chunk has its message indexes (the TypeScript
+reader @mcap/core refuses chunks without them), and messages are in log-time order in the file.
+Robots run one after another within a physics step, each on its own clock, so their records arrive
+slightly out of order; the writer holds each second's messages and writes them sorted by time
+(stably: records of one time keep the order they were written in) when the second is flushed. The
+engine never writes a record earlier than a second already flushed (every robot's clock has
+reached it); the writer refuses one. Program sources and config files are also MCAP attachments.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import os
+from operator import itemgetter
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -19,9 +30,11 @@ from .records import DataFile, Event, LogLine, Result, Scene, ScoreChange, Score
 
 # Chunks end only where flush() (every simulated second) or finish() ends them.
 _CHUNK_SIZE = 1 << 40
-# No per-message indexes: they are stored uncompressed and would be about a fifth of the file; readers
-# (ours, Foxglove) read whole one-second chunks, located by the chunk index.
-_INDEXES = IndexType.CHUNK | IndexType.ATTACHMENT | IndexType.METADATA
+# Media types of the attachments: program sources and TOML config files.
+PYTHON_MEDIA_TYPE = "text/x-python"
+TOML_MEDIA_TYPE = "application/toml"
+_ATTACHED_TOPICS = frozenset({S.INPUTS, S.SOURCE})
+_by_time = itemgetter(0)
 
 
 class MatchWriter:
@@ -32,13 +45,17 @@ class MatchWriter:
         self.partial_path = self.path.with_name(self.path.name + ".partial")
         self._file = open(self.partial_path, "wb")
         self._writer = Writer(self._file, chunk_size=_CHUNK_SIZE, compression=CompressionType.ZSTD,
-                             index_types=_INDEXES)
+                             index_types=IndexType.ALL)
         self._writer.start(profile=S.PROFILE, library=S.LIBRARY)
         self._channels: dict[str, int] = {}
         for spec in S.CHANNELS:
             sid = self._writer.register_schema(spec.schema_name, spec.schema_encoding, spec.schema_data)
             self._channels[spec.topic] = self._writer.register_channel(spec.topic, spec.message_encoding, sid)
-        self._add = self._writer.add_message
+        # (log_time, channel, payload) of the second being recorded, written sorted at flush().
+        self._pending: list[tuple[int, int, bytes]] = []
+        self._add = self._pending.append
+        self._written_until = 0  # log time of the latest message written to the file
+        self._attached: set[tuple[str, str]] = set()
         self._poses_id = self._channels[S.POSES]
         self._tf_id = self._channels[S.FOX_TF]
         self._n = -1  # bodies, known once scene() is written
@@ -48,27 +65,77 @@ class MatchWriter:
 
     def write_json(self, topic: str, t_ns: int, obj: Any) -> None:
         """Write obj as canonical JSON on one of schema.CHANNELS' JSON topics."""
-        self._check_open()
-        self._add(self._channels[topic], t_ns, S.dumps(obj), t_ns)
+        self._message(topic, t_ns, S.dumps(obj))
+        if topic in _ATTACHED_TOPICS:
+            self._attach_inputs(topic, t_ns, obj)
 
     def raw(self, topic: str, t_ns: int, payload: bytes) -> None:
-        """Write an already-encoded message on `topic` (copying records between files)."""
+        """Write an already-encoded message on `topic` (copying records between files); the
+        sources and config files in it are attached as write_json would."""
+        self._message(topic, t_ns, payload)
+        if topic in _ATTACHED_TOPICS:
+            try:
+                obj = json.loads(payload)
+            except (ValueError, RecursionError):  # not a record of its kind: nothing to attach
+                return
+            self._attach_inputs(topic, t_ns, obj)
+
+    def _message(self, topic: str, t_ns: int, payload: bytes) -> None:
         self._check_open()
-        self._add(self._channels[topic], t_ns, payload, t_ns)
+        t_ns = int(t_ns)
+        if t_ns < self._written_until:
+            raise ValueError(f"a {topic} record at {t_ns} ns comes after the file was flushed up to "
+                             f"{self._written_until} ns: records must not go back in time")
+        self._add((t_ns, self._channels[topic], payload))
+
+    def _attach_inputs(self, topic: str, t_ns: int, obj: Any) -> None:
+        """Attach the config files of an inputs record, or the text of a source record."""
+        if not isinstance(obj, dict):
+            return
+        if topic == S.INPUTS and isinstance(obj.get("files"), dict):
+            for name, text in obj["files"].items():
+                if isinstance(text, str):
+                    self._attach(t_ns, name, TOML_MEDIA_TYPE, text)
+        elif topic == S.SOURCE and isinstance(obj.get("path"), str) and isinstance(obj.get("text"), str):
+            self._attach(t_ns, obj["path"], PYTHON_MEDIA_TYPE, obj["text"])
+
+    def _attach(self, t_ns: int, name: str, media_type: str, text: str) -> None:
+        """An MCAP attachment, once per name and content (four robots load the same helper)."""
+        data = text.encode("utf-8", "surrogatepass")  # a lone surrogate (JSON "\ud800") cannot fail it
+        key = (name, hashlib.sha256(data).hexdigest())
+        if key in self._attached:
+            return
+        self._attached.add(key)
+        # create_time 0: "not available" in MCAP terms; the file's own time would be the wall clock.
+        self._writer.add_attachment(create_time=0, log_time=int(t_ns), name=name, media_type=media_type,
+                                    data=data)
 
     def _check_open(self) -> None:
         if self._closed:
             raise ValueError(f"{self.partial_path.name}: writer already closed")
 
+    def _write_pending(self) -> None:
+        """Hand the held messages to the MCAP writer in log-time order."""
+        pending, self._pending = self._pending, []
+        self._add = self._pending.append
+        if not pending:
+            return
+        pending.sort(key=_by_time)
+        add = self._writer.add_message
+        for t_ns, channel, payload in pending:
+            add(channel, t_ns, payload, t_ns)
+        self._written_until = pending[-1][0]
+
     # -- records -----------------------------------------------------------------------------
 
     def inputs(self, data: dict) -> None:
-        """The match inputs (version, seed, resolved config, config files), at t=0."""
+        """The match inputs (version, seed, resolved config, config files), at t=0; each config
+        file is also attached."""
         self.write_json(S.INPUTS, 0, data)
 
     def source(self, t_ns: int, zone: int, path: str, text: str, python: int | None = None) -> None:
-        """A program or helper module's source, written as soon as it is loaded; python=2 notes
-        that it was read as Python 2 (and translated)."""
+        """A program or helper module's source, written (and attached) as soon as it is loaded;
+        python=2 notes that it was read as Python 2 (and translated)."""
         record = {"zone": zone, "path": path, "text": text}
         if python is not None:
             record["python"] = int(python)
@@ -106,6 +173,8 @@ class MatchWriter:
         if self._n < 0 or self._closed:
             self._check_open()
             raise ValueError("scene() must be written before poses()")
+        if t_ns < self._written_until:
+            raise ValueError(f"poses at {t_ns} ns come after the file was flushed up to {self._written_until} ns")
         cur = self._cur
         if poses.shape != self._rec_p.shape:
             raise ValueError(f"poses has shape {poses.shape}, expected {self._rec_p.shape}")
@@ -120,7 +189,7 @@ class MatchWriter:
             payload = S.encode_poses(step, False, self._rec.take(idx))
         # Every body's last written pose now equals its current one (unchanged ones were equal).
         self._cur, self._last = self._last, cur
-        self._add(self._poses_id, t_ns, payload, t_ns)
+        self._add((t_ns, self._poses_id, payload))
         if step % S.TF_STEPS == 0:
             self._write_tf(t_ns, step, cur)
 
@@ -140,7 +209,7 @@ class MatchWriter:
             sel = cur[moved]
             tf_last[moved] = sel
             rows = sel.tolist()
-        self._add(self._tf_id, t_ns, self._tf.encode(t_ns, idx, rows), t_ns)
+        self._add((t_ns, self._tf_id, self._tf.encode(t_ns, idx, rows)))
 
     def log(self, t_ns: int, zone: int, stream: str, text: str, file: str | None, line: int | None) -> None:
         """One printed line as foxglove.Log; stream is a records.Stream."""
@@ -175,12 +244,14 @@ class MatchWriter:
     def flush(self) -> None:
         """End the current chunk and hand everything to the OS (the file then opens up to here)."""
         self._check_open()
+        self._write_pending()
         self._writer.flush()
         self._file.flush()
 
     def finish(self) -> Path:
         """Write the summary and footer, fsync, and rename NAME.partial to NAME."""
         self._check_open()
+        self._write_pending()
         self._writer.finish()
         self._close_file()
         os.replace(self.partial_path, self.path)
@@ -201,6 +272,7 @@ class MatchWriter:
         if self._closed:
             return
         try:
+            self._write_pending()
             self._writer.flush()
         finally:
             self._close_file()

@@ -447,7 +447,7 @@ def test_truncated_at_every_offset(tmp_path):
     src = tmp_path / "small.mcap"
     _, exp = write_match(src, n_steps=27, scene=scene, crash_step=12, finish_step=20, steps_per_second=8)
     data = src.read_bytes()
-    assert len(data) < 21000  # the channels' schemas alone are most of it
+    assert len(data) < 23500  # the channels' schemas and the message indexes are most of it
     refused, seen = 0, set()
     for size in range(len(data)):
         log = check_prefix("cut.mcap", exp, 5, sps=8, data=data[:size])

@@ -348,13 +348,20 @@ def test_truncated_notice():
     assert MatchView(make_log(seconds=3)).notices() == []
 
 
+def _last_chunk_end(data: bytes) -> int:
+    """Where the last Chunk record of an MCAP file ends (its message indexes follow it)."""
+    from mcap_doctor import CHUNK, whole_records
+
+    return max(offset + len(raw) for offset, opcode, raw in whole_records(data) if opcode == CHUNK)
+
+
 def test_truncated_real_file_opens_to_its_last_whole_second(tmp_path):
     from robocon.viewer.model import MatchView
 
     partial = write_match(tmp_path / "cut.mcap", seconds=10, finish=False, until=4)
     data = partial.read_bytes()
     cut = tmp_path / "cut2.mcap"
-    cut.write_bytes(data[: len(data) - 200])  # and damage the end of the last second
+    cut.write_bytes(data[: _last_chunk_end(data) - 200])  # and damage the end of the last second
     for path, whole in ((partial, 4), (cut, 3)):
         v = MatchView(read_match(path))
         assert v.log.truncated and v.end_ns == whole * SEC and v.n_frames == whole * 64 + 1
