@@ -130,4 +130,4 @@ def box_corners(poses, length, width) -> np.ndarray:
 
 def _check_zone(zone: int) -> None:
     if zone not in TEAMS:
-        raise ValueError(f"zone must be 0-3, not {zone!r}")
+        raise ValueError(f"zone must be {TEAMS[0]}-{TEAMS[-1]}, not {zone!r}")

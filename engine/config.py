@@ -298,7 +298,8 @@ CPU_SCHEMA: dict = {
 _PATH = "a path (text)"
 ROBOT_ENTRY_SCHEMA: dict = {
     "program": F(str, desc="the robot's Python program", allowed=_PATH + " to the robot's program"),
-    "zone": F(int, "[0, 3]", desc="zone and team [the position in the list, from 0]", optional=True),
+    "zone": F(int, f"[{TEAMS[0]}, {TEAMS[-1]}]", desc="zone and team [the position in the list, from 0]",
+              optional=True),
     "config": F(str, desc="robot config file", allowed=_PATH + " to a robot config file", optional=True),
     **ROBOT_SCHEMA,
 }
@@ -794,8 +795,8 @@ def _robots_common(rows: list, src: _Src) -> list[int]:
             how = "given" if "zone" in row else "defaulted from its place in the list"
             raise _fail(_Src(src.name, f"[[robots]] {i + 1}: "), ("zone",),
                         f"{zone} ({how}) is already taken by [[robots]] {j + 1}",
-                        "allowed: a different zone 0-3 for each robot (the default is the position in "
-                        "the list, from 0)")
+                        f"allowed: a different zone {TEAMS[0]}-{TEAMS[-1]} for each robot (the default is the "
+                        "position in the list, from 0)")
         zones.append(zone)
     return zones
 

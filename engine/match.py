@@ -33,7 +33,7 @@ from robocon.engine.physics import World
 from robocon.engine.process import DataFiles
 from robocon.engine.sandbox import Program
 from robocon.engine.scheduler import Backstop, Costs, RobotContext, Scheduler
-from robocon.formats.records import (Abort, Arena, Body, CameraMount, EventKind, Recording, Result,
+from robocon.formats.records import (Abort, Arena, Body, BodyKind, CameraMount, EventKind, Recording, Result,
                                      RobotOutcome, Scene, SceneRobot, SeeCamera, SeeRecord, Status, WallMarker,
                                      Zone)
 from robocon.formats.units import EPOCH_NS, NS, STEP_NS, STEPS_PER_SECOND, TEAM_NAMES, TEAMS
@@ -209,8 +209,8 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
 
     vision_scene = vision.build_scene(
         match.arena, arena_geometry.wall_markers(match.arena),
-        [(b.length, b.width, b.height) for b in world.bodies if b.kind == "robot"],
-        [b.ident for b in world.bodies if b.kind == "token"])
+        [(b.length, b.width, b.height) for b in world.bodies if b.kind == BodyKind.ROBOT],
+        [b.ident for b in world.bodies if b.kind == BodyKind.TOKEN])
     for index, ctx in enumerate(contexts):
         ctx.camera = _camera(index, ctx, world, vision_scene, writer)
 
@@ -330,7 +330,7 @@ def _check_left_zone(poses, contexts, robot_sizes, zone_rects, left_zone):
 
 def _score(world, match, zone_rects, left_zone):
     poses = world.poses()
-    first = sum(1 for b in world.bodies if b.kind == "robot")
+    first = sum(1 for b in world.bodies if b.kind == BodyKind.ROBOT)
     corners = arena_geometry.box_corners(poses[first:], match.arena.token_size, match.arena.token_size)
     tokens = [scoring.TokenState(b.ident, c) for b, c in zip(world.bodies[first:], corners)]
     touching = [(world.bodies[r].ident, world.bodies[k].ident) for r, k in world.touching()]

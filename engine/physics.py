@@ -19,6 +19,7 @@ import pymunk
 import pymunk.batch
 
 from robocon.engine.arena import box_corners, start_pose
+from robocon.formats.records import BodyKind
 from robocon.formats.units import STEP
 
 if TYPE_CHECKING:
@@ -117,7 +118,7 @@ class World:
             body_size = config.body
             length, width, mass = body_size.length, body_size.width, body_size.mass
             body = self._add_box(length, width, mass, start_pose(arena, zone, config.start))
-            infos.append(BodyInfo("robot", zone, length, width, body_size.height, mass))
+            infos.append(BodyInfo(BodyKind.ROBOT, zone, length, width, body_size.height, mass))
             control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
             control.position = body.position
             control.angle = body.angle
@@ -131,7 +132,7 @@ class World:
         friction = CARPET_GRIP * mass * GRAVITY
         for token in arena.tokens:
             body = self._add_box(size, size, mass, (token.x, token.y, math.radians(token.heading)))
-            infos.append(BodyInfo("token", token.code, size, size, size, mass))
+            infos.append(BodyInfo(BodyKind.TOKEN, token.code, size, size, size, mass))
             joints += _velocity_joints(space.static_body, body, friction, friction * SQUARE_LEVER * size)
 
         space.add(*self._controls, *joints)

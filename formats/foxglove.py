@@ -15,7 +15,7 @@ import math
 from collections.abc import Sequence
 
 from . import schema as S
-from .records import Body, Scene, stamp
+from .records import Body, BodyKind, Scene, stamp
 from .units import NS, team_colour, token_colour
 
 FLOOR_COLOUR = (0.35, 0.35, 0.38)
@@ -45,7 +45,7 @@ def _entity(frame: str, ident: str, cubes: list, texts: list = (), locked: bool 
 
 def body_colour(body: Body) -> tuple[float, float, float]:
     """Display colour of a body: robots in team colours, ore grey, gold gold."""
-    return team_colour(body.ident) if body.kind == "robot" else token_colour(body.ident)
+    return team_colour(body.ident) if body.kind == BodyKind.ROBOT else token_colour(body.ident)
 
 
 def scene_update(scene: Scene) -> dict:
@@ -65,7 +65,7 @@ def scene_update(scene: Scene) -> dict:
         dims = (float(body.length), float(body.width), float(body.height))
         label = {"pose": _pose(0.0, 0.0, dims[2] / 2 + 0.05), "billboard": True, "font_size": 14.0,
                  "scale_invariant": True, "color": _rgba(LABEL_COLOUR),
-                 "text": str(body.ident) if body.kind == "token" else body.frame}
+                 "text": str(body.ident) if body.kind == BodyKind.TOKEN else body.frame}
         entities.append(_entity(body.frame, body.frame, [_cube(dims, body_colour(body))], [label], locked=True))
     return {"deletions": [], "entities": entities}
 

@@ -43,6 +43,13 @@ class RobotStatus(StrEnum):
     CRASHED = "crashed"               # an uncaught exception, SyntaxError included (see error)
 
 
+class BodyKind(StrEnum):
+    """What a moving body is (its ident: a robot's zone, a token's code)."""
+
+    ROBOT = "robot"
+    TOKEN = "token"
+
+
 class Stream(StrEnum):
     """Where a logged line came from."""
 
@@ -382,7 +389,7 @@ class Body:
     """A moving body: a robot (ident = its zone) or a token (ident = its code); a box of `length`
     along its heading by `width` by `height`. Its index in Scene.bodies is its pose index."""
 
-    kind: str  # "robot" or "token"
+    kind: str  # a BodyKind
     ident: int
     length: float
     width: float
@@ -402,7 +409,9 @@ class Body:
         _require(isinstance(obj, dict) and _is_str(obj.get("kind")) and is_int(obj.get("ident"))
                  and all(is_num(obj.get(k)) and obj[k] >= 0 for k in ("length", "width", "height")),
                  "malformed body")
-        return cls(obj["kind"], obj["ident"], obj["length"], obj["width"], obj["height"])
+        kind = obj["kind"]
+        return cls(BodyKind(kind) if kind in tuple(BodyKind) else kind, obj["ident"], obj["length"], obj["width"],
+                   obj["height"])
 
 
 @dataclass(frozen=True)
@@ -562,15 +571,15 @@ class LogLine:
         if level is None:
             raise ValueError(f"unknown log stream {self.stream!r}; expected one of {sorted(map(str, LOG_LEVELS))}")
         return {"timestamp": stamp(self.t_ns), "level": level, "message": self.text,
-                "name": f"robot{int(self.zone)}", "file": self.file or "",
+                "name": f"{BodyKind.ROBOT}{int(self.zone)}", "file": self.file or "",
                 "line": int(self.line) if self.line else 0}
 
     @classmethod
     def from_json(cls, t_ns: int, obj: Any) -> LogLine:
         name, level = obj["name"], obj["level"]
-        _require(_is_str(name) and name.startswith("robot") and is_int(level) and _is_str(obj["message"])
+        _require(_is_str(name) and name.startswith(BodyKind.ROBOT) and is_int(level) and _is_str(obj["message"])
                  and _is_str(obj["file"]) and is_int(obj["line"]), "malformed log line")
-        return cls(t_ns, int(name[len("robot"):]), _STREAM_OF_LEVEL.get(level, Stream.STDOUT), obj["message"],
+        return cls(t_ns, int(name[len(BodyKind.ROBOT):]), _STREAM_OF_LEVEL.get(level, Stream.STDOUT), obj["message"],
                    obj["file"] or None, obj["line"] or None)
 
 

@@ -13,6 +13,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from .records import BodyKind, Status
 from .units import STEPS_PER_SECOND
 
 PROFILE = ""
@@ -174,7 +175,7 @@ SOURCE_SCHEMA = _obj({"zone": _ZONE, "path": _STR, "text": _STR, "python": {"enu
 SCENE_SCHEMA = _obj(
     {"arena": {"type": "object"},
      "bodies": {"type": "array", "items": _obj(
-         {"kind": {"enum": ["robot", "token"]}, "ident": _INT, "length": _NUM, "width": _NUM,
+         {"kind": {"enum": [k.value for k in BodyKind]}, "ident": _INT, "length": _NUM, "width": _NUM,
           "height": _NUM})},
      "robots": {"type": "array", "items": _obj({"zone": _ZONE, "program": _STR})}},
     ["arena", "bodies"], "robocon.Scene",
@@ -192,7 +193,7 @@ SCORE_SCHEMA = _obj({"scores": {"type": "object", "additionalProperties": _INT}}
 HASH_SCHEMA = _obj({"second": _INT, "sha256": {"type": "string", "pattern": "^[0-9a-f]{64}$"}},
                    title="robocon.StateHash")
 RESULT_SCHEMA = _obj(
-    {"status": {"enum": ["complete", "interrupted", "aborted"]}, "recorded_until": _NUM,
+    {"status": {"enum": [s.value for s in Status]}, "recorded_until": _NUM,
      "scores": {"type": "object", "additionalProperties": _INT}, "breakdown": _ARRAY, "robots": _ARRAY,
      "abort": {"type": ["object", "null"]}},
     ["status", "recorded_until", "scores", "breakdown", "robots"], "robocon.Result")

@@ -17,7 +17,7 @@ import numpy as np
 import viser
 from viser._messages import RunJavascriptMessage
 
-from robocon.formats.records import RobotStatus
+from robocon.formats.records import BodyKind, RobotStatus
 from robocon.formats.units import NS
 
 from . import geometry as G
@@ -486,9 +486,9 @@ class ViewerApp:
         self._label_height = G.label_anchor_heights(view.scene)
         self._labels = []
         for b, body in enumerate(view.bodies):
-            text = f"robot {body.ident}" if body.kind == "robot" else str(body.ident)
+            text = f"robot {body.ident}" if body.kind == BodyKind.ROBOT else str(body.ident)
             handle = scene.add_label(f"/body_labels/{b}", text, position=(0.0, 0.0, G.HIDDEN_Z),
-                                     font_screen_scale=0.85 if body.kind == "robot" else 0.65,
+                                     font_screen_scale=0.85 if body.kind == BodyKind.ROBOT else 0.65,
                                      anchor="bottom-center", visible=shown)
             self._labels.append(handle)
         self._all_labels += self._labels
@@ -540,7 +540,7 @@ class ViewerApp:
 
     def _place_cameras(self, v: MatchView, poses: np.ndarray) -> None:
         mode, zone = self._camera_mode
-        b = next((i for i, body in enumerate(v.bodies) if body.kind == "robot" and body.ident == zone), None)
+        b = next((i for i, body in enumerate(v.bodies) if body.kind == BodyKind.ROBOT and body.ident == zone), None)
         if b is None or np.isnan(poses[b]).any():
             return
         robot = v.scene.robot(zone)

@@ -34,7 +34,7 @@ import numpy as np
 
 import robocon
 from robocon.formats.reader import MatchLog, read_match
-from robocon.formats.records import Stream
+from robocon.formats.records import BodyKind, Stream
 from robocon.formats.summary import summarize
 from robocon.formats.units import NS, team_name
 
@@ -154,7 +154,7 @@ def _scene(view: MatchView, blob: Blob) -> dict:
 
     heights = G.label_anchor_heights(view.scene)
     bodies = [{"kind": b.kind, "ident": b.ident, "label_z": round(float(heights[i]), 4),
-               "label": f"robot {b.ident}" if b.kind == "robot" else str(b.ident)}
+               "label": f"robot {b.ident}" if b.kind == BodyKind.ROBOT else str(b.ident)}
               for i, b in enumerate(view.bodies)]
     marker_labels = []
     for k in arena.wall_markers:

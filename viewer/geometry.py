@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 
 from robocon.formats import units
-from robocon.formats.records import Arena, Body, CameraMount, Scene, SeeCamera, SeeRecord
+from robocon.formats.records import Arena, Body, BodyKind, CameraMount, Scene, SeeCamera, SeeRecord
 from robocon.formats.units import GOLD_CODES, token_owner
 
 HIDDEN_Z = -50.0  # where instances of bodies with no pose yet are put
@@ -145,7 +145,7 @@ def build_instances(scene: Scene) -> Instances:
     for b, body in enumerate(scene.bodies):
         L, W, H = float(body.length), float(body.width), float(body.height)
         ident = body.ident
-        if body.kind == "robot":
+        if body.kind == BodyKind.ROBOT:
             rows.append((b, 0.0, 0.0, H / 2, 0.0, L, W, H, team_colour(ident)))
             # Heading arrow on the roof: a shaft and a diamond head pointing along +x.
             rows.append((b, -0.1 * L, 0.0, H + 0.004, 0.0, 0.5 * L, 0.12 * W, 0.006, ARROW_COLOUR))
@@ -210,7 +210,8 @@ def arena_boxes(arena: Arena) -> list[Box]:
 
 def label_anchor_heights(scene: Scene) -> np.ndarray:
     """Height of each body's label above the floor: just over its roof."""
-    return np.array([float(b.height) + (0.12 if b.kind == "robot" else 0.03) for b in scene.bodies], np.float64)
+    return np.array([float(b.height) + (0.12 if b.kind == BodyKind.ROBOT else 0.03) for b in scene.bodies],
+                    np.float64)
 
 
 # -- cameras and beams ---------------------------------------------------------------------
