@@ -109,6 +109,10 @@ def wall_markers(arena: ArenaConfig) -> list[WallMarker]:
     return markers
 
 
+_ALONG = np.array([1.0, 1.0, -1.0, -1.0])    # box_corners' corner order: front-right, front-left,
+_ACROSS = np.array([-1.0, 1.0, 1.0, -1.0])   # rear-left, rear-right
+
+
 def box_corners(poses, length, width) -> np.ndarray:
     """Corners ``(n, 4, 2)`` of boxes ``length`` along their heading by ``width`` across, at
     ``poses`` ``(n, 3)`` (x, y, theta), anticlockwise from front-right: front-right, front-left,
@@ -121,11 +125,12 @@ def box_corners(poses, length, width) -> np.ndarray:
     theta = poses[:, 2].tolist()
     cos = np.array([math.cos(t) for t in theta])[:, None]
     sin = np.array([math.sin(t) for t in theta])[:, None]
-    hl = (np.asarray(length, dtype=float) / 2).reshape(-1, 1)
-    hw = (np.asarray(width, dtype=float) / 2).reshape(-1, 1)
-    lx = hl * np.array([1.0, 1.0, -1.0, -1.0])   # box frame: x along the heading, y to its left
-    ly = hw * np.array([-1.0, 1.0, 1.0, -1.0])
-    return np.stack([poses[:, :1] + cos * lx - sin * ly, poses[:, 1:2] + sin * lx + cos * ly], axis=2)
+    lx = (np.asarray(length, dtype=float) / 2).reshape(-1, 1) * _ALONG   # in the box's frame: x along
+    ly = (np.asarray(width, dtype=float) / 2).reshape(-1, 1) * _ACROSS   # the heading, y to its left
+    out = np.empty((len(poses), 4, 2))
+    out[:, :, 0] = poses[:, :1] + cos * lx - sin * ly
+    out[:, :, 1] = poses[:, 1:2] + sin * lx + cos * ly
+    return out
 
 
 def _check_zone(zone: int) -> None:

@@ -232,13 +232,24 @@ class World:
         dx = robots[:, None, 0] - tokens[None, :, 0]
         dy = robots[:, None, 1] - tokens[None, :, 1]
         reach = self._robot_radius[:, None] + self._token_radius + TOUCH_GAP
-        pairs = []
+        candidates = np.argwhere(dx * dx + dy * dy < reach * reach).tolist()
+        if not candidates:
+            return []
+        # Each candidate pair's boxes, each in the other's frame: all corners in one call.
         half = self._token_half
-        for r, t in np.argwhere(dx * dx + dy * dy < reach * reach).tolist():
+        frames, lengths, widths = [], [], []
+        for r, t in candidates:
             rx, ry, rth = poses[r].tolist()
             tx, ty, tth = tokens[t].tolist()
             hl, hw = self._robot_half[r]
-            if _boxes_within(rx, ry, rth, hl, hw, tx, ty, tth, half, half, TOUCH_GAP):
+            frames += [_in_frame_of(rx, ry, rth, tx, ty, tth), _in_frame_of(tx, ty, tth, rx, ry, rth)]
+            lengths += [2 * half, 2 * hl]
+            widths += [2 * half, 2 * hw]
+        corners = box_corners(frames, lengths, widths).tolist()
+        pairs = []
+        for k, (r, t) in enumerate(candidates):
+            hl, hw = self._robot_half[r]
+            if _boxes_within(corners[2 * k], hl, hw, corners[2 * k + 1], half, half, TOUCH_GAP):
                 pairs.append((r, t + nr))
         return pairs
 
@@ -275,9 +286,16 @@ def _velocity_joints(anchor: pymunk.Body, body: pymunk.Body, max_force: float, m
     return [pivot, gear]
 
 
-def _boxes_within(ax, ay, ath, ahl, ahw, bx, by, bth, bhl, bhw, gap: float) -> bool:
-    """True if box a and box b (centre, heading, half length along the heading, half width)
-    overlap or are less than ``gap`` apart.
+def _in_frame_of(px, py, pth, qx, qy, qth) -> tuple[float, float, float]:
+    """Pose (x, y, theta) q as seen in the frame of pose p."""
+    c, s = math.cos(pth), math.sin(pth)
+    dx, dy = qx - px, qy - py
+    return dx * c + dy * s, dy * c - dx * s, qth - pth
+
+
+def _boxes_within(b_in_a, ahl, ahw, a_in_b, bhl, bhw, gap: float) -> bool:
+    """True if box a and box b overlap or are less than ``gap`` apart, given the corners of each
+    in the other's frame (``b_in_a``, ``a_in_b``) and each one's half length and half width.
 
     Disjoint convex polygons are as far apart as the nearest vertex of one to the other, and a
     point's distance to a box is simple in the box's own frame; overlap is the separating-axis
@@ -285,18 +303,12 @@ def _boxes_within(ax, ay, ath, ahl, ahw, bx, by, bth, bhl, bhw, gap: float) -> b
     """
     separated = False
     nearest = math.inf
-    for px, py, pth, phl, phw, qx, qy, qth, qhl, qhw in (
-        (ax, ay, ath, ahl, ahw, bx, by, bth, bhl, bhw),
-        (bx, by, bth, bhl, bhw, ax, ay, ath, ahl, ahw),
-    ):
-        # Corners of q in the frame of p.
-        c, s = math.cos(pth), math.sin(pth)
-        dx, dy = qx - px, qy - py
-        corners = box_corners([(dx * c + dy * s, dy * c - dx * s, qth - pth)], 2 * qhl, 2 * qhw)[0]
-        xs, ys = corners[:, 0].tolist(), corners[:, 1].tolist()
+    for corners, phl, phw in ((b_in_a, ahl, ahw), (a_in_b, bhl, bhw)):
+        xs = [x for x, _ in corners]
+        ys = [y for _, y in corners]
         if max(xs) < -phl or min(xs) > phl or max(ys) < -phw or min(ys) > phw:
             separated = True
-        for x, y in zip(xs, ys):
+        for x, y in corners:
             ex = abs(x) - phl
             ey = abs(y) - phw
             d = math.hypot(ex if ex > 0.0 else 0.0, ey if ey > 0.0 else 0.0)
