@@ -8,6 +8,10 @@ each function body, and around each comprehension's iterable. Every `except` han
 """
 
 import ast
+import builtins
+import copy
+
+_compile = builtins.compile   # bound before patches.py puts the robot-aware one in its place
 
 TICK = "__robocon_tick__"
 ITER = "__robocon_iter__"
@@ -72,7 +76,7 @@ class _Instrumenter(ast.NodeTransformer):
         return node
 
 
-def instrument(tree: ast.Module, calls: bool = True) -> ast.Module:
+def instrument(tree: ast.AST, calls: bool = True) -> ast.AST:
     """Return `tree` with the time-charging calls inserted (the tree is modified in place).
     calls=False charges loops only, not calls (for helpers that stand in for builtins)."""
     tree = _Instrumenter(calls).visit(tree)
@@ -81,9 +85,21 @@ def instrument(tree: ast.Module, calls: bool = True) -> ast.Module:
 
 def compile_tree(tree: ast.Module, filename: str, calls: bool = True):
     """Instrument and compile a parsed program (a Python 2 one arrives translated)."""
-    return compile(instrument(tree, calls), filename, "exec", dont_inherit=True)
+    return _compile(instrument(tree, calls), filename, "exec", dont_inherit=True)
 
 
 def compile_program(source: str, filename: str):
     """Parse, instrument and compile a program's source; SyntaxError propagates as Python raises it."""
     return compile_tree(ast.parse(source, filename=filename), filename)
+
+
+def compile_instrumented(source, filename, mode: str, flags: int = 0, optimize: int = -1, feature_version: int = -1):
+    """compile() of code a program compiles itself (exec, eval, compile), instrumented like its
+    modules; `source` is text, bytes or a syntax tree (which is copied, not changed). Errors are
+    Python's own (a SyntaxError names the string's line)."""
+    if isinstance(source, ast.AST):
+        tree = copy.deepcopy(source)
+    else:
+        tree = _compile(source, filename, mode, flags | ast.PyCF_ONLY_AST, True, optimize,
+                        _feature_version=feature_version)
+    return _compile(instrument(tree), filename, mode, flags & ~ast.PyCF_ONLY_AST, True, optimize)

@@ -4,24 +4,39 @@ While a match runs, `patched()` replaces functions of the `time`, `random` and `
 `sys.stdout`/`sys.stderr` with versions that look up the running robot through the current
 greenlet (the one sanctioned lookup). Inside a robot they use its simulated clock, its own
 random stream and its log; anywhere else (the engine, the CLI) they call the originals.
+
+What cannot run in simulated time, or would reach beyond the robot (other processes, threads,
+signals, the network, the state of the shared process), is refused at the call for that robot
+only: the table REFUSED below is the whole list. Waiting in a selector (asyncio's event loop)
+passes simulated time. Code a program compiles itself (exec, eval, compile) is instrumented like
+its modules, so its loops cost time too.
 """
 
 from __future__ import annotations
 
+import __future__
+import ast
 import builtins
 import calendar
 import contextlib
 import datetime as _datetime
+import functools
+import importlib
 import io
+import operator
 import os
 import random
+import selectors
 import signal
+import socket
 import sys
 import threading
 import time
 import types
 from collections.abc import MutableMapping
 
+from robocon.engine.instrument import CHECK, ITER, TICK, compile_instrumented
+from robocon.engine.process import SysModule
 from robocon.engine.scheduler import ProgramExit
 from robocon.formats.records import Stream
 from robocon.formats.units import EPOCH_NS, NS
@@ -170,8 +185,15 @@ class _SeededRandom(random.Random):
         super().seed(a, version)
 
 
+def _own_stream(ctx, name, default):
+    """The stream a robot's program assigned to sys.<name> (process.SysModule), or `default`."""
+    view = ctx.process
+    return default if view is None else view.streams.get(name, default)
+
+
 class _RobotStream:
-    """sys.stdout / sys.stderr: a robot's writes go to its log, everything else passes through."""
+    """sys.stdout / sys.stderr: a robot's writes go to its log (or to the stream its program
+    assigned to sys.stdout), everything else passes through."""
 
     def __init__(self, name, real):
         self._name = name
@@ -181,6 +203,11 @@ class _RobotStream:
         ctx = _ctx()
         if ctx is None:
             return self._real.write(text)
+        own = _own_stream(ctx, self._name, self)
+        if own is not self:
+            # print() finds this object in the real sys module; the program's own stream was
+            # assigned on its view of sys.
+            return len(text) if own is None else own.write(text)
         if not isinstance(text, str):
             raise TypeError(f"write() argument must be str, not {type(text).__name__}")
         ctx.write(self._name, text)
@@ -208,22 +235,33 @@ class _RobotStream:
 
 
 class _RobotStdin:
-    """sys.stdin: a robot has no keyboard, so it reads end-of-file; others read the real stdin."""
+    """sys.stdin: a robot has no keyboard, so it reads end-of-file (or from the stream its
+    program assigned to sys.stdin); others read the real stdin."""
 
     def __init__(self, real):
         self._real = real
 
+    def _source(self):
+        ctx = _ctx()
+        if ctx is None:
+            return self._real
+        return _own_stream(ctx, "stdin", None)
+
     def read(self, size=-1):
-        return "" if _ctx() is not None else self._real.read(size)
+        source = self._source()
+        return "" if source is None or source is self else source.read(size)
 
     def readline(self, size=-1):
-        return "" if _ctx() is not None else self._real.readline(size)
+        source = self._source()
+        return "" if source is None or source is self else source.readline(size)
 
     def readlines(self, hint=-1):
-        return [] if _ctx() is not None else self._real.readlines(hint)
+        source = self._source()
+        return [] if source is None or source is self else source.readlines(hint)
 
     def __iter__(self):
-        return iter(()) if _ctx() is not None else iter(self._real)
+        source = self._source()
+        return iter(()) if source is None or source is self else iter(source)
 
     def isatty(self):
         return False if _ctx() is not None else self._real.isatty()
@@ -409,6 +447,258 @@ def make_datetime_module():
     return module
 
 
+# --------------------------------------------------------------------------------------------------
+# What a robot program may not do
+
+_PROCESSES = ("a robot program cannot start other processes in the simulator; they would run beside the "
+              "match on the real clock, and os.fork() would copy the whole simulator")
+_THREADS = ("threads cannot run in the simulator: they would make the match non-deterministic; use a loop "
+            "with time.sleep() instead")
+_SIGNALS = ("a robot program cannot send or schedule signals in the simulator; they would reach the whole "
+            "match, on the real clock (time things with time.time() and time.sleep())")
+_NETWORK = "a robot program has no network in the simulator; nothing outside the match may change its result"
+_SHARED = "a robot program cannot change the process it shares with the other robots"
+
+# Refused in robot code, at the call (for that robot only; the engine and everything outside robot
+# code get the real function). Each row: where the functions live (modules, a C module beside
+# the module that re-exports it, or "module:Class" for methods), their names, what the program
+# is told it called, the error and why.
+REFUSED = (
+    ("os posix", "fork forkpty system popen posix_spawn posix_spawnp execv execve execl execle execlp "
+     "execlpe execvp execvpe spawnv spawnve spawnl spawnle spawnlp spawnlpe spawnvp spawnvpe",
+     "os.{}()", PermissionError, _PROCESSES),
+    ("_posixsubprocess", "fork_exec", "subprocess", PermissionError, _PROCESSES),
+    ("subprocess:Popen", "__init__", "subprocess", PermissionError, _PROCESSES),
+    ("multiprocessing.process:BaseProcess", "start", "multiprocessing", PermissionError, _PROCESSES),
+    ("_thread", "start_new_thread start_new", "_thread.{}()", RuntimeError, _THREADS),
+    ("threading", "_start_new_thread", "threading", RuntimeError, _THREADS),
+    ("threading:Thread", "start", "threading.Thread.start()", RuntimeError, _THREADS),
+    ("signal _signal", "alarm setitimer pthread_kill raise_signal pthread_sigmask sigwait sigwaitinfo "
+     "sigtimedwait", "signal.{}()", PermissionError, _SIGNALS),
+    ("os posix", "kill killpg", "os.{}()", PermissionError, _SIGNALS),
+    ("socket _socket", "create_connection create_server fromfd getaddrinfo getnameinfo gethostbyname "
+     "gethostbyname_ex gethostbyaddr", "socket.{}()", PermissionError, _NETWORK),
+    ("resource", "setrlimit prlimit", "resource.{}()", PermissionError, _SHARED),
+    ("sys", "settrace setprofile", "sys.{}()", PermissionError, _SHARED),
+    ("faulthandler", "enable disable register unregister dump_traceback_later cancel_dump_traceback_later",
+     "faulthandler.{}()", PermissionError, _SHARED + " (the simulator reports a crash itself, naming the robot)"),
+)
+
+
+def _refusal(real, what, error, why):
+    def refused(*args, **kwargs):
+        if _ctx() is None:
+            return real(*args, **kwargs)
+        raise error(f"{what}: {why}")
+
+    refused.__name__, refused.__doc__ = getattr(real, "__name__", "refused"), getattr(real, "__doc__", None)
+    return refused
+
+
+def _refuse(replace):
+    """Install the refusals of REFUSED (a module this platform lacks is skipped)."""
+    for where, names, what, error, why in REFUSED:
+        modules, _, cls = where.partition(":")
+        for module_name in modules.split():
+            try:
+                owner = importlib.import_module(module_name)
+            except ImportError:
+                continue
+            if cls:
+                owner = getattr(owner, cls)
+            for name in names.split():
+                if name in vars(owner):
+                    replace(owner, name, _refusal(getattr(owner, name), what.format(name), error, why))
+
+
+def _patch_sockets(replace):
+    """No socket reaches outside the robot: socket.socket() is refused; socket.socketpair(), two
+    ends that only talk to each other (asyncio's event loop makes one), is not."""
+    real_init, real_pair = socket.socket.__init__, socket.socketpair
+    pairing = []
+
+    def __init__(self, family=-1, type=-1, proto=-1, fileno=None):
+        if not pairing and _ctx() is not None:
+            raise PermissionError(f"socket.socket(): {_NETWORK}")
+        real_init(self, family, type, proto, fileno)
+
+    def socketpair(*args, **kwargs):
+        pairing.append(True)
+        try:
+            return real_pair(*args, **kwargs)
+        finally:
+            pairing.pop()
+
+    replace(socket.socket, "__init__", __init__)
+    replace(socket, "socketpair", socketpair)
+
+
+def _patch_signals(replace):
+    """signal.signal & co. in a robot: its own table of handlers, as a process of its own would
+    have, installed nowhere (the simulator handles the real process's signals) and never called.
+    A program that sets a handler itself is told so; a library doing it (asyncio.run) is not."""
+    real = {name: getattr(signal, name) for name in ("signal", "getsignal", "set_wakeup_fd", "siginterrupt")}
+    defaults = {signal.SIGINT: signal.default_int_handler}
+    defaults.update({getattr(signal, name): signal.SIG_IGN for name in ("SIGPIPE", "SIGXFSZ") if hasattr(signal, name)})
+
+    def number(signalnum):
+        n = operator.index(signalnum)
+        if not 1 <= n < signal.NSIG:
+            raise ValueError("signal number out of range")
+        return n
+
+    def f_getsignal(signalnum):
+        view = _view()
+        if view is None:
+            return real["getsignal"](signalnum)
+        n = number(signalnum)
+        return view.signals.get(n, defaults.get(n, signal.SIG_DFL))
+
+    def f_signal(signalnum, handler):
+        view = _view()
+        if view is None:
+            return real["signal"](signalnum, handler)
+        n = number(signalnum)
+        if not callable(handler) and handler not in (signal.SIG_IGN, signal.SIG_DFL):
+            raise TypeError("signal handler must be signal.SIG_IGN, signal.SIG_DFL, or a callable object")
+        if n in (getattr(signal, "SIGKILL", None), getattr(signal, "SIGSTOP", None)):
+            raise OSError(22, "Invalid argument")
+        previous = f_getsignal(n)
+        view.signals[n] = handler
+        ctx = _ctx()
+        if sys._getframe(1).f_code.co_filename in ctx.files:
+            ctx.warn(f"signal.signal({n}, ...) ignored: the simulator handles signals (Ctrl-C ends the match)")
+        return previous
+
+    def f_set_wakeup_fd(fd, /, *, warn_on_full_buffer=True):
+        view = _view()
+        if view is None:
+            return real["set_wakeup_fd"](fd, warn_on_full_buffer=warn_on_full_buffer)
+        previous, view.wakeup_fd = view.wakeup_fd, operator.index(fd)
+        return previous
+
+    def f_siginterrupt(signalnum, flag):
+        view = _view()
+        if view is None:
+            return real["siginterrupt"](signalnum, flag)
+        number(signalnum)
+
+    for module_name in ("signal", "_signal"):
+        module = sys.modules.get(module_name)
+        for func in (f_signal, f_getsignal, f_set_wakeup_fd, f_siginterrupt):
+            name = func.__name__[2:]
+            if module is not None and name in vars(module):
+                func.__doc__ = real[name].__doc__
+                replace(module, name, func)
+
+
+def _patch_selectors(replace):
+    """A selector's wait (asyncio's event loop waits in one) passes simulated time in a robot:
+    nothing but the robot itself can make one of its descriptors ready (it has no threads, no
+    other processes and no network), so waiting up to `timeout` is sleeping that long, and
+    waiting without one is sleeping for the rest of the match."""
+
+    def simulated(real):
+        def select(self, timeout=None):
+            ctx = _ctx()
+            if ctx is None:
+                return real(self, timeout)
+            ready = real(self, 0)
+            if ready or (timeout is not None and timeout <= 0):
+                return ready
+            if timeout is not None:
+                ctx.sleep(timeout)
+                return real(self, 0)
+            while not ready:
+                ctx.sleep(1.0)
+                ready = real(self, 0)
+            return ready
+
+        select.__doc__ = real.__doc__
+        return select
+
+    for name in ("SelectSelector", "PollSelector", "EpollSelector", "DevpollSelector", "KqueueSelector"):
+        cls = getattr(selectors, name, None)
+        if cls is not None and "select" in vars(cls):
+            replace(cls, "select", simulated(vars(cls)["select"]))
+
+
+# --------------------------------------------------------------------------------------------------
+# Code a program compiles itself
+
+_FUTURE_FLAGS = functools.reduce(operator.or_, (getattr(__future__, name).compiler_flag
+                                                for name in __future__.all_feature_names))
+
+
+def _hooks(frame):
+    """The time-charging hooks of the robot code running in `frame`, or None if it is not robot
+    code (the engine, the import system, the standard library)."""
+    found = frame.f_globals
+    return (found[TICK], found[ITER], found[CHECK]) if TICK in found else None
+
+
+def _make_code_functions(real_compile, real_exec, real_eval):
+    """compile, exec and eval as robot code gets them (its builtins, and the `builtins` module
+    while a match runs). Called from a robot's own code they instrument what they compile, as
+    its modules are (engine/instrument.py), and give it the caller's time-charging hooks, so
+    an exec'd loop costs simulated time like any other; from anywhere else they are the real
+    ones. Either way they behave as Python's own: the caller's __future__ features are
+    inherited, and exec/eval without a namespace use the caller's."""
+
+    def _compile(source, filename, mode, flags, optimize, feature_version, robot):
+        if robot and not flags & ast.PyCF_ONLY_AST:
+            return compile_instrumented(source, filename, mode, flags, optimize, feature_version)
+        return real_compile(source, filename, mode, flags, True, optimize, _feature_version=feature_version)
+
+    def compile(source, filename, mode, flags=0, dont_inherit=False, optimize=-1, *, _feature_version=-1):
+        frame = sys._getframe(1)
+        if not dont_inherit:
+            flags |= frame.f_code.co_flags & _FUTURE_FLAGS
+        return _compile(source, filename, mode, flags, optimize, _feature_version, _hooks(frame) is not None)
+
+    def namespace(frame, globals, locals, hooks):
+        if globals is None:
+            globals = frame.f_globals
+            if locals is None:
+                locals = frame.f_locals
+        if isinstance(globals, dict):
+            globals.setdefault("__builtins__", frame.f_builtins)
+            if hooks is not None:
+                globals[TICK], globals[ITER], globals[CHECK] = hooks
+        return globals, locals
+
+    def exec(source, globals=None, locals=None, /, *, closure=None):
+        frame = sys._getframe(1)
+        hooks = _hooks(frame)
+        if not isinstance(source, types.CodeType):
+            flags = frame.f_code.co_flags & _FUTURE_FLAGS
+            source = _compile(source, "<string>", "exec", flags, -1, -1, hooks is not None)
+        globals, locals = namespace(frame, globals, locals, hooks)
+        if closure is not None:
+            return real_exec(source, globals, locals, closure=closure)
+        return real_exec(source, globals, locals)
+
+    def eval(source, globals=None, locals=None, /):
+        frame = sys._getframe(1)
+        hooks = _hooks(frame)
+        if not isinstance(source, types.CodeType):
+            if isinstance(source, str):
+                source = source.lstrip(" \t")
+            elif isinstance(source, (bytes, bytearray)):
+                source = bytes(source).lstrip(b" \t")
+            flags = frame.f_code.co_flags & _FUTURE_FLAGS
+            source = _compile(source, "<string>", "eval", flags, -1, -1, hooks is not None)
+        globals, locals = namespace(frame, globals, locals, hooks)
+        return real_eval(source, globals, locals)
+
+    for func, real in ((compile, real_compile), (exec, real_exec), (eval, real_eval)):
+        func.__doc__ = real.__doc__
+    return {"compile": compile, "exec": exec, "eval": eval}
+
+
+CODE_BUILTINS = _make_code_functions(builtins.compile, builtins.exec, builtins.eval)   # the sandbox hands them out
+
+
 @contextlib.contextmanager
 def patched():
     """Install the robot-aware replacements for the duration of a match, then restore.
@@ -425,6 +715,8 @@ def patched():
         saved.append((obj, name, getattr(obj, name)))
         setattr(obj, name, value)
 
+    # Each robot's sys.stdin, stdout and stderr are its own, on the real module too (process.py).
+    replace(sys, "__class__", SysModule)
     time_orig = {name: getattr(time, name) for name in dir(time) if not name.startswith("_")}
     for name, func in _make_time_functions(time_orig).items():
         replace(time, name, func)
@@ -452,15 +744,8 @@ def patched():
     replace(os, "_exit", f_exit)
 
     # What a program may not do to the process it shares with three others: each is refused or
-    # ignored for that robot, with a line in its log, and the match goes on.
-    real_signal, real_chdir, real_start = signal.signal, os.chdir, threading.Thread.start
-
-    def f_signal(signum, handler):
-        ctx = _ctx()
-        if ctx is None:
-            return real_signal(signum, handler)
-        ctx.warn(f"signal.signal({signum}, ...) ignored: the simulator handles signals (Ctrl-C ends the match)")
-        return signal.getsignal(signum)
+    # kept to that robot, and the match goes on.
+    real_chdir, real_fchdir = os.chdir, os.fchdir
 
     def f_chdir(path):
         ctx = _ctx()
@@ -469,17 +754,22 @@ def patched():
         raise PermissionError("os.chdir() is not allowed in the simulator: every robot shares one working "
                               "folder; open files by their path instead")
 
-    def f_start(thread):
+    def f_fchdir(fd):
         ctx = _ctx()
         if ctx is None:
-            return real_start(thread)
-        raise RuntimeError("threads cannot run in the simulator: they would make the match "
-                           "non-deterministic; use a loop with time.sleep() instead")
+            return real_fchdir(fd)
+        raise PermissionError("os.fchdir() is not allowed in the simulator: every robot shares one working "
+                              "folder; open files by their path instead")
 
     _patch_process(replace)
-    replace(signal, "signal", f_signal)
+    _refuse(replace)
+    _patch_sockets(replace)
+    _patch_signals(replace)
+    _patch_selectors(replace)
+    for name, func in CODE_BUILTINS.items():
+        replace(builtins, name, func)
     replace(os, "chdir", f_chdir)
-    replace(threading.Thread, "start", f_start)
+    replace(os, "fchdir", f_fchdir)
     replace(sys, "stdin", _RobotStdin(sys.stdin))
     replace(sys, "stdout", _RobotStream(Stream.STDOUT, sys.stdout))
     replace(sys, "stderr", _RobotStream(Stream.STDERR, sys.stderr))

@@ -25,6 +25,7 @@ import zlib
 from pathlib import Path
 
 from robocon.formats.units import EPOCH_NS, NS
+from robocon.robot.context import current_context
 
 VIRTUAL_ROOT = "/robot"
 FIRST_PID = 1000            # robot in zone z runs as process FIRST_PID + z
@@ -388,6 +389,9 @@ class ProcessView:
         self.pid = FIRST_PID + ctx.zone
         self.folder = Folder(files, prefix, ctx)
         self.sys = _sys_view(self.argv)
+        self.streams: dict[str, object] = {}   # sys.stdout & co. as the program assigned them
+        self.signals: dict[int, object] = {}   # signal number -> the handler the program set
+        self.wakeup_fd = -1                    # what signal.set_wakeup_fd() last got
 
     def file_of(self, rel_to_base: str) -> str:
         """The `__file__` of one of the program's modules, given its path relative to the base."""
@@ -396,10 +400,60 @@ class ProcessView:
         return self.folder.virtual(rel)
 
 
+STREAMS = ("stdin", "stdout", "stderr")
+
+
+def _stream(name: str) -> property:
+    """sys.<name> as the running robot sees it: what it assigned, else the real module's (during a
+    match the robot-aware stream of patches.py, which writes to the robot's log). A robot's
+    __stdout__ & co. are its original streams, so `sys.stdout = sys.__stdout__` goes back to
+    its log, not to the terminal."""
+    real = name.strip("_")
+
+    def get(module):
+        ctx = current_context()
+        if ctx is not None and ctx.process is not None:
+            own = ctx.process.streams
+            return own[name] if name in own else vars(sys)[real]
+        found = vars(module)
+        return found[name] if name in found else vars(sys)[name]
+
+    def set_(module, value):
+        ctx = current_context()
+        if ctx is not None and ctx.process is not None:
+            ctx.process.streams[name] = value
+        else:
+            vars(module)[name] = value
+
+    def delete(module):
+        ctx = current_context()
+        if ctx is not None and ctx.process is not None:
+            ctx.process.streams[name] = None   # gone: what it prints goes nowhere
+        else:
+            del vars(module)[name]
+
+    return property(get, set_, delete)
+
+
+class SysModule(types.ModuleType):
+    """The type of a robot's `sys`, and of the real `sys` while a match runs (patches.py sets
+    it): each robot's sys.stdin, stdout and stderr are its own, so a program that assigns them,
+    directly or through contextlib.redirect_stdout, changes its own output and nobody else's.
+    Python's print() reads the real module's entry, the robot-aware stream, which passes a
+    robot's writes on to the stream it assigned."""
+
+
+for _name in STREAMS:
+    setattr(SysModule, _name, _stream(_name))
+    setattr(SysModule, f"__{_name}__", _stream(f"__{_name}__"))
+# A program that prints type(sys) sees Python's own: <class 'module'>.
+SysModule.__module__, SysModule.__name__, SysModule.__qualname__ = "builtins", "module", "module"
+
+
 def _sys_view(argv: list[str]) -> types.ModuleType:
     """A robot's `sys`: its own argv, path and executable; everything else is the real module's
     (a name the program sets on it stays its own, so it cannot swap another robot's streams)."""
-    view = types.ModuleType("sys", sys.__doc__)
+    view = SysModule("sys", sys.__doc__)
     view.argv = argv
     view.orig_argv = ["python3", *argv]
     view.path = list(SYS_PATH)

@@ -343,7 +343,8 @@ def _string_view():
 
 
 def _sys_view():
-    view = _types.ModuleType("sys", _sys.__doc__)
+    # The robot's own `sys` type (engine/process.py): sys.stdout & co. assigned here are its own.
+    view = type(_sys)("sys", _sys.__doc__)
     view.maxint = _sys.maxsize
     view.exc_clear = lambda: None
     view.__getattr__ = lambda name: getattr(_sys, name)

@@ -4,7 +4,8 @@ Each robot gets its own builtins, whose `__import__` serves the program's own mo
 program's folder) as fresh per-robot copies, hands out the simulator's `robot` module whatever
 sits beside the program, and gives a `datetime` that reads simulated time. Every source read is
 reported, so the match file can carry all of them. Only this robot's files are instrumented and
-appear in its tracebacks, by paths relative to the match's base folder.
+appear in its tracebacks, by paths relative to the match's base folder; code the program compiles
+itself (its exec, eval and compile: patches.CODE_BUILTINS) is instrumented too.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from greenlet import GreenletExit
 
 from robocon.engine import python2
 from robocon.engine.instrument import CHECK, ITER, TICK, compile_tree
-from robocon.engine.patches import make_datetime_module, robot_open
+from robocon.engine.patches import CODE_BUILTINS, make_datetime_module, robot_open
 from robocon.engine.process import DataFiles, ProcessView
 from robocon.engine.scheduler import ProgramExit
 from robocon.formats.records import ErrorRecord, EventKind, RobotStatus, Stream
@@ -70,7 +71,7 @@ class Program:
         self._datetime = make_datetime_module()
         b = dict(vars(builtins))
         b.update(__import__=self._import, print=self._print, input=_no_input, breakpoint=_no_breakpoint,
-                 open=robot_open)
+                 open=robot_open, **CODE_BUILTINS)
         self.builtins = b
         self._iter = _make_tick_iter(ctx)
         self._code_cache = {} if code_cache is None else code_cache

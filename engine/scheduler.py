@@ -94,6 +94,7 @@ class RobotContext:
         self.lines_kept = self.bytes_kept = self.lines_dropped = 0
         self.parent = None
         self.greenlet = None
+        self.asyncio = (None, None)  # its asyncio running loop and event loop policy (see _thread_state)
         self.camera = None           # camera(res, focal_lengths, t_ns) -> (markers, times, latency_ns)
         self.robot_vision = None     # this robot's own `robot.vision` module (its focal-length tables)
         self.process = None          # what its program sees of its process (engine.process.ProcessView)
@@ -225,6 +226,20 @@ class RobotContext:
             self.lines_dropped = 0
 
 
+def _thread_state(state):
+    """Swap in asyncio's per-thread state, (running loop, event loop policy), returning what was
+    there. Every robot runs in the one thread, but each has its own as a process of its own
+    would: robot 2's asyncio.run() while robot 1's loop is paused in its turn is no clash, and
+    asyncio.get_event_loop() gives each robot its own loop."""
+    events = sys.modules.get("asyncio.events")
+    if events is None:
+        return (None, None)
+    before = (events._get_running_loop(), events._event_loop_policy)
+    loop, events._event_loop_policy = state
+    events._set_running_loop(loop)
+    return before
+
+
 class Scheduler:
     """Gives each live robot its turn, in zone order, up to a simulated-time horizon."""
 
@@ -254,7 +269,11 @@ class Scheduler:
                 hb[0] += 1
                 hb[1] = ctx.zone + 1
             started = _wall()
-            ctx.greenlet.switch()
+            outside = _thread_state(ctx.asyncio)
+            try:
+                ctx.greenlet.switch()
+            finally:
+                ctx.asyncio = _thread_state(outside)
             if hb is not None:
                 hb[1] = 0
             if ctx.greenlet.dead:
@@ -272,5 +291,9 @@ class Scheduler:
             ctx.deadline = -1
             g = ctx.greenlet
             if g is not None and not g.dead:
-                g.throw(GreenletExit)
+                outside = _thread_state(ctx.asyncio)
+                try:
+                    g.throw(GreenletExit)
+                finally:
+                    ctx.asyncio = _thread_state(outside)
             ctx.done = True

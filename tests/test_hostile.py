@@ -1,5 +1,7 @@
 """Hostile or careless programs are contained and reported; the match and the others go on."""
 
+import pytest
+
 from conftest import events, prints
 
 GOOD = """
@@ -92,3 +94,223 @@ def test_print_flood_byte_cap(simulate, monkeypatch):
     log, bad = contained(simulate, "import robot\nR = robot.Robot()\nwhile True:\n    print('spam')\n")
     assert len([l for l in log.logs if l.zone == 1 and l.stream == "stdout"]) == 10_000
     assert events(log, "dropped", zone=1)[0].data["lines"] > 0
+
+
+# -- what cannot run in simulated time (issue 16): refused at the call, for that robot only ----------
+
+REFUSALS = {
+    "subprocess.run(['true'])": ("import subprocess", "PermissionError", "subprocess: a robot program cannot start"),
+    "os.system('true')": ("import os", "PermissionError", "os.system(): a robot program cannot start"),
+    "os.popen('true')": ("import os", "PermissionError", "os.popen(): a robot program cannot start"),
+    "os.execv('/bin/true', ['true'])": ("import os", "PermissionError", "os.execv(): a robot program cannot start"),
+    "os.posix_spawn('/bin/true', ['true'], {})": ("import os", "PermissionError", "os.posix_spawn(): a robot"),
+    "multiprocessing.Pool(2)": ("import multiprocessing", "PermissionError", "multiprocessing: a robot program"),
+    "concurrent.futures.ProcessPoolExecutor().submit(print).result()":
+        ("import concurrent.futures", "PermissionError", "multiprocessing: a robot program"),
+    "concurrent.futures.ThreadPoolExecutor().submit(print)":
+        ("import concurrent.futures", "RuntimeError", "threading.Thread.start(): threads cannot run"),
+    "_thread.start_new_thread(print, ())": ("import _thread", "RuntimeError", "_thread.start_new_thread(): threads"),
+    "signal.setitimer(signal.ITIMER_REAL, 0.5)": ("import signal", "PermissionError", "signal.setitimer(): a robot"),
+    "signal.raise_signal(signal.SIGINT)": ("import signal", "PermissionError", "signal.raise_signal(): a robot"),
+    "os.kill(os.getpid(), 9)": ("import os", "PermissionError", "os.kill(): a robot program cannot send"),
+    "socket.socket()": ("import socket", "PermissionError", "socket.socket(): a robot program has no network"),
+    "socket.create_connection(('localhost', 80))": ("import socket", "PermissionError", "socket.create_connection()"),
+    "socket.gethostbyname('localhost')": ("import socket", "PermissionError", "socket.gethostbyname(): a robot"),
+    "urllib.request.urlopen('http://localhost:1/')": ("import urllib.request", "URLError", "<urlopen error"),
+    "resource.setrlimit(resource.RLIMIT_CPU, (1, 1))": ("import resource", "PermissionError", "resource.setrlimit()"),
+    "sys.settrace(print)": ("import sys", "PermissionError", "sys.settrace(): a robot program cannot change"),
+    "faulthandler.enable()": ("import faulthandler", "PermissionError", "faulthandler.enable(): a robot program"),
+    "asyncio.run(asyncio.to_thread(print))": ("import asyncio", "RuntimeError", "threading.Thread.start(): threads"),
+}
+
+
+@pytest.mark.parametrize("call", sorted(REFUSALS))
+def test_what_cannot_run_in_simulated_time_is_refused_at_the_call(simulate, call):
+    imports, error, says = REFUSALS[call]
+    log, bad = contained(simulate, f"{imports}\nimport robot\nR = robot.Robot()\n{call}\nprint('not reached')\n")
+    assert bad["status"] == "crashed", bad
+    assert (bad["error"]["type"], bad["error"]["file"], bad["error"]["line"]) == (error, "bad.py", 4)
+    assert bad["error"]["message"].startswith(says)
+    assert prints(log, 1) == []
+
+
+def test_a_refusal_can_be_caught_and_the_program_goes_on(simulate):
+    log, bad = contained(simulate, """
+        import os
+        import robot
+        R = robot.Robot()
+        try:
+            os.fork()
+        except OSError as exc:
+            print(type(exc).__name__)
+        print("on")
+    """)
+    assert prints(log, 1) == ["PermissionError", "on"] and bad["status"] == "finished"
+
+
+def test_a_socketpair_stays_inside_the_robot(simulate):
+    log, bad = contained(simulate, """
+        import socket
+        import robot
+        R = robot.Robot()
+        a, b = socket.socketpair()
+        a.sendall(b"ping")
+        print(b.recv(4))
+    """)
+    assert prints(log, 1) == ["b'ping'"]
+
+
+def test_each_robot_has_its_own_signal_table(simulate):
+    import signal
+
+    before = {n: signal.getsignal(n) for n in (signal.SIGINT, signal.SIGTERM, signal.SIGALRM)}
+    program = """
+        import signal
+        import robot
+        R = robot.Robot()
+        print(signal.getsignal(signal.SIGINT) is signal.default_int_handler, signal.getsignal(signal.SIGPIPE))
+        old = signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        print(old, signal.getsignal(signal.SIGTERM), signal.set_wakeup_fd(5), signal.set_wakeup_fd(-1))
+    """
+    log, _ = simulate({"a.py": program, "b.py": program}, duration=1)
+    # (SIG_DFL is 0 and SIG_IGN 1, printed as numbers by Python 3.11)
+    assert prints(log, 0) == prints(log, 1) == ["True 1", "0 1 -1 5"]
+    # The program set a handler itself, so it is told the simulator handles signals.
+    assert [w.data["line"] for w in events(log, "warning", zone=0)] == [6]
+    assert {n: signal.getsignal(n) for n in before} == before
+
+
+ASYNC = """
+import asyncio
+import time
+import robot
+R = robot.Robot()
+
+
+async def count(n):
+    for i in range(n):
+        await asyncio.sleep(0.25)
+    return round(time.time() % 100, 3)
+
+loop = asyncio.get_event_loop()
+print("loop", loop.run_until_complete(count(4)))
+print("run", asyncio.run(count(2)))
+print("closed", loop.is_closed())
+"""
+
+
+def test_two_robots_run_asyncio_each_on_its_own_loop(simulate):
+    log, _ = simulate({"a.py": ASYNC, "b.py": ASYNC}, duration=3)
+    # 4 sleeps of 0.25 s, then 2 more: the simulated clock (the epoch ends in ...00.0 s).
+    assert prints(log, 0) == prints(log, 1) == ["loop 1.0", "run 1.5", "closed False"]
+    assert [r["status"] for r in log.result.to_json()["robots"]] == ["finished", "finished"]
+
+
+def test_asyncio_waiting_for_nothing_sleeps_out_the_match(simulate):
+    log, bad = contained(simulate, """
+        import asyncio
+        import robot
+        R = robot.Robot()
+        print("waiting")
+        asyncio.run(asyncio.Event().wait())
+    """)
+    assert prints(log, 1) == ["waiting"] and bad["status"] == "running"
+
+
+SWAP = """
+import io
+import sys
+import time
+import robot
+R = robot.Robot()
+mine = io.StringIO()
+sys.stdout = mine
+print("kept in my buffer")
+sys.stderr.write("still logged\\n")
+time.sleep(1)
+sys.stdout = sys.__stdout__
+print("buffer", repr(mine.getvalue()))
+sys.stdin = io.StringIO("typed\\n")
+print("stdin", repr(sys.stdin.readline()))
+del sys.stdout
+print("gone")
+"""
+
+
+def test_assigned_streams_are_the_robots_own(simulate):
+    log, bad = contained(simulate, SWAP)
+    assert prints(log, 1) == ["buffer 'kept in my buffer\\n'", "stdin 'typed\\n'"]
+    assert [l.text for l in log.logs if l.zone == 1 and l.stream == "stderr"] == ["still logged"]
+    import sys
+    import types
+
+    assert type(sys) is types.ModuleType    # the real module is itself again after the match
+
+
+def test_exec_eval_and_compile_behave_as_python_and_cost_time(simulate):
+    log, bad = contained(simulate, '''
+        from __future__ import annotations
+        import ast
+        import builtins
+        import collections
+        import time
+        import robot
+        R = robot.Robot()
+
+        def timed(what, f):
+            start = time.time()
+            result = f()
+            print(what, round(time.time() - start - 0.00001, 6), result)
+
+        def local():
+            x = 20
+            exec("y = x + 1")
+            return eval(" x * 2"), locals()["y"]
+
+        timed("local", local)
+        timed("builtins", lambda: builtins.exec("for i in range(1000): pass"))
+        timed("ast", lambda: exec(compile(ast.parse("while len(l) < 500: l.append(0)"), "<t>", "exec"), {"l": []}))
+        timed("tree", lambda: type(compile("x = 1", "<t>", "exec", ast.PyCF_ONLY_AST)).__name__)
+        ns = {}
+        exec("def f(a: int): pass\\nimport robot", ns)
+        print(ns["f"].__annotations__, ns["robot"].Robot is robot.Robot, ns["__builtins__"]["open"] is open)
+        Point = collections.namedtuple("Point", "x y")
+        timed("namedtuple", lambda: [Point(i, i) for i in range(10)][-1])
+        exec("x = (")
+    ''')
+    assert prints(log, 1) == [
+        "local 2e-06 (40, 21)",        # no loop: only the call of local() (2 us)
+        "builtins 0.002002 None",      # 1,000 iterations of 2 us, and the lambda's call
+        "ast 0.001002 None",           # 500 iterations: a compiled syntax tree is instrumented too
+        "tree 2e-06 Module",           # an AST is what the program asked for: nothing runs
+        "{'a': 'int'} True True",      # __future__ inherited; the robot's own builtins and import
+        "namedtuple 2.2e-05 Point(x=9, y=9)",   # 10 items and the lambda: the standard library's
+    ]                                           # own exec (namedtuple's __new__) is not charged
+    assert (bad["error"]["type"], bad["error"]["line"]) == ("SyntaxError", 29)
+
+
+def test_python2_exec_statement_costs_time(simulate):
+    log, _ = simulate({"old.py": """
+        import time
+        import robot
+        R = robot.Robot()
+        start = time.time()
+        exec "for i in range(1000): pass"
+        print "took", round(time.time() - start, 6)
+    """}, duration=1)
+    assert prints(log, 0) == ["took 0.00201"]
+
+
+def test_python2_program_assigns_its_own_stdout(simulate):
+    log, bad = contained(simulate, """
+        import sys
+        import StringIO
+        import robot
+        R = robot.Robot()
+        mine = StringIO.StringIO()
+        sys.stdout = mine
+        print "hidden", 1
+        sys.stdout = sys.__stdout__
+        print "kept", repr(mine.getvalue())
+    """)
+    assert prints(log, 1) == ["kept 'hidden 1\\n'"]
