@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import json
 import struct
+from importlib import resources
 from typing import Any, NamedTuple
 
 import numpy as np
 
 from .records import BodyKind, Status
-from .units import STEPS_PER_SECOND
+from .units import STEPS_PER_SECOND, TEAMS
 
 PROFILE = ""
 LIBRARY = "robocon.formats/1"
@@ -83,101 +84,89 @@ def decode_pose_header(data: bytes) -> tuple[int, bool, int]:
 
 # ----------------------------------------------------------------------------------------------
 # JSON schemas
+#
+# The Foxglove channels use Foxglove's published schemas (foxglove_schemas/, vendored unmodified).
+# robocon's own channels are described so that Foxglove Studio and Lichtblick read them too: their
+# JSON-schema reader (mcap-support's parseJsonSchema) turns a schema into message datatypes and
+# gives up on the whole channel unless every object lists "properties" and every property has one
+# type (boolean, string, number, integer, an object, an array of one of those) or is a oneOf of
+# numeric constants. So free-form objects list no properties, arrays name their items, and a field
+# that may be null is declared under patternProperties ("^name$"), which JSON Schema validates and
+# that reader does not look at.
 
 
-def _obj(props: dict, required: list | None = None, title: str | None = None, **extra) -> dict:
-    out = {"type": "object", "properties": props, "required": sorted(props) if required is None else required}
+def _foxglove_schema(name: str) -> dict:
+    """One of Foxglove's JSON schemas, as vendored in foxglove_schemas/NAME.json."""
+    text = resources.files(__package__).joinpath("foxglove_schemas", f"{name}.json").read_text("utf-8")
+    return json.loads(text)
+
+
+FOXGLOVE_LOG_SCHEMA = _foxglove_schema("Log")
+FOXGLOVE_FRAME_TRANSFORMS_SCHEMA = _foxglove_schema("FrameTransforms")
+FOXGLOVE_SCENE_UPDATE_SCHEMA = _foxglove_schema("SceneUpdate")
+# The primitive lists of a foxglove.SceneEntity (arrows, cubes, ...): required, even when empty.
+_ENTITY_ARRAYS = [name for name, prop in
+                  FOXGLOVE_SCENE_UPDATE_SCHEMA["properties"]["entities"]["items"]["properties"].items()
+                  if prop.get("type") == "array" and name != "metadata"]
+
+
+def _obj(props: dict, required: list | None = None, title: str | None = None, *, nullable: dict | None = None,
+         **extra) -> dict:
+    """An object schema: `props` by name (all required unless `required` says which), and the
+    fields in `nullable` ({name: schema}) that may also be null."""
+    out = {"type": "object", "properties": props,
+           "required": sorted({**props, **(nullable or {})}) if required is None else required}
+    if nullable:
+        out["patternProperties"] = {f"^{name}$": {"anyOf": [schema, {"type": "null"}]}
+                                    for name, schema in nullable.items()}
     if title:
         out["title"] = title
     out.update(extra)
     return out
 
 
+def _free(description: str, **extra) -> dict:
+    """An object whose keys the schema does not list."""
+    return {"type": "object", "properties": {}, "description": description, **extra}
+
+
+def _list(items: dict, **extra) -> dict:
+    return {"type": "array", "items": items, **extra}
+
+
 _NUM = {"type": "number"}
 _INT = {"type": "integer"}
 _STR = {"type": "string"}
-_BOOL = {"type": "boolean"}
-_TIME = _obj({"sec": {"type": "integer", "minimum": 0},
-              "nsec": {"type": "integer", "minimum": 0, "maximum": 999999999}}, title="time")
-_DURATION = _obj({"sec": _INT, "nsec": {"type": "integer", "minimum": 0, "maximum": 999999999}},
-                 title="duration")
-_VEC3 = _obj({"x": _NUM, "y": _NUM, "z": _NUM}, ["x", "y", "z"], "foxglove.Vector3")
-_QUAT = _obj({"x": _NUM, "y": _NUM, "z": _NUM, "w": _NUM}, ["x", "y", "z", "w"], "foxglove.Quaternion")
-_POSE = _obj({"position": _VEC3, "orientation": _QUAT}, ["position", "orientation"], "foxglove.Pose")
-_COLOR = _obj({"r": _NUM, "g": _NUM, "b": _NUM, "a": _NUM}, ["r", "g", "b", "a"], "foxglove.Color")
-_ARRAY = {"type": "array"}
+_ZONE = {"type": "integer", "minimum": min(TEAMS), "maximum": max(TEAMS)}
+_TEAM_SCORES = _obj({str(team): _INT for team in TEAMS}, title="robocon.TeamScores",
+                    description="Points per team (zone), by team number")
+_OPEN = {"additionalProperties": True}
 
-FOXGLOVE_LOG_SCHEMA = _obj(
-    {
-        "timestamp": _TIME,
-        "level": {"title": "foxglove.LogLevel", "oneOf": [
-            {"title": name, "const": i}
-            for i, name in enumerate(["UNKNOWN", "DEBUG", "INFO", "WARNING", "ERROR", "FATAL"])]},
-        "message": _STR,
-        "name": _STR,
-        "file": _STR,
-        "line": {"type": "integer", "minimum": 0},
-    },
-    ["timestamp", "level", "message", "name", "file", "line"],
-    "foxglove.Log",
-    description="A log message",
-)
-
-FOXGLOVE_FRAME_TRANSFORMS_SCHEMA = _obj(
-    {"transforms": {"type": "array", "items": _obj(
-        {"timestamp": _TIME, "parent_frame_id": _STR, "child_frame_id": _STR,
-         "translation": _VEC3, "rotation": _QUAT},
-        ["timestamp", "parent_frame_id", "child_frame_id", "translation", "rotation"],
-        "foxglove.FrameTransform")}},
-    ["transforms"],
-    "foxglove.FrameTransforms",
-    description="An array of FrameTransform messages",
-)
-
-_CUBE = _obj({"pose": _POSE, "size": _VEC3, "color": _COLOR}, ["pose", "size", "color"],
-             "foxglove.CubePrimitive")
-_TEXT = _obj({"pose": _POSE, "billboard": _BOOL, "font_size": _NUM, "scale_invariant": _BOOL,
-              "color": _COLOR, "text": _STR},
-             ["pose", "billboard", "font_size", "scale_invariant", "color", "text"],
-             "foxglove.TextPrimitive")
-_ENTITY_ARRAYS = ["arrows", "cubes", "spheres", "cylinders", "lines", "triangles", "texts", "models"]
-FOXGLOVE_SCENE_UPDATE_SCHEMA = _obj(
-    {
-        "deletions": {"type": "array", "items": _obj(
-            {"timestamp": _TIME, "type": {"title": "foxglove.SceneEntityDeletionType", "oneOf": [
-                {"title": "MATCHING_ID", "const": 0}, {"title": "ALL", "const": 1}]}, "id": _STR},
-            ["timestamp", "type", "id"], "foxglove.SceneEntityDeletion")},
-        "entities": {"type": "array", "items": _obj(
-            {"timestamp": _TIME, "frame_id": _STR, "id": _STR, "lifetime": _DURATION,
-             "frame_locked": _BOOL,
-             "metadata": {"type": "array", "items": _obj({"key": _STR, "value": _STR}, ["key", "value"],
-                                                          "foxglove.KeyValuePair")},
-             **{name: _ARRAY for name in _ENTITY_ARRAYS},
-             "cubes": {"type": "array", "items": _CUBE},
-             "texts": {"type": "array", "items": _TEXT}},
-            ["timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata", *_ENTITY_ARRAYS],
-            "foxglove.SceneEntity")},
-    },
-    ["deletions", "entities"],
-    "foxglove.SceneUpdate",
-    description="An update to the entities displayed in a 3D scene",
-)
-
-_ZONE = {"type": "integer", "minimum": 0, "maximum": 3}
 INPUTS_SCHEMA = _obj(
-    {"version": _STR, "seed": _INT, "config": {"type": "object"},
-     "files": {"type": "object", "additionalProperties": _STR}},
-    title="robocon.Inputs", description="Everything needed to re-simulate the match (with the sources)")
-SOURCE_SCHEMA = _obj({"zone": _ZONE, "path": _STR, "text": _STR, "python": {"enum": [2]}},
+    {"version": _STR, "seed": _INT,
+     "config": _free("The resolved match config (engine.config.to_dict): arena, robots, cpu, seed, duration"),
+     "files": _free("The config files read, by path relative to the match file: their TOML text",
+                    additionalProperties=_STR),
+     "runtime": _obj({"python": _STR, "pymunk": _STR, "numpy": _STR}, ["python", "pymunk", "numpy"],
+                     description="The versions that decide the numbers", additionalProperties=True)},
+    ["version", "seed", "config", "files"], "robocon.Inputs",
+    description="Everything needed to re-simulate the match (with the sources)")
+SOURCE_SCHEMA = _obj({"zone": _ZONE, "path": _STR, "text": _STR, "python": {"type": "integer", "enum": [2]}},
                      ["zone", "path", "text"], title="robocon.Source",
                      description="A program or helper module as it was loaded (python: 2 when it was read "
                                  "as Python 2 and translated)")
+_ARENA = _obj(
+    {"size": _NUM, "token_marker": _NUM,
+     "zones": _list(_obj({"zone": _ZONE, "rect": _list(_NUM, minItems=4, maxItems=4), "colour": _STR})),
+     "wall_markers": _list(_obj({"code": _INT, "centre": _list(_NUM, minItems=3, maxItems=3),
+                                 "normal": _list(_NUM, minItems=2, maxItems=2), "size": _NUM}))},
+    ["size"], description="Floor side, zone rectangles (xmin, ymin, xmax, ymax), wall markers (metres)")
 SCENE_SCHEMA = _obj(
-    {"arena": {"type": "object"},
-     "bodies": {"type": "array", "items": _obj(
-         {"kind": {"enum": [k.value for k in BodyKind]}, "ident": _INT, "length": _NUM, "width": _NUM,
-          "height": _NUM})},
-     "robots": {"type": "array", "items": _obj({"zone": _ZONE, "program": _STR})}},
+    {"arena": _ARENA,
+     "bodies": _list(_obj({"kind": {"type": "string", "enum": [k.value for k in BodyKind]}, "ident": _INT, "length": _NUM,
+                           "width": _NUM, "height": _NUM})),
+     "robots": _list(_obj({"zone": _ZONE, "program": _STR,
+                           "camera": _obj({"height": _NUM, "forward": _NUM, "pitch": _NUM})}, ["zone", "program"]))},
     ["arena", "bodies"], "robocon.Scene",
     description="Static description of the arena and bodies; body order is the pose index order")
 POSES_SCHEMA_TEXT = (
@@ -186,43 +175,51 @@ POSES_SCHEMA_TEXT = (
     "Keyframes hold every body; other steps hold the bodies whose pose changed."
 )
 EVENTS_SCHEMA = _obj(
-    {"zone": {"type": ["integer", "null"]}, "kind": _STR}, ["zone", "kind"], "robocon.Event",
-    description="Robot lifecycle and actuator event; further fields depend on kind",
-    additionalProperties=True)
-SCORE_SCHEMA = _obj({"scores": {"type": "object", "additionalProperties": _INT}}, title="robocon.Score")
+    {"kind": _STR}, title="robocon.Event", nullable={"zone": _ZONE},
+    description="Robot lifecycle and actuator event (zone null: the match's own); further fields depend on kind",
+    **_OPEN)
+SCORE_SCHEMA = _obj({"scores": _TEAM_SCORES}, title="robocon.Score")
 HASH_SCHEMA = _obj({"second": _INT, "sha256": {"type": "string", "pattern": "^[0-9a-f]{64}$"}},
                    title="robocon.StateHash")
+_BREAKDOWN_ITEM = _obj({"points": _INT, "for": _STR}, title="robocon.BreakdownItem",
+                       nullable={"code": _INT, "team": _ZONE},
+                       description="Points to a team (null: nobody) for a token (code null: the robot)")
+_ERROR = _obj({"type": _STR, "message": _STR, "traceback": _STR}, title="robocon.Error",
+              nullable={"file": _STR, "line": _INT})
+_ROBOT_OUTCOME = _obj({"zone": _ZONE, "program": _STR, "status": {"type": "string",
+                                                                  "enum": ["running", "finished", "crashed"]}},
+                      ["zone", "program"], "robocon.RobotOutcome", nullable={"exit_code": _INT, "error": _ERROR})
 RESULT_SCHEMA = _obj(
-    {"status": {"enum": [s.value for s in Status]}, "recorded_until": _NUM,
-     "scores": {"type": "object", "additionalProperties": _INT}, "breakdown": _ARRAY, "robots": _ARRAY,
-     "abort": {"type": ["object", "null"]}},
-    ["status", "recorded_until", "scores", "breakdown", "robots"], "robocon.Result")
+    {"status": {"type": "string", "enum": [s.value for s in Status]}, "recorded_until": _NUM,
+     "duration": _NUM, "seed": _INT, "scores": _TEAM_SCORES, "breakdown": _list(_BREAKDOWN_ITEM),
+     "robots": _list(_ROBOT_OUTCOME)},
+    ["status", "recorded_until", "scores", "breakdown", "robots"], "robocon.Result",
+    nullable={"abort": _obj({"message": _STR}, nullable={"zone": _ZONE, "file": _STR, "line": _INT})})
 
 
 _MARKER_ENTRY = _obj(
-    {"code": _INT, "body": {"type": ["integer", "null"]}, "face": _STR,
-     "world": {"type": "array", "items": _NUM, "minItems": 3, "maxItems": 3}},
-    ["code", "body", "face", "world"], additionalProperties=True)
+    {"code": _INT, "face": _STR, "world": _list(_NUM, minItems=3, maxItems=3)},
+    ["code", "body", "face", "world"], nullable={"body": _INT},
+    description="A marker: its code, the body it is on (null: a wall), its face and centre; further "
+                "fields say how it was seen or why not", **_OPEN)
 SEE_SCHEMA = _obj(
-    {"zone": _ZONE, "t_capture": _INT, "t_return": _INT,
-     "res": {"type": "array", "items": _INT, "minItems": 2, "maxItems": 2},
-     "camera": _obj({"position": _ARRAY, "heading": _NUM, "pitch": _NUM, "fx": _NUM, "fy": _NUM,
-                     "width": _INT, "height": _INT}),
-     "seen": {"type": "array", "items": _MARKER_ENTRY},
-     "rejected": {"type": "array", "items": _MARKER_ENTRY}},
+    {"zone": _ZONE, "t_capture": _INT, "t_return": _INT, "res": _list(_INT, minItems=2, maxItems=2),
+     "camera": _obj({"position": _list(_NUM, minItems=3, maxItems=3), "heading": _NUM, "pitch": _NUM, "fx": _NUM,
+                     "fy": _NUM, "width": _INT, "height": _INT}),
+     "seen": _list(_MARKER_ENTRY), "rejected": _list(_MARKER_ENTRY)},
     title="robocon.See",
     description="One R.see(): the camera at capture, the markers returned (seen) and every other marker "
                 "facing the camera within the field of view with the reason it was not returned")
 
 
-_ITEM = {"type": ["object", "null"]}  # a result's breakdown item, or null: nothing scored
-_TEAMS = {"type": "array", "items": _ZONE}
+_TEAMS = _list(_ZONE)
 SCORE_CHANGE_SCHEMA = _obj(
-    {"code": {"type": ["integer", "null"]}, "before": _ITEM, "after": _ITEM, "why": {"type": "array", "items": _STR},
-     "zone": {"type": ["integer", "null"]}, "was_zone": {"type": ["integer", "null"]}, "by": _TEAMS, "was_by": _TEAMS},
+    {"why": _list(_STR), "by": _TEAMS, "was_by": _TEAMS},
     title="robocon.ScoreChange",
-    description="Why the score sample of the same time changed: a token's breakdown item before and after, "
-                "why, and its zone and controlling teams now and before (code null: a left-zone point)")
+    nullable={"code": _INT, "before": _BREAKDOWN_ITEM, "after": _BREAKDOWN_ITEM, "zone": _ZONE, "was_zone": _ZONE},
+    description="Why the score sample of the same time changed: a token's breakdown item before and after "
+                "(null: nothing scored), why, and its zone and controlling teams now and before (code null: a "
+                "left-zone point)")
 
 
 FILE_SCHEMA = {
@@ -230,7 +227,7 @@ FILE_SCHEMA = {
     "description": "A data file (its bytes, base64) or a folder (its names) of a program's folder, as the "
                    "program first found it; path relative to the match file",
     "properties": {"zone": _ZONE, "path": _STR, "data": {"type": "string", "contentEncoding": "base64"},
-                   "names": {"type": "array", "items": _STR}},
+                   "names": _list(_STR)},
     "required": ["path", "zone"],
     "oneOf": [{"required": ["data"]}, {"required": ["names"]}],
 }
@@ -250,15 +247,21 @@ def _json_channel(topic: str, schema: dict) -> ChannelSpec:
     return ChannelSpec(topic, schema["title"], "jsonschema", dumps(schema), JSON_ENCODING)
 
 
+def _foxglove_channel(topic: str, schema: dict) -> ChannelSpec:
+    """A channel of one of Foxglove's schemas, stored as published but without the white space."""
+    return ChannelSpec(topic, schema["title"], "jsonschema", json.dumps(schema, separators=(",", ":")).encode(),
+                       JSON_ENCODING)
+
+
 # Registration order is part of the byte-identical output; append new channels at the end.
 CHANNELS: tuple[ChannelSpec, ...] = (
     _json_channel(INPUTS, INPUTS_SCHEMA),
     _json_channel(SOURCE, SOURCE_SCHEMA),
     _json_channel(SCENE, SCENE_SCHEMA),
     ChannelSpec(POSES, "robocon.poses.v1", "text/plain", POSES_SCHEMA_TEXT.encode(), POSES_ENCODING),
-    _json_channel(FOX_LOG, FOXGLOVE_LOG_SCHEMA),
-    _json_channel(FOX_TF, FOXGLOVE_FRAME_TRANSFORMS_SCHEMA),
-    _json_channel(FOX_SCENE, FOXGLOVE_SCENE_UPDATE_SCHEMA),
+    _foxglove_channel(FOX_LOG, FOXGLOVE_LOG_SCHEMA),
+    _foxglove_channel(FOX_TF, FOXGLOVE_FRAME_TRANSFORMS_SCHEMA),
+    _foxglove_channel(FOX_SCENE, FOXGLOVE_SCENE_UPDATE_SCHEMA),
     _json_channel(EVENTS, EVENTS_SCHEMA),
     _json_channel(SCORE, SCORE_SCHEMA),
     _json_channel(HASH, HASH_SCHEMA),

@@ -23,6 +23,7 @@ import signal
 import subprocess
 import sys
 import time
+from importlib import resources
 from pathlib import Path
 
 import pytest
@@ -38,6 +39,7 @@ from robocon.formats.repair import finish_partial
 from robocon.formats.writer import MatchWriter
 
 NODE_DIR = Path(__file__).parent / "node"
+FOXGLOVE_SCHEMAS = Path(resources.files("robocon.formats").joinpath("foxglove_schemas"))
 OLD_FILE = Path(__file__).parent / "data" / "unindexed-demo-2s.mcap"
 
 
@@ -210,6 +212,40 @@ def test_python_mcap_reader_reads_every_message_in_order(files, kind):
         assert all(index.message_index_offsets for index in summary.chunk_indexes)
         by_time = [(c.topic, m.log_time, m.data) for _, c, m in reader.iter_messages(log_time_order=True)]
     assert by_time == messages  # the file is already in log-time order
+
+
+@pytest.mark.parametrize("kind", WHOLE)
+def test_every_message_is_valid_against_its_schema(files, kind):
+    # Foxglove's channels against Foxglove's published schemas (the file carries them, as vendored
+    # in formats/foxglove_schemas), robocon's own against theirs.
+    from jsonschema import Draft202012Validator
+
+    validators, counts = {}, {}
+    with open(files[kind], "rb") as f:
+        for schema, channel, message in make_reader(f).iter_messages():
+            if channel.message_encoding != "json":
+                continue
+            if channel.topic not in validators:
+                validators[channel.topic] = Draft202012Validator(json.loads(schema.data))
+            error = next(validators[channel.topic].iter_errors(json.loads(message.data)), None)
+            assert error is None, f"{channel.topic} at {message.log_time}: {error.message} at {list(error.path)}"
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+    assert counts[S.FOX_SCENE] == 1 and counts[S.FOX_TF] >= 4 and counts[S.SCORE] > 10  # 3 s at least
+    if kind == "demo":
+        assert counts[S.FOX_LOG] > 10 and counts[S.SEE] > 10 and counts[S.RESULT] == 1
+    for name, topic in (("Log", S.FOX_LOG), ("FrameTransforms", S.FOX_TF), ("SceneUpdate", S.FOX_SCENE)):
+        assert validators[topic].schema == json.loads((FOXGLOVE_SCHEMAS / f"{name}.json").read_text())
+
+
+def test_the_official_log_schema_refuses_a_bad_line():
+    from jsonschema import Draft202012Validator
+
+    validator = Draft202012Validator(json.loads((FOXGLOVE_SCHEMAS / "Log.json").read_text()))
+    line = {"timestamp": {"sec": 1, "nsec": 5}, "level": 2, "message": "hi", "name": "robot0", "file": "a.py",
+            "line": 3}
+    assert validator.is_valid(line)
+    assert not validator.is_valid({**line, "level": 7})
+    assert not validator.is_valid({**line, "timestamp": {"sec": 1, "nsec": 1_000_000_000}})
 
 
 @pytest.mark.parametrize("kind", WHOLE)

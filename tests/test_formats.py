@@ -442,14 +442,18 @@ def check_prefix(path, exp, n_bodies, sps=64, data=None):
 
 
 def test_truncated_at_every_offset(tmp_path):
-    # 3.25 s at 8 steps per second keeps the file small enough to cut at every byte
+    # 3.25 s at 8 steps per second keeps the data small enough to cut at every byte; the summary,
+    # mostly the channels' schemas again, is cut at every 7th.
+    from mcap_doctor import whole_records
+
     scene = make_scene(n_tokens=1)
     src = tmp_path / "small.mcap"
     _, exp = write_match(src, n_steps=27, scene=scene, crash_step=12, finish_step=20, steps_per_second=8)
     data = src.read_bytes()
-    assert len(data) < 23500  # the channels' schemas and the message indexes are most of it
+    (data_end,) = [offset for offset, opcode, _ in whole_records(data) if opcode == 0x0F]
+    assert data_end < 20000 and len(data) < 53000
     refused, seen = 0, set()
-    for size in range(len(data)):
+    for size in [*range(data_end + 20), *range(data_end + 20, len(data), 7)]:
         log = check_prefix("cut.mcap", exp, 5, sps=8, data=data[:size])
         if log is None:
             refused += 1

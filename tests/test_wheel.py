@@ -31,6 +31,8 @@ def test_wheel_contents(venv):
     assert "robocon/examples/demo.toml" in names and "robocon/examples/prospector.py" in names
     assert "robocon/robot/__init__.py" in names and "robocon/engine/match.py" in names
     assert {"robocon/viewer/page/page.html", "robocon/viewer/page/player.js"} <= set(names)
+    assert {"robocon/formats/foxglove_schemas/SceneUpdate.json", "robocon/formats/foxglove_schemas/LICENSE",
+            "robocon/formats/foxglove-layout.json"} <= set(names)
     tops = {name.split("/")[0] for name in names}
     assert tops <= {"robocon"} | {n for n in tops if n.endswith(".dist-info")}
 
