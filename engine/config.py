@@ -38,11 +38,14 @@ from robocon.formats.units import MATCH_SECONDS, TEAMS, TOKEN_CODES, TOKEN_CODES
 
 @dataclass(frozen=True)
 class Start:
-    """Start pose in the zone's frame: metres into the arena, metres along the wall (left +), degrees."""
+    """Start pose in the zone's frame: metres into the arena, metres along the wall (left +), degrees;
+    and how far off it a robot put down by hand may be (+- metres in x and y, +- degrees)."""
 
     x: float
     y: float
     heading: float
+    jitter_xy: float = 0.0
+    jitter_heading: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -66,7 +69,13 @@ class Drive:
 
 @dataclass(frozen=True)
 class Camera:
-    """Camera mount and detector model (SPEC 4); fov None means the Pi camera's focal lengths."""
+    """Camera mount and detector model (SPEC 4); fov None means the Pi camera's focal lengths.
+
+    assumed_marker_width: the black-body width (metres) the library tells libkoki every marker
+    has (0.1 in 2019), or "true" for each marker's real width; corner_noise: pixels (standard
+    deviation) of the wobble of every corner in the picture. Their defaults here give an exact
+    camera; a robot config's defaults (minibot.toml) are the 2019 robot's.
+    """
 
     height: float
     forward: float
@@ -76,13 +85,16 @@ class Camera:
     pixel_noise: float
     motion_blur: bool
     latency: float
+    assumed_marker_width: float | str = "true"
+    corner_noise: float = 0.0
 
 
 @dataclass(frozen=True)
 class Pin:
-    """What a GPIO input pin reads: digital level and analog volts."""
+    """What a GPIO input pin reads: the digital level something drives it to (None: nothing is
+    connected, so INPUT reads False and INPUT_PULLUP True), and analog volts."""
 
-    digital: bool
+    digital: bool | None
     analog: float
 
 
@@ -196,6 +208,7 @@ class Field:
     hi_open: bool = False
     unit: str = ""
     choices: tuple[str, ...] = ()
+    words: tuple[str, ...] = ()  # texts a number key also takes (e.g. "true")
     allowed: str = ""  # overrides the generated "allowed" text
     default: Any = _MISSING  # only for keys that no built-in file holds
     optional: bool = False  # may be absent (a row key with no default; None in the resolved config)
@@ -236,6 +249,8 @@ ROBOT_SCHEMA: dict = {
         "x": F(float, "[-100, 100]", "m", "metres into the arena from the zone's wall"),
         "y": F(float, "[-100, 100]", "m", "metres along the wall, left positive looking in"),
         "heading": F(float, "[-360, 360]", "degrees", "0 faces into the arena, anticlockwise +"),
+        "jitter_xy": F(float, "[0, 1]", "m", "the start is off by up to this in x and y (seeded)"),
+        "jitter_heading": F(float, "[0, 180]", "degrees", "the start heading is off by up to this (seeded)"),
     },
     "body": {
         "width": F(float, "(0, 2]", "m", "across the axle"),
@@ -258,11 +273,15 @@ ROBOT_SCHEMA: dict = {
         "pixel_noise": F(float, "[0, 10000]", "pixels", "width of the random threshold offset"),
         "motion_blur": F(bool, desc="markers are missed while moving"),
         "latency": F(float, "[0, 60]", "s", "capture time at 640 px width"),
+        "assumed_marker_width": F(float, "(0, 1]", "m", "the marker width the library assumes",
+                                  words=("true",)),
+        "corner_noise": F(float, "[0, 100]", "pixels", "standard deviation of each corner's wobble"),
     },
     "gpio": Pins(
         ("1", "2", "3", "4"),
         {
-            "digital": F(bool, desc="level a digital input reads"),
+            "digital": F(bool, desc="level a digital input reads [nothing connected]", optional=True,
+                         nullable=True),
             "analog": F(float, "[0, 5]", "volts", "voltage an analog input reads"),
         },
     ),
@@ -415,6 +434,9 @@ def _allowed(field: Field, name: str) -> str:
         shown = [json.dumps(v) for v in field.values]
         return ", ".join(shown[:-1]) + " or " + shown[-1]
     unit = f" ({field.unit})" if field.unit else ""
+    if field.words:
+        plain = dataclasses.replace(field, words=())
+        return _allowed(plain, name) + "".join(f", or {json.dumps(w)}" for w in field.words)
     if field.kind is bool:
         return "true or false"
     if field.kind is str:
@@ -455,6 +477,11 @@ def _check_field(v: Any, field: Field, src: _Src, path: tuple[str, ...]) -> None
     if field.values:
         if not any(v == x and type(v) is type(x) for x in field.values):
             raise _fail(src, path, f"{_show(v)} is not one of the choices", allowed)
+        return
+    if field.words and isinstance(v, str):
+        if v not in field.words:
+            raise _fail(src, path, f"{_show(v)} is not a number nor {' or '.join(map(json.dumps, field.words))}",
+                        allowed)
         return
     kind = field.kind
     ok = (
@@ -594,6 +621,10 @@ def _float(v: Any) -> float | None:
     return None if v is None else float(v)
 
 
+def _width(v: Any) -> float | str:
+    return v if isinstance(v, str) else float(v)
+
+
 def _build_robot(d: dict, srcs: Sequence[_Src]) -> RobotConfig:
     for section, node in ROBOT_SCHEMA.items():
         if isinstance(node, dict):
@@ -611,12 +642,14 @@ def _build_robot(d: dict, srcs: Sequence[_Src]) -> RobotConfig:
     pins = []
     for key in ROBOT_SCHEMA["gpio"].keys:
         p = gpio.get(key, {})
-        if "digital" not in p or "analog" not in p:
+        if "analog" not in p:
             raise _fail(srcs[0], ("gpio", key), "missing from the built-in defaults",
                         "allowed: a complete minibot.toml")
-        pins.append(Pin(bool(p["digital"]), float(p["analog"])))
+        digital = p.get("digital")
+        pins.append(Pin(None if digital is None else bool(digital), float(p["analog"])))
     return RobotConfig(
-        start=Start(float(s["x"]), float(s["y"]), float(s["heading"])),
+        start=Start(float(s["x"]), float(s["y"]), float(s["heading"]),
+                    float(s["jitter_xy"]), float(s["jitter_heading"])),
         body=body,
         drive=Drive(float(dr["axle"]), float(dr["base_speed"]), float(dr["motor_noise"])),
         camera=Camera(
@@ -628,6 +661,8 @@ def _build_robot(d: dict, srcs: Sequence[_Src]) -> RobotConfig:
             pixel_noise=float(c["pixel_noise"]),
             motion_blur=bool(c["motion_blur"]),
             latency=float(c["latency"]),
+            assumed_marker_width=_width(c["assumed_marker_width"]),
+            corner_noise=float(c["corner_noise"]),
         ),
         gpio=tuple(pins),  # type: ignore[arg-type]
         python=d["python"],

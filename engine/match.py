@@ -7,14 +7,14 @@ the same MatchConfig and programs give a byte-identical file.
 
 from __future__ import annotations
 
-import contextlib
+import dataclasses
 import hashlib
 import importlib.metadata
+import math
 import os
 import platform
 import random
 import struct
-import sys
 import time
 from pathlib import Path
 from typing import Callable
@@ -23,10 +23,8 @@ import numpy as np
 import pymunk
 
 import robocon
-import robocon.robot
-import robocon.robot.vision
 from robocon.engine import arena as arena_geometry
-from robocon.engine import scoring, vision
+from robocon.engine import isolation, scoring, vision
 from robocon.engine.config import MatchConfig, to_dict
 from robocon.engine.patches import patched
 from robocon.engine.physics import World
@@ -87,29 +85,35 @@ def _version(distribution: str) -> str:
 
 def robot_streams(seed: int, zone: int):
     """A robot's independent seeded streams: its program's `random`, the simulator's noise
-    (motor offsets, pixel noise), and the entropy of its program's numpy.random. Derived from
-    the seed and zone only, so adding a robot never changes another's."""
+    (motor offsets, pixel and corner noise), and the entropy of its program's numpy.random.
+    Derived from the seed and zone only, so adding a robot never changes another's."""
     program = random.Random(f"robocon:{seed}:zone{zone}:program")
     noise = np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed % 2**64, zone, 0x5EED])))
     numpy_seed = (seed % 2**64, zone, 0xA11CE)
     return program, noise, numpy_seed
 
 
-@contextlib.contextmanager
-def _robot_module_installed():
-    """Programs get our module as `robot` through sys.modules, whatever sits beside them."""
-    names = ("robot", "robot.vision")
-    saved = {name: sys.modules.get(name) for name in names}
-    sys.modules["robot"] = robocon.robot
-    sys.modules["robot.vision"] = robocon.robot.vision
-    try:
-        yield
-    finally:
-        for name, module in saved.items():
-            if module is None:
-                sys.modules.pop(name, None)
-            else:
-                sys.modules[name] = module
+def placed_start(seed: int, zone: int, config, arena):
+    """The robot's config with the start pose it really has: put down by hand, off the configured
+    pose by a seeded uniform amount within +-jitter_xy in x and y and +-jitter_heading, from a
+    stream of its own (seed and zone only). Never through a wall: a jitter that would put the
+    body past one moves it back in."""
+    start = config.start
+    if not (start.jitter_xy or start.jitter_heading):
+        return config
+    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed % 2**64, zone, 0x57A27])))
+    dx, dy = rng.uniform(-start.jitter_xy, start.jitter_xy, size=2) if start.jitter_xy else (0.0, 0.0)
+    dh = rng.uniform(-start.jitter_heading, start.jitter_heading) if start.jitter_heading else 0.0
+    x, y, heading = start.x + float(dx), start.y + float(dy), start.heading + float(dh)
+    # The body's reach from its centre along the zone's x (into the arena) and y (along the wall).
+    th = math.radians(heading)
+    half_l, half_w = config.body.length / 2, config.body.width / 2
+    reach_x = half_l * abs(math.cos(th)) + half_w * abs(math.sin(th))
+    reach_y = half_l * abs(math.sin(th)) + half_w * abs(math.cos(th))
+    half = arena.size / 2
+    x = min(max(x, reach_x), arena.size - reach_x)
+    y = min(max(y, -half + reach_y), half - reach_y)
+    return dataclasses.replace(config, start=dataclasses.replace(start, x=x, y=y, heading=heading))
 
 
 def scene_description(match: MatchConfig, world: World) -> Scene:
@@ -184,7 +188,8 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
         "config": to_dict(match),
         "files": dict(match.files),
     })
-    world = World(match.arena, [(r.zone, r.config) for r in match.robots])
+    world = World(match.arena, [(r.zone, placed_start(match.seed, r.zone, r.config, match.arena))
+                                for r in match.robots])
     writer.scene(scene_description(match, world))
     for note in match.warnings:
         writer.event(0, None, EventKind.WARNING, message=note)
@@ -202,8 +207,7 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
     files = DataFiles(match.base_dir, recorder, recorded_files)
     programs = []
     for entry, ctx in zip(match.robots, contexts):
-        program = Program(ctx, match.base_dir, source_name(match, entry.program_path), robocon.robot, code_cache,
-                          files)
+        program = Program(ctx, match.base_dir, source_name(match, entry.program_path), code_cache, files)
         programs.append(program)
         scheduler.start(ctx, program.run)
 
@@ -234,7 +238,7 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
     # file with its inputs, which can be finished and opened.
     writer.flush()
     wall_start = _wall()
-    with patched(), _robot_module_installed():
+    with patched(), isolation.match_state():
         try:
             for step in range(1, total_steps + 1):
                 if should_stop is not None and should_stop():
@@ -245,10 +249,11 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
                 if recorder.pending:
                     recorder.deliver()
                 for i, ctx in enumerate(contexts):
-                    if ctx.motors != wheels_set[i]:
-                        wheels_set[i] = list(ctx.motors)
+                    drive = ctx.drive
+                    if drive != wheels_set[i]:
+                        wheels_set[i] = list(drive)
                         (off_l, off_r), base = offsets[i], ctx.config.drive.base_speed / 100.0
-                        world.set_wheels(i, base * ctx.motors[0] * (1 + off_l), base * ctx.motors[1] * (1 + off_r))
+                        world.set_wheels(i, base * drive[0] * (1 + off_l), base * drive[1] * (1 + off_r))
                 world.step()
                 poses = world.poses()
                 writer.poses(t, step, poses)
@@ -304,13 +309,20 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
 
 
 def _camera(index, ctx, world, scene, writer):
-    """Robot `index`'s camera: capture from the world as it is now, log the see() record."""
+    """Robot `index`'s camera: capture from the world as it is now, log the see() record.
+    `library` is how the robot's library reads the picture (vision.capture's keywords)."""
     config = ctx.config.camera
 
-    def camera(res, focal_lengths, t_ns):
+    def camera(res, t_ns, **library):
+        for mode in vision.CAMERA_FOCAL_LENGTHS:
+            if mode == res:
+                res = mode
+                break
+        else:
+            raise ValueError("Invalid resolution: {}".format(res))
         timestamp = (EPOCH_NS + t_ns) / NS
         shot = vision.capture(scene, world.poses(), world.velocities(), index, config, res, ctx.zone,
-                              timestamp, ctx.noise, focal_lengths)
+                              timestamp, ctx.noise, **library)
         latency_ns = round(vision.capture_latency(config, res) * NS)
         record = shot.record
         writer.see(t_ns, SeeRecord(ctx.zone, t_ns, t_ns + latency_ns, tuple(res), SeeCamera(**record["camera"]),

@@ -1,8 +1,9 @@
 """Loading and running one robot's program, with its own copies of its helper modules.
 
 Each robot gets its own builtins, whose `__import__` serves the program's own modules (from the
-program's folder) as fresh per-robot copies, hands out the simulator's `robot` module whatever
-sits beside the program, and gives a `datetime` that reads simulated time. Every source read is
+program's folder) as fresh per-robot copies, hands out the robot's own copy of the simulator's
+`robot` library whatever sits beside the program (see isolation.py), and gives a `datetime`
+that reads simulated time. Every source read is
 reported, so the match file can carry all of them. Only this robot's files are instrumented and
 appear in its tracebacks, by paths relative to the match's base folder; code the program compiles
 itself (its exec, eval and compile: patches.CODE_BUILTINS) is instrumented too.
@@ -27,11 +28,11 @@ from greenlet import GreenletExit
 
 from robocon.engine import python2
 from robocon.engine.instrument import CHECK, ITER, TICK, compile_tree
+from robocon.engine.isolation import PrivateModules, is_private
 from robocon.engine.patches import CODE_BUILTINS, make_datetime_module, robot_open
 from robocon.engine.process import DataFiles, ProcessView
 from robocon.engine.scheduler import ProgramExit
 from robocon.formats.records import ErrorRecord, EventKind, RobotStatus, Stream
-from robocon.robot import client as robot_client
 
 _real_import = builtins.__import__
 _real_print = builtins.print
@@ -51,7 +52,7 @@ def _no_breakpoint(*args, **kwargs):
 class Program:
     """One robot's program: its builtins, import hook and private module table."""
 
-    def __init__(self, ctx, base_dir: Path, main: str, robot_module, code_cache: dict | None = None,
+    def __init__(self, ctx, base_dir: Path, main: str, code_cache: dict | None = None,
                  files: DataFiles | None = None):
         """`main`: the program's path relative to `base_dir`, in POSIX form (as logged).
         code_cache: compiled code by (path, source), shared by the robots of a match so that
@@ -62,9 +63,6 @@ class Program:
         self.base_dir = Path(base_dir)
         self.main = main
         self.folder = str(PurePosixPath(main).parent)
-        self.robot_module = _own_robot_module(robot_module)
-        self.robot_client = _own_copy(robot_client, "RobotClient")
-        ctx.robot_vision = self.robot_module.vision
         self.modules: dict[str, types.ModuleType] = {}
         self.sources: dict[str, str] = {}
         self._local: dict[str, tuple[str, bool] | None] = {}
@@ -73,6 +71,7 @@ class Program:
         b.update(__import__=self._import, print=self._print, input=_no_input, breakpoint=_no_breakpoint,
                  open=robot_open, **CODE_BUILTINS)
         self.builtins = b
+        self.private = ctx.private_modules = PrivateModules(b)
         self._iter = _make_tick_iter(ctx)
         self._code_cache = {} if code_cache is None else code_cache
         self.python = getattr(ctx.config, "python", "auto")   # the robot config's `python` key
@@ -196,6 +195,8 @@ class Program:
                 return module
         if level:
             package = (globals or {}).get("__package__")
+            if package and is_private(package):
+                return self.private.import_(importlib.util.resolve_name("." * level + name, package), fromlist)
             if not package or package.partition(".")[0] not in self.modules:
                 return _real_import(name, globals, locals, fromlist, level)
             name = importlib.util.resolve_name("." * level + name, package)
@@ -203,13 +204,8 @@ class Program:
                 self._load(name)
                 return self.modules[name.partition(".")[0]]
         top = name.partition(".")[0]
-        if top == "RobotClient":
-            return self.robot_client
-        if top == "robot":
-            module = self.robot_module
-            if name == "robot.vision" and fromlist:
-                return module.vision
-            return module
+        if is_private(name) and (top in _NEVER_LOCAL or self._find(top) is None):
+            return self.private.import_(name, fromlist)
         if top == "datetime":
             return self._datetime
         if top == "sys":
@@ -237,6 +233,27 @@ class Program:
         if name == top and self._find(top) is None:
             return self._python2_runtime()["module"](top)
         return None
+
+    def _python2_import(self, name, globals, fromlist, features):
+        """What `import name` meant in a Python 2 module, where it differs: first the program's
+        own module beside it in its package (an implicit relative import), then Python 2's view
+        of a standard module that changed (string, time, sys, Queue...). None: as in Python 3."""
+        top = name.partition(".")[0]
+        package = globals.get("__package__")
+        if package and "absolute_import" not in features and self._find(f"{package}.{top}"):
+            module = self._load(f"{package}.{name}")
+            return module if fromlist else self.modules[f"{package}.{top}"]
+        if name == top and self._find(top) is None:
+            return self._python2_runtime()["module"](top)
+        return None
+
+    def import_module(self, name, package=None):
+        """`importlib.import_module` in this robot: the same modules its `import` gives."""
+        if name.startswith("."):
+            if not package:
+                raise TypeError(f"the 'package' argument is required to perform a relative import for {name!r}")
+            name = importlib.util.resolve_name(name, package)
+        return self._import(name, {"__package__": package}, None, ("__name__",), 0)
 
     def _print(self, *args, **kwargs):
         ctx = self.ctx
@@ -313,29 +330,6 @@ def _runtime_code():
     """python2_runtime.py compiled as robot code: its loops charge time, calls to it do not."""
     text = importlib.resources.files("robocon.engine").joinpath("python2_runtime.py").read_text("utf-8")
     return compile_tree(ast.parse(text), "<python2 runtime>", calls=False)
-
-
-def _own_copy(shared: types.ModuleType, name: str) -> types.ModuleType:
-    """A module of this robot's own with the shared one's names (what a program sets on it stays
-    its own)."""
-    module = types.ModuleType(name, shared.__doc__)
-    module.__dict__.update({k: v for k, v in vars(shared).items() if k not in ("__name__", "__doc__")})
-    return module
-
-
-def _own_robot_module(shared):
-    """This robot's `robot` and `robot.vision`: the same classes, its own module state (a program
-    may retune its focal-length tables, as the 2019 docs suggest, without touching another's)."""
-    vision = types.ModuleType("robot.vision", shared.vision.__doc__)
-    vision.__dict__.update(vars(shared.vision))
-    vision.picamera_focal_lengths = dict(shared.vision.picamera_focal_lengths)
-    vision.usbcamera_focal_lengths = dict(shared.vision.usbcamera_focal_lengths)
-    vision.marker_sizes = dict(shared.vision.marker_sizes)
-    module = types.ModuleType("robot", shared.__doc__)
-    module.__dict__.update(vars(shared))
-    module.__all__ = list(shared.__all__)
-    module.vision = vision
-    return module
 
 
 def _make_tick_iter(ctx):

@@ -82,8 +82,8 @@ class RobotContext:
         self.exiting = None          # exit code once the program called os._exit()
         self.done = False
         self.has_robot = False
-        self.motors = [0.0, 0.0]
-        self.servos = [0.0, 0.0, 0.0, 0.0]
+        self.motors = [0.0, 0.0]     # the power each wheel's motor is set to, percent
+        self.servos = [0, 0, 0, 0]
         self.status = RobotStatus.RUNNING
         self.exit_code = None
         self.error = None
@@ -95,8 +95,10 @@ class RobotContext:
         self.parent = None
         self.greenlet = None
         self.asyncio = (None, None)  # its asyncio running loop and event loop policy (see _thread_state)
-        self.camera = None           # camera(res, focal_lengths, t_ns) -> (markers, times, latency_ns)
-        self.robot_vision = None     # this robot's own `robot.vision` module (its focal-length tables)
+        self.camera = None           # camera(res, t_ns, **library) -> (markers, times, latency_ns)
+        self.motor_power = True      # the 12 V rail: off after R.stop(), for the rest of the match
+        self.power_cut_at = None     # (file, line) of the R.stop() that cut it
+        self.warned = set()          # the keys of the warnings given once
         self.process = None          # what its program sees of its process (engine.process.ProcessView)
 
     # -- time ------------------------------------------------------------------------------
@@ -140,9 +142,10 @@ class RobotContext:
     def api(self):
         self.charge(self.costs.api)
 
-    def see(self, res, focal_lengths):
-        """Capture now; return after the camera's latency (simulated time passes meanwhile)."""
-        markers, times, latency_ns = self.camera(res, focal_lengths, self.clock)
+    def see(self, res, **library):
+        """Capture now; return after the camera's latency (simulated time passes meanwhile).
+        `library`: how the robot's library turns the picture into markers (see vision.capture)."""
+        markers, times, latency_ns = self.camera(res, self.clock, **library)
         self.charge(latency_ns)
         return markers, times
 
@@ -153,9 +156,29 @@ class RobotContext:
         self.has_robot = True
 
     def set_motor(self, index, value):
-        if self.motors[index - 1] != value:
-            self.motors[index - 1] = value
+        """Motor `index` (1 left, 2 right) set to `value` percent (an int or a float, as logged)."""
+        power = float(value)
+        if power and not self.motor_power:
+            file, line = self.power_cut_at or (None, None)
+            where = f" at {file}:{line}" if file else ""
+            self.warn_once("12v", f"motor {index} set to {value}: R.stop(){where} cut the 12 V rail, so the "
+                                  "motors stay unpowered for the rest of the match (as on the real robot)")
+        if self.motors[index - 1] != power:
+            self.motors[index - 1] = power
             self.sink.event(self.clock, self.zone, EventKind.MOTOR, index=index, value=value)
+
+    def set_motor_power(self, on):
+        """Switch the 12 V rail that powers the motor board."""
+        if self.motor_power and not on:
+            self.power_cut_at = self.where()
+        if on != self.motor_power:
+            self.motor_power = on
+            self.sink.event(self.clock, self.zone, EventKind.MOTOR_POWER, on=on)
+
+    @property
+    def drive(self):
+        """The powers the wheels get: the motors' settings while the 12 V rail is on."""
+        return self.motors if self.motor_power else [0.0, 0.0]
 
     def set_servo(self, index, value):
         if self.servos[index - 1] != value:
@@ -170,6 +193,12 @@ class RobotContext:
         file, line = self.where()
         self.sink.event(self.clock, self.zone, EventKind.WARNING, message=message, file=file, line=line)
         self._emit(Stream.STDERR, f"[robocon] {message}", file, line)
+
+    def warn_once(self, key, message):
+        """`warn(message)` the first time only that this robot meets `key`."""
+        if key not in self.warned:
+            self.warned.add(key)
+            self.warn(message)
 
     # -- output ------------------------------------------------------------------------------
     def write(self, stream, text):

@@ -24,12 +24,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from types import MappingProxyType
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from robocon.formats.units import (CAMERA_RESOLUTION, MARKER_BLACK_FRACTION, TEAMS, TOKEN_CODES, token_kind,
-                                   token_owner)
+from robocon.formats.units import (CAMERA_RESOLUTION, MARKER_BLACK_FRACTION, PI_CAMERA_FOCAL_LENGTHS, TEAMS,
+                                   TOKEN_CODES, token_kind, token_owner)
+from robocon.robot import vision as library
 from robocon.robot.vision import (
     MARKER_ARENA,
     MARKER_TOKEN,
@@ -37,13 +39,7 @@ from robocon.robot.vision import (
     TOKEN_GOLD,
     TOKEN_NONE,
     TOKEN_ORE,
-    ImageCoord,
-    Marker,
     MarkerInfo,
-    Orientation,
-    PolarCoord,
-    Point,
-    WorldCoord,
 )
 
 if TYPE_CHECKING:
@@ -61,10 +57,19 @@ BLUR_TURN = 0.05  # rad/s
 CAM_FRACTION = 0.25
 MANIPULATION_FRACTION = 0.10
 
+# The 2019 Pi camera's real focal lengths (fx, fy) in pixels per resolution: its optics, what
+# decides the picture. The tables a robot program sees are its own copies (made from the same
+# numbers), which only change what the library computes from the picture (see capture).
+CAMERA_FOCAL_LENGTHS = MappingProxyType(PI_CAMERA_FOCAL_LENGTHS)
+
+# The library's marker types (a robot's own copies of them are passed to capture).
+LIBRARY_TYPES = (library.Marker, library.Point, library.ImageCoord, library.WorldCoord,
+                 library.PolarCoord, library.Orientation)
+
 _POINTS = 9  # per face: 4 border corners, 4 black-body corners, centre
 _CENTRE = 8
 _NEXT = np.array([5, 6, 7, 4])  # each black-body corner's clockwise neighbour
-_ZERO_POLAR = PolarCoord(0.0, 0.0, 0.0)
+_AS_TAKEN = object()
 
 
 class VisionScene(NamedTuple):
@@ -88,6 +93,7 @@ class VisionScene(NamedTuple):
     face_body: np.ndarray  # (F,) int body index, -1 for wall markers
     face_name: tuple  # (F,) str
     infos: tuple  # infos[zone][face] -> MarkerInfo, token_type relative to that zone
+    face_width: tuple  # (F,) the real width of each face's black body, metres
     half: np.ndarray  # (3, B) box half extents per body: along heading, across, vertical
     radius: np.ndarray  # (B,) radius of each body's bounding sphere
 
@@ -99,12 +105,13 @@ class Capture(NamedTuple):
     record: dict
 
 
-def camera_intrinsics(camera: Camera, res: tuple[int, int], focal_lengths: dict) -> tuple[float, float]:
-    """Focal lengths (fx, fy) in pixels: the Pi camera's table, or fx = fy = (W/2)/tan(fov/2)."""
+def camera_intrinsics(camera: Camera, res: tuple[int, int]) -> tuple[float, float]:
+    """The camera's real focal lengths (fx, fy) in pixels: the Pi camera's, or with a config
+    `fov` fx = fy = (W/2)/tan(fov/2)."""
     if camera.fov is not None:
         f = (res[0] / 2) / math.tan(math.radians(camera.fov) / 2)
         return (f, f)
-    fx, fy = focal_lengths[tuple(res)]
+    fx, fy = CAMERA_FOCAL_LENGTHS[tuple(res)]
     return (float(fx), float(fy))
 
 
@@ -211,6 +218,7 @@ def build_scene(
         face_body=np.array(bodies, dtype=np.int64),
         face_name=tuple(names),
         infos=tuple(infos),
+        face_width=tuple(wall_size + [token_size] * (len(TOKEN_FACES) * n_tokens)),
         half=np.array(half, dtype=float).reshape(-1, 3).T.copy(),
         radius=np.sqrt((np.array(half, dtype=float).reshape(-1, 3) ** 2).sum(axis=1)),
     )
@@ -329,11 +337,40 @@ def _orientation(ax, ay, az, bx, by, bz):
     return math.degrees(rx) + 0.0, math.degrees(ry) + 0.0, rz + 0.0  # + 0.0 turns -0.0 into 0.0
 
 
-def orientation(vx, vy, vz) -> list[tuple[float, float, float]]:
-    """`_orientation` of each row of (K, 4) black-body corners in the camera frame."""
-    cx, cy, cz = _mean4(vx), _mean4(vy), _mean4(vz)
-    rows = zip(*((v[:, i] - c).tolist() for i in (0, 1) for v, c in ((vx, cx), (vy, cy), (vz, cz))))
-    return [_orientation(*row) for row in rows]
+def koki_pose(points, focal, width):
+    """libkoki's pose estimate (src/pose.c, after Hung et al. 1985) of one marker: the camera-frame
+    positions (x right, y up, z forward) of its four black-body corners, from their image points
+    ``points`` ((x, y) pixels from the principal point, y up; clockwise from the corner that
+    appears top-left, as libkoki lists them), the focal length it is told and the marker width
+    it is told. The result scales with both: told twice the width, every length doubles.
+
+    The rays through the image points meet the corners at k0..k3 times their length; the
+    corners of a parallelogram satisfy P3 = P1 + P2 - P0, three linear equations in k0/k3,
+    k1/k3 and k2/k3 (solved here by Cramer's rule); the side P0-P3 being `width` fixes k3.
+    Returns None where the equations have no solution (libkoki would not find such a quad).
+    """
+    (x0, y0), (x1, y1), (x2, y2), (x3, y3) = points
+    f = focal
+    # Columns of A: (-x0, -y0, -f), (x1, y1, f), (x2, y2, f); right-hand side (x3, y3, f).
+    c12 = (y1 * f - f * y2, f * x2 - x1 * f, x1 * y2 - y1 * x2)                # c1 x c2
+    det = -x0 * c12[0] - y0 * c12[1] - f * c12[2]
+    if det == 0.0:
+        return None
+    k0 = (x3 * c12[0] + y3 * c12[1] + f * c12[2]) / det
+    cb2 = (y3 * f - f * y2, f * x2 - x3 * f, x3 * y2 - y3 * x2)                # b x c2
+    k1 = (-x0 * cb2[0] - y0 * cb2[1] - f * cb2[2]) / det
+    c1b = (y1 * f - f * y3, f * x3 - x1 * f, x1 * y3 - y1 * x3)                # c1 x b
+    k2 = (-x0 * c1b[0] - y0 * c1b[1] - f * c1b[2]) / det
+    ex, ey, ez = -k0 * x0 - x3, -k0 * y0 - y3, -k0 * f - f
+    side = math.sqrt(ex * ex + ey * ey + ez * ez)
+    if not side > 0.0:
+        return None
+    k3 = abs(width / side)
+    ks = (abs(k0) * k3, abs(k1) * k3, abs(k2) * k3, k3)
+    corners = [(x * k, y * k, f * k) for (x, y), k in zip(points, ks)]
+    if not all(math.isfinite(c) for corner in corners for c in corner):
+        return None
+    return corners
 
 
 def capture(
@@ -346,20 +383,40 @@ def capture(
     zone: int,
     timestamp: float,
     rng: np.random.Generator,
-    focal_lengths: dict,
+    *,
+    focal: float | None = None,
+    lut: dict | None = None,
+    types: tuple | None = None,
+    reported_res=_AS_TAKEN,
 ) -> Capture:
     """One capture by robot ``viewer`` (body index) of zone ``zone`` with every body at ``poses``
-    (n, 3: x, y, theta) moving at ``velocities`` (n, 3: vx, vy, omega).
+    (n, 3: x, y, theta) moving at ``velocities`` (n, 3: vx, vy, omega), at resolution ``res``.
 
-    Draws exactly one pixel-noise value per face (F values, in face order) from ``rng`` per call.
-    Returns the markers seen (by distance, then code, then face index) and a JSON-ready record of
-    the camera, the markers seen and every marker facing the camera within the field of view that
-    was rejected, with the first failed reason of: outside image, occluded, too small, blurred.
+    The picture comes from the camera's real optics (`camera_intrinsics`); the numbers reported
+    are what the 2019 library made of it (SPEC 4): each seen marker's corners wobble by
+    `camera.corner_noise` pixels, then libkoki's pose estimate (`koki_pose`) turns them into
+    camera-frame positions with the focal length the library told it (``focal``; by default
+    the mean of the real fx and fy) and the marker width `camera.assumed_marker_width`
+    ("true": each marker's real width). Markers come in libkoki's raster-scan order: by the
+    image row of their top-most corner, then its column.
+
+    The robot's library decides the rest: ``lut`` (code -> MarkerInfo, its table for the
+    robot's zone; markers it does not list are left out; default: the arena's codes, token types
+    relative to ``zone``), ``types`` (its Marker, Point, ImageCoord, WorldCoord, PolarCoord,
+    Orientation; default the shared module's) and ``reported_res`` (what `marker.res` says).
+
+    Draws one pixel-noise value per face (F values, in face order) from ``rng`` per call, then
+    (with corner noise) eight normal values per face, u then v of its four corners. Returns the markers and a JSON-ready record of
+    the camera, the markers seen (with the distance reported and the true world position of
+    each) and every marker facing the camera within the field of view that was rejected, with
+    the first failed reason of: outside image, occluded, too small, blurred.
     """
     res = tuple(res)
-    assert res in focal_lengths, f"resolution {res} has no focal lengths"
+    assert res in CAMERA_FOCAL_LENGTHS, f"resolution {res} is not one of the camera's"
     width, height = res
-    fx, fy = camera_intrinsics(camera, res, focal_lengths)
+    fx, fy = camera_intrinsics(camera, res)
+    if focal is None:
+        focal = (fx + fy) / 2
     poses = np.asarray(poses, dtype=float)
     nw, nr = scene.n_walls, scene.n_robots
     cam, right, up, fwd = _camera_axes(poses[viewer], camera)
@@ -435,65 +492,78 @@ def capture(
     seen_idx = np.flatnonzero(seen)
     rejected_idx = np.flatnonzero(listed & ~seen)
 
-    # Markers seen, in camera-frame metres (black-body corners) and pixels.
-    vx, vy, vz = CX[seen_idx, 4:8], CY[seen_idx, 4:8], CZ[seen_idx, 4:8]
-    mx, my, mz = _mean4(vx), _mean4(vy), _mean4(vz)
-    length = np.sqrt(mx * mx + my * my + mz * mz)
-    orl = orientation(vx, vy, vz)
-    order = np.lexsort((seen_idx, scene.face_code[seen_idx], length))
-
+    # What the library reports for each marker seen: libkoki's numbers from the picture.
     infos = scene.infos[zone]
     codes = scene.face_code.tolist()
     bodies = scene.face_body.tolist()
     names = scene.face_name
-    markers = []
-    seen_rec = []
-    vxl, vyl, vzl = vx.tolist(), vy.tolist(), vz.tolist()
-    ul, vl = U[seen_idx, 4:8].tolist(), V[seen_idx, 4:8].tolist()
-    lens = length.tolist()
-    mxl, myl, mzl = mx.tolist(), my.tolist(), mz.tolist()
-    pxl = [math.degrees(math.asin(max(-1.0, min(1.0, y / n)))) + 0.0 for y, n in zip(myl, lens)]
-    pyl = [math.degrees(math.atan2(x, z)) + 0.0 for x, z in zip(mxl, mzl)]
+    widths = scene.face_width
+    assumed = camera.assumed_marker_width
+    Marker, Point, ImageCoord, WorldCoord, PolarCoord, Orientation = types or LIBRARY_TYPES
+    zero_polar = PolarCoord(0, 0, 0)
+    if reported_res is _AS_TAKEN:
+        reported_res = res
     fl = seen_idx.tolist()
+    us, vs = U[seen_idx, 4:8], V[seen_idx, 4:8]
+    if camera.corner_noise > 0:
+        # Every corner's image position wobbles (seeded), before anything is computed from it.
+        # Drawn for every face, so that a face's wobble never depends on what else is seen.
+        wobble = rng.standard_normal((n_faces, 2, 4))[seen_idx] * camera.corner_noise
+        us, vs = us + wobble[:, 0], vs + wobble[:, 1]
     # Marker centres in the world frame, for the viewer's beams; the log rounds to 0.1 mm / 0.01 px.
     listed_idx = np.flatnonzero(listed)
     centres = np.round(np.stack([X[listed_idx, _CENTRE], Y[listed_idx, _CENTRE], Z[listed_idx, _CENTRE]], axis=1), 4)
     world_of = dict(zip(listed_idx.tolist(), centres.tolist()))
-
-    def world(f):
-        return world_of[f]
-
-    for k in order.tolist():
-        f = fl[k]
-        uk, vk = ul[k], vl[k]
-        vertices = [
-            Point(ImageCoord(uk[i], vk[i]), WorldCoord(vxl[k][i], vyl[k][i], vzl[k][i]), _ZERO_POLAR)
-            for i in range(4)
-        ]
-        centre = Point(
-            ImageCoord(sum(uk) / 4, sum(vk) / 4),
-            WorldCoord(mxl[k], myl[k], mzl[k]),
-            PolarCoord(lens[k], pxl[k], pyl[k]),
-        )
-        markers.append(Marker(infos[f], timestamp, res, vertices, centre, Orientation(*orl[k])))
-        seen_rec.append(
-            {
-                "code": codes[f],
-                "body": None if bodies[f] < 0 else bodies[f],
-                "face": names[f],
-                "dist": round(lens[k], 6),
-                "rot_y": round(pyl[k], 4),
-                "corners_px": [[round(uk[i], 2), round(vk[i], 2)] for i in range(4)],
-                "world": world(f),
-            }
-        )
+    cx, cy = width / 2, height / 2
+    found = []
+    for f, uk, vk in zip(fl, us.tolist(), vs.tolist()):
+        info = infos[f] if lut is None else lut.get(codes[f])
+        if info is None:
+            continue    # a code the library's table does not list: it ignored those
+        # libkoki lists the corners from the one that appears top-left; ours start at the principal.
+        first = min(range(4), key=lambda i: (uk[i] + vk[i], i))
+        order = [(first + j) % 4 for j in range(4)]
+        pose = koki_pose([(uk[i] - cx, cy - vk[i]) for i in order], focal,
+                         widths[f] if assumed == "true" else assumed)
+        if pose is None:
+            continue
+        corners = [None] * 4
+        for j, i in enumerate(order):
+            corners[i] = pose[j]
+        mx = (corners[0][0] + corners[1][0] + corners[2][0] + corners[3][0]) / 4
+        my = (corners[0][1] + corners[1][1] + corners[2][1] + corners[3][1]) / 4
+        mz = (corners[0][2] + corners[1][2] + corners[2][2] + corners[3][2]) / 4
+        length = math.sqrt(mx * mx + my * my + mz * mz)
+        rot_x = math.degrees(math.asin(max(-1.0, min(1.0, my / length)))) + 0.0
+        rot_y = math.degrees(math.atan2(mx, mz)) + 0.0
+        (ax, ay, az), (bx, by, bz) = corners[0], corners[1]
+        rotation = _orientation(ax - mx, ay - my, az - mz, bx - mx, by - my, bz - mz)
+        vertices = [Point(ImageCoord(uk[i], vk[i]), WorldCoord(*corners[i]), zero_polar) for i in range(4)]
+        centre = Point(ImageCoord(sum(uk) / 4, sum(vk) / 4), WorldCoord(mx, my, mz),
+                       PolarCoord(length, rot_x, rot_y))
+        marker = Marker(info, timestamp, reported_res, vertices, centre, Orientation(*rotation))
+        # libkoki's raster scan meets a marker at its top-most corner: top rows first, then left.
+        top = min(range(4), key=lambda i: (vk[i], uk[i]))
+        record = {
+            "code": codes[f],
+            "body": None if bodies[f] < 0 else bodies[f],
+            "face": names[f],
+            "dist": round(length, 6),
+            "rot_y": round(rot_y, 4),
+            "corners_px": [[round(uk[i], 2), round(vk[i], 2)] for i in range(4)],
+            "world": world_of[f],
+        }
+        found.append(((vk[top], uk[top], f), marker, record))
+    found.sort(key=lambda item: item[0])
+    markers = [marker for _, marker, _ in found]
+    seen_rec = [record for _, _, record in found]
 
     rejected = []
     occl, whl, sml, pxs = occluded.tolist(), whole.tolist(), small.tolist(), pixels.tolist()
     occ_by = occluder.tolist()
     for f in rejected_idx.tolist():
         entry = {"code": codes[f], "body": None if bodies[f] < 0 else bodies[f], "face": names[f],
-                 "world": world(f)}
+                 "world": world_of[f]}
         if not whl[f]:
             entry["reason"] = "outside image"
         elif occl[f]:

@@ -21,6 +21,7 @@ DRIVE_POWER = 90      # percent, for driving about (0.45 m/s)
 PUSH_POWER = 60       # percent, for pushing a token (0.3 m/s): gentler, so that it stays in front
 TURN_POWER = 40       # percent, for turning on the spot
 SETTLE = 0.1          # seconds to wait after stopping so that the camera picture is sharp
+LEARN_TURN = 0.25     # how far one turn moves our estimate of the turn rate
 
 
 def clamp(value, low, high):
@@ -96,7 +97,13 @@ class Wheels:
         self.speed *= clamp(got / asked, 0.8, 1.25)
 
     def learn_turn(self, asked, got):
-        """Correct `turn_rate` after asking to turn by `asked` degrees turned us by `got`."""
+        """Correct `turn_rate` after asking to turn by `asked` degrees turned us by `got`.
+
+        The camera's headings wobble by a degree or so, and a turn that bumps into something
+        falls short: so a turn far off what we asked teaches nothing, and any other moves our
+        estimate only a quarter of the way."""
         if abs(asked) < 20 or got * asked <= 0:
             return
-        self.turn_rate *= clamp(got / asked, 0.8, 1.25)
+        ratio = got / asked
+        if 0.8 <= ratio <= 1.25:
+            self.turn_rate *= ratio ** LEARN_TURN

@@ -110,10 +110,16 @@ def after_arc(pose, metres, curvature):
 
 def look(res=SHARP, guess=None):
     """Take a picture and update the token map. Returns our pose and a dict of the tokens in
-    the picture. Without a wall marker in view the pose is `guess` (where we think we are, if
-    we know), or None."""
+    the picture. If the picture does not tell us well enough where we are (see
+    position.robot_pose), we take a wide one as well and work from both (we are standing
+    still); failing that the pose is `guess` (where we think we are, if we know), or None."""
     markers = R.see(res=res)
-    pose = position.robot_pose(markers) or guess
+    pose = position.robot_pose(markers)
+    if pose is None and res != WIDE:
+        markers += R.see(res=WIDE)
+        res = WIDE
+        pose = position.robot_pose(markers)
+    pose = pose or guess
     if pose is None:
         return None, {}
     seen = position.token_sightings(markers, pose, time.time())
@@ -134,14 +140,13 @@ def forget_missing(pose, seen, res):
 
 
 def find_myself(res=SHARP, may_move=True):
-    """Look until a wall marker is in view and return our pose. If none is, try a wider
-    picture; then, if allowed (not while pushing a token), turn a little or back off (another
-    robot may be right in front of us) and try again. Returns None if not allowed to move."""
+    """Look until we know where we are and return our pose. If we do not (look() tries a wider
+    picture too), then, if allowed (not while pushing a token), turn a little or back off
+    (another robot may be right in front of us) and try again. Returns None if not allowed to
+    move."""
     attempt = 0
     while True:
         pose, _ = look(res)
-        if pose is None and res != WIDE:
-            pose, _ = look(WIDE)
         if pose is not None or not may_move:
             return pose
         if attempt % 2 == 0:
@@ -281,11 +286,14 @@ def choose_target(pose):
 
 def next_waypoint(pose, x, y, avoid):
     """Where to drive next on the way to (x, y): straight there, or, if a token is in the way,
-    to a point beside it."""
+    to a point beside it. A token we are already level with is not in the way: we are passing
+    it (and stepping aside for it again would only take us back and forth)."""
     first, first_t = None, 2.0
+    length = distance(pose.x, pose.y, x, y)
     for ox, oy in avoid:
         gap, t = gap_to_segment(ox, oy, pose.x, pose.y, x, y)
-        if gap < AVOID and 0 < t < 1 and t < first_t and distance(ox, oy, x, y) > AVOID:
+        ahead = t * length > AVOID / 2
+        if gap < AVOID and ahead and t < 1 and t < first_t and distance(ox, oy, x, y) > AVOID:
             first, first_t = (ox, oy), t
     if first is None:
         return x, y

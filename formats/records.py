@@ -69,6 +69,8 @@ class EventKind(StrEnum):
     GPIO_MODE = "gpio_mode"           # pin, mode ("OUTPUT", "INPUT", ...)
     GPIO_WRITE = "gpio_write"         # pin, value
     WAIT_START = "wait_start"         # the program waits for the start button
+    MOTOR_POWER = "motor_power"       # on: the 12 V rail that powers the motors (R.stop() cuts it)
+    STATUS_LED = "status_led"         # on: the status LED (R.wait_start_blink())
     WARNING = "warning"               # message (and file, line for a robot's)
     DROPPED = "dropped"               # lines: printed lines over the per-robot cap
     ABORTED = "aborted"               # file, line, message: the recording was aborted here

@@ -13,8 +13,7 @@ RobotClient.py sits beside the program.
 import sys
 import time
 
-from robocon import robot as _robot
-from robocon.robot import MARKER_ARENA, MARKER_TOKEN, TOKEN_FOOLS_GOLD, TOKEN_GOLD, TOKEN_NONE, TOKEN_ORE
+from robocon.robot.vision import MARKER_ARENA, MARKER_TOKEN, TOKEN_FOOLS_GOLD, TOKEN_GOLD, TOKEN_NONE, TOKEN_ORE
 
 __all__ = ["Robot", "MARKER_ARENA", "MARKER_TOKEN", "TOKEN_NONE", "TOKEN_ORE", "TOKEN_FOOLS_GOLD", "TOKEN_GOLD"]
 
@@ -26,7 +25,9 @@ class Robot:
     """The robot, as the seed simulator's programs know it."""
 
     def __init__(self):
-        self._robot = _robot.Robot()
+        import robot    # in a match, this robot's own copy of the library (engine/isolation.py)
+
+        self._robot = robot.Robot()
         self.motors = self._robot.motors
         self.servos = self._robot.servos
         self.gpio = self._robot.gpio

@@ -10,8 +10,7 @@ outside robot code (the engine, the command line). The patched `time`, `random`,
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from types import ModuleType
+from collections.abc import Sequence
 from typing import Any, Protocol, runtime_checkable
 
 from greenlet import getcurrent, greenlet
@@ -20,7 +19,7 @@ from greenlet import getcurrent, greenlet
 class PinInputs(Protocol):
     """What a GPIO pin reads as an input (from the robot's config)."""
 
-    digital: bool
+    digital: bool | None      # None: nothing connected
     analog: float             # volts
 
 
@@ -32,15 +31,12 @@ class RobotSettings(Protocol):
 
 @runtime_checkable
 class RobotContext(Protocol):
-    """One robot as its program reaches it: its zone, the match mode, its actuators, camera and
+    """One robot as its program reaches it: its zone, the match mode, its boards, camera and
     event log, and its simulated clock (every call charges time)."""
 
     zone: int
     mode: str                 # "dev" or "comp"
     config: RobotSettings
-    motors: list[float]       # [left, right], percent
-    servos: list[float]       # servos 1-4, percent
-    robot_vision: ModuleType  # this robot's own `robot.vision` (its focal-length tables)
 
     def api(self) -> None:
         """Charge the simulated cost of one robot API call."""
@@ -51,14 +47,21 @@ class RobotContext(Protocol):
     def set_motor(self, index: int, value: float) -> None:
         """Motor 1 (left) or 2 (right) to `value` percent, logged if it changed."""
 
+    def set_motor_power(self, on: bool) -> None:
+        """Switch the 12 V rail that powers the motors (R.stop() cuts it for the match)."""
+
     def set_servo(self, index: int, value: float) -> None:
         """Servo 1-4 to `value` percent, logged if it changed."""
 
     def event(self, kind: str, **fields: Any) -> None:
         """Log an event (a records.EventKind) at this robot's time."""
 
-    def see(self, res: tuple[int, int], focal_lengths: Mapping) -> tuple[list, dict]:
-        """Capture now and return (markers, stats times) once the camera's latency has passed."""
+    def warn_once(self, key: str, message: str) -> None:
+        """Tell the program's author, once per `key`, something the real robot did otherwise."""
+
+    def see(self, res: tuple[int, int], **library: Any) -> tuple[list, dict]:
+        """Capture now and return (markers, stats times) once the camera's latency has passed;
+        `library` says how the robot's library reads the picture (engine.vision.capture)."""
 
 
 class ContextGreenlet(greenlet):

@@ -54,6 +54,7 @@ def test_robot_defaults_are_the_2019_minibot():
     c = load_robot_config(None)
     assert isinstance(c, RobotConfig)
     assert (c.start.x, c.start.y, c.start.heading) == (0.25, 0.0, 0.0)
+    assert (c.start.jitter_xy, c.start.jitter_heading) == (0.005, 0.5)   # SPEC 5: put down by hand
     assert (c.body.width, c.body.length, c.body.height, c.body.mass) == (0.30, 0.40, 0.30, 1.5)
     assert (c.drive.axle, c.drive.base_speed, c.drive.motor_noise) == (0.26, 0.5, 0.05)
     cam = c.camera
@@ -65,7 +66,9 @@ def test_robot_defaults_are_the_2019_minibot():
     assert cam.pixel_noise == 5.0
     assert cam.motion_blur is True
     assert cam.latency == 0.64
-    assert c.gpio == (Pin(False, 0.0),) * 4
+    assert cam.assumed_marker_width == 0.1    # SPEC 4: what the 2019 library told libkoki
+    assert cam.corner_noise == 0.3
+    assert c.gpio == (Pin(None, 0.0),) * 4   # nothing connected
     assert all(type(v) is float for v in (c.start.x, c.body.mass, c.camera.min_pixels, c.gpio[0].analog))
 
 
@@ -149,7 +152,7 @@ def test_inline_beats_robot_file_beats_defaults(tmp_path, bot):
     assert c.drive.axle == 0.2  # robot file
     assert c.drive.motor_noise == 0.05  # default
     assert c.camera.fov == 62.2
-    assert c.gpio[2] == Pin(True, 0.0) and c.gpio[0] == Pin(False, 0.0)
+    assert c.gpio[2] == Pin(True, 0.0) and c.gpio[0] == Pin(None, 0.0)
 
 
 def test_inline_table_syntax_and_int_as_float(tmp_path, bot):
@@ -228,6 +231,17 @@ def test_start_outside_zone_warns(tmp_path, bot):
         ('[[robots]]\nprogram = "bot.py"\n[robots.gpio.5]\ndigital = true\n', ["[gpio] 5", "pins 1, 2, 3, 4"]),
         ('[[robots]]\nprogram = "bot.py"\nstart = {x = 5.9}\n', ["[[robots]] 1: start", "not inside"]),
         ('[[robots]]\nprogram = "bot.py"\nconfig = "missing.toml"\n', ["missing.toml", "no such file"]),
+        ('[[robots]]\nprogram = "bot.py"\ncamera = {assumed_marker_width = "True"}\n',
+         ["[camera] assumed_marker_width", '"True" is not a number nor "true"', '0 < assumed_marker_width <= 1 (m), or "true"']),
+        ('[[robots]]\nprogram = "bot.py"\ncamera = {assumed_marker_width = 0}\n',
+         ["[camera] assumed_marker_width", "out of range"]),
+        ('[[robots]]\nprogram = "bot.py"\ncamera = {assumed_marker_width = true}\n',
+         ["[camera] assumed_marker_width", "boolean", 'or "true"']),
+        ('[[robots]]\nprogram = "bot.py"\ncamera = {corner_noise = -0.1}\n', ["[camera] corner_noise", "out of range"]),
+        ('[[robots]]\nprogram = "bot.py"\ncamera = {corner_nois = 1}\n', ["did you mean 'corner_noise'"]),
+        ('[[robots]]\nprogram = "bot.py"\nstart = {jitter_xy = 2}\n', ["[start] jitter_xy", "out of range"]),
+        ('[[robots]]\nprogram = "bot.py"\nstart = {jitter_heading = -1}\n', ["[start] jitter_heading", "out of range"]),
+        ('[[robots]]\nprogram = "bot.py"\nstart = {jiter_heading = 1}\n', ["did you mean 'jitter_heading'"]),
         ('seed = 1\nmode = \n[[robots]]\nprogram = "bot.py"\n', ["line 2, column 8", "invalid TOML"]),
     ],
 )
@@ -483,3 +497,20 @@ def test_toml_emitter_round_trips():
     parsed = tomllib.loads(toml_doc(doc))
     assert parsed["a"] == 1 and parsed["b"] == [1.5, -math.inf] and parsed["c"] == {"d": True, "e": 'x"y'}
     assert parsed["f"] == [{"g": 2}]
+
+
+def test_assumed_marker_width_and_the_2019_camera(tmp_path, bot):
+    # A number of metres or "true"; the 2019 library's 0.1 by default (SPEC 4, 5); a round trip
+    # through the match file's config keeps it.
+    m = load_match(write(tmp_path / "m.toml",
+                         '[[robots]]\nprogram = "bot.py"\ncamera = {assumed_marker_width = "true", corner_noise = 0}\n'
+                         '[[robots]]\nprogram = "bot.py"\ncamera = {assumed_marker_width = 0.12}\n'
+                         'start = {jitter_xy = 0, jitter_heading = 2}\n'
+                         '[[robots]]\nprogram = "bot.py"\n'))
+    exact, other, default = (r.config for r in m.robots)
+    assert (exact.camera.assumed_marker_width, exact.camera.corner_noise) == ("true", 0.0)
+    assert other.camera.assumed_marker_width == 0.12 and type(other.camera.assumed_marker_width) is float
+    assert (other.start.jitter_xy, other.start.jitter_heading) == (0.0, 2.0)
+    assert (default.camera.assumed_marker_width, default.camera.corner_noise) == (0.1, 0.3)
+    assert from_dict(json.loads(json.dumps(to_dict(m))), m.base_dir) == m
+

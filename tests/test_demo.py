@@ -4,6 +4,7 @@ The whole demo match is simulated once (about a second) and judged by the rules 
 example helper modules are checked against the spec's numbers and the simulator's own camera.
 """
 
+import dataclasses
 import importlib
 import math
 import shutil
@@ -21,7 +22,6 @@ from robocon.engine.match import run_match
 from robocon.engine.vision import build_scene, capture
 from robocon.formats.reader import read_match
 from robocon.formats.summary import summarize
-from robocon.robot.vision import picamera_focal_lengths
 
 EXAMPLES = Path(examples.path("demo.toml")).parent
 HELPERS = ("arena_map", "position", "motion")
@@ -143,9 +143,10 @@ def test_token_in_zone_means_its_whole_footprint(helpers):
 
 # -- position: the camera's numbers turned back into positions ----------------------------------------
 
-def camera():
+def camera(corner_noise=0.0):
+    """The 2019 robot's camera, with the library's 0.1 m marker width (position.py scales back)."""
     return Camera(height=0.2, forward=0.2, pitch=0.0, fov=None, min_pixels=40.0, pixel_noise=0.0,
-                  motion_blur=True, latency=0.64)
+                  motion_blur=True, latency=0.64, assumed_marker_width=0.1, corner_noise=corner_noise)
 
 
 @pytest.mark.parametrize("robot_pose", [(-2.75, 0.0, 0.0), (-0.4, 1.1, -131.0), (1.2, -0.6, 200.0),
@@ -158,8 +159,12 @@ def test_robot_and_token_positions_from_a_capture(helpers, robot_pose):
     scene = build_scene(arena, wall_markers(arena), [(0.4, 0.3, 0.3)], [t[0] for t in tokens])
     x, y, heading = robot_pose
     poses = np.array([(x, y, math.radians(heading))] + [t[1:] for t in tokens], dtype=float)
-    markers = capture(scene, poses, np.zeros_like(poses), 0, camera(), (1920, 1440), 0, 0.0,
-                      np.random.default_rng(0), picamera_focal_lengths).markers
+    # A camera with fx = fy = 1394 px (the mean of the Pi camera's at 1920 x 1440, which libkoki
+    # is told) gives exact numbers; position.py undoes the 2019 library's marker width, so exact
+    # numbers give exact positions.
+    exact = dataclasses.replace(camera(), fov=math.degrees(2 * math.atan(960 / 1394)))
+    markers = capture(scene, poses, np.zeros_like(poses), 0, exact, (1920, 1440), 0, 0.0,
+                      np.random.default_rng(0)).markers
     assert any(m.info.marker_type == "arena" for m in markers)
 
     pose = position.robot_pose(markers)
@@ -213,10 +218,11 @@ def test_learning_speed_and_turn_rate(helpers):
     wheels.learn_speed(0.6, 0.57)
     assert wheels.speed == pytest.approx(0.5 * 0.95)
     rate = wheels.turn_rate
-    wheels.learn_turn(90, 85.5)
-    assert wheels.turn_rate == pytest.approx(rate * 0.95)
+    wheels.learn_turn(90, 85.5)         # a quarter of the way (the camera's headings wobble)
+    assert wheels.turn_rate == pytest.approx(rate * 0.95 ** 0.25)
     wheels.learn_turn(90, -30)          # the wrong way round: a collision, not a lesson
-    assert wheels.turn_rate == pytest.approx(rate * 0.95)
+    wheels.learn_turn(90, 45)           # far short: a bump, not a lesson
+    assert wheels.turn_rate == pytest.approx(rate * 0.95 ** 0.25)
 
 
 DRIVE_STRAIGHT = """
@@ -245,7 +251,9 @@ def drift_over_a_straight_drive(folder, learn):
     for name in ("position.py", "arena_map.py", "motion.py"):
         shutil.copy(EXAMPLES / name, folder / name)
     (folder / "drive.py").write_text(textwrap.dedent(DRIVE_STRAIGHT).replace("LEARN", str(learn)))
-    (folder / "match.toml").write_text('seed = 0\nduration = 20\n[[robots]]\nprogram = "drive.py"\n')
+    # An exact camera: this is about learning from what it says, not about how well it says it.
+    (folder / "match.toml").write_text('seed = 0\nduration = 20\n[[robots]]\nprogram = "drive.py"\n'
+                                       '[robots.camera]\ncorner_noise = 0\n')
     log = read_match(run_match(load_match(folder / "match.toml"), folder / "m.mcap").path)
     (line,) = [l.text for l in log.logs if l.stream == "stdout"]
     return float(line)
@@ -256,3 +264,26 @@ def test_a_learnt_trim_drives_straight(tmp_path):
     trimmed = drift_over_a_straight_drive(tmp_path / "learnt", learn=True)
     assert abs(untrimmed) > 5         # this robot's motors differ noticeably ...
     assert abs(trimmed) < abs(untrimmed) / 10    # ... and one straight drive teaches it to go straight
+
+
+@pytest.mark.parametrize("robot_pose", [(-2.75, 0.0, 0.0), (-0.4, 1.1, -131.0), (1.2, -0.6, 200.0),
+                                        (0.3, -2.2, 75.5)])
+def test_positions_through_the_2019_cameras_wobble(helpers, robot_pose):
+    # Through the 2019 camera as it was (corners wobbling by 0.3 px) the helpers still place the
+    # robot to a few centimetres and a degree, or say they cannot (and the robot looks again).
+    position = helpers["position"]
+    arena = load_arena(None)
+    scene = build_scene(arena, wall_markers(arena), [(0.4, 0.3, 0.3)], [])
+    x, y, heading = robot_pose
+    poses = np.array([(x, y, math.radians(heading))])
+    placed = 0
+    for seed in range(20):
+        markers = capture(scene, poses, np.zeros_like(poses), 0, camera(corner_noise=0.3), (1920, 1440), 0,
+                          0.0, np.random.default_rng(seed)).markers
+        pose = position.robot_pose(markers)
+        if pose is None:
+            continue
+        placed += 1
+        assert math.hypot(pose.x - x, pose.y - y) < 0.08, seed
+        assert abs(position.wrap(pose.heading - heading)) < 1.5, seed
+    assert placed >= 10

@@ -20,7 +20,9 @@ time.sleep({seconds})
 R.motors.stop()
 time.sleep(1)
 """
-NO_NOISE = '[[robots]]\nprogram = "d.py"\n[robots.drive]\nmotor_noise = 0\n'
+# Exact motors, and put down exactly on the configured start (no hand-placement jitter).
+NO_NOISE = ('[[robots]]\nprogram = "d.py"\n[robots.drive]\nmotor_noise = 0\n'
+            '[robots.start]\njitter_xy = 0\njitter_heading = 0\n')
 
 
 def test_straight_at_base_speed(simulate):
@@ -297,6 +299,8 @@ def test_left_zone_point_from_three_steps_outside(simulate):
         program = "spin.py"
         [robots.start]
         x = 0.66
+        jitter_xy = 0
+        jitter_heading = 0
         [robots.drive]
         motor_noise = 0
     """)
@@ -340,3 +344,25 @@ def test_zone_points_at_each_zones_inner_edge(tmp_path):
     assert result["scores"] == {"0": 5, "1": 5, "2": 5, "3": 5}
     assert result["breakdown"] == [{"code": code, "team": team, "points": 5, "for": "zone"}
                                    for team, code in enumerate((32, 34, 36, 38))]
+
+
+EYES = """
+    import robot
+    R = robot.Robot()
+    print([(m.info.code, m.dist, m.rot_y) for m in R.see()])
+"""
+
+
+def test_start_jitter_and_camera_noise_are_each_robots_own(simulate):
+    # Put down by hand: off the configured start (-2.75, 0, 0) by at most 5 mm and 0.5 degrees,
+    # differently for another seed; and neither that nor robot 0's camera noise changes when
+    # another robot joins the match (robot 1, north, is outside robot 0's picture).
+    alone, _ = simulate({"eyes.py": EYES}, duration=1, seed=4)
+    pair, _ = simulate({"eyes.py": EYES, "other.py": EYES}, duration=1, seed=4)
+    other_seed, _ = simulate({"eyes.py": EYES}, duration=1, seed=5)
+    x, y, theta = (float(v) for v in alone.poses[0, 0])
+    assert 0 < math.hypot(x + 2.75, y) <= 0.005 * math.sqrt(2) and 0 < abs(math.degrees(theta)) <= 0.5
+    assert tuple(pair.poses[0, 0]) == tuple(alone.poses[0, 0])
+    assert tuple(other_seed.poses[0, 0]) != tuple(alone.poses[0, 0])
+    assert prints(pair, 0) == prints(alone, 0) != prints(other_seed, 0)
+    assert prints(alone, 0)[0].startswith("[(48, ")

@@ -74,18 +74,19 @@ def test_motors(simulate):
         print(R.motors[1], R.motors[2])
     """, duration=1)
     assert robot["status"] == "finished"
-    assert prints(log, 0) == ["100.0 -33.5", "42.0", "IndexError 0", "IndexError 3", "IndexError -1",
-                              "TypeError", "0.0 0.0"]
+    # The library clamps to 100 and reads back what it stored: an int stays an int.
+    assert prints(log, 0) == ["100 -33.5", "42", "IndexError 0", "IndexError 3", "IndexError -1",
+                              "TypeError", "0 0"]
     assert [(e.data["index"], e.data["value"]) for e in events(log, "motor")] == [
-        (1, 100.0), (2, -33.5), (1, 42.0), (1, 0.0), (2, 0.0)]
+        (1, 100), (2, -33.5), (1, 42), (1, 0), (2, 0)]
 
 
 def test_servos(simulate):
     log, robot = run_one(simulate, """
         import robot
         R = robot.Robot()
-        R.servos[1] = 50
-        R.servos[4] = -20.5
+        R.servos[1] = 100
+        R.servos[4] = -20
         print(R.servos[1], R.servos[4], R.servos[2])
         try:
             R.servos[5] = 1
@@ -94,9 +95,10 @@ def test_servos(simulate):
         R.servos.off()
         print([R.servos[i] for i in (1, 2, 3, 4)])
     """, duration=1)
-    assert prints(log, 0) == ["50.0 -20.5 0.0", "IndexError", "[0.0, 0.0, 0.0, 0.0]"]
+    # -20 / 100 is -1 in Python 2's integer division: the register moves a whole -125, -100 %.
+    assert prints(log, 0) == ["100 -100 0", "IndexError", "[0, 0, 0, 0]"]
     assert [(e.data["index"], e.data["value"]) for e in events(log, "servo")] == [
-        (1, 50.0), (4, -20.5), (1, 0.0), (4, 0.0)]
+        (1, 100), (4, -100), (1, 0), (4, 0)]
 
 
 def test_gpio_rules(simulate):
@@ -127,20 +129,21 @@ def test_gpio_rules(simulate):
         attempt("digital analog", lambda: R.gpio[2].digital)
         R.gpio[3].mode = INPUT_PULLUP
         attempt("pullup", lambda: (R.gpio[3].digital, R.gpio[3].analog))
-        def bad_mode():
-            R.gpio[4].mode = 7
-        attempt("bad mode", bad_mode)
+        R.gpio[4].mode = INPUT
+        attempt("nothing connected", lambda: R.gpio[4].digital)
+        R.gpio[4].mode = INPUT_PULLUP
+        attempt("pulled up", lambda: R.gpio[4].digital)
         try:
             R.gpio[5]
         except IndexError:
             print("IndexError")
     """, duration=1, robots='[[robots]]\nprogram = "main.py"\n[robots.gpio.1]\ndigital = true\n'
-                          '[robots.gpio.2]\nanalog = 2.5\n[robots.gpio.3]\ndigital = true\nanalog = 3.3\n')
+                          '[robots.gpio.2]\nanalog = 2.5\n[robots.gpio.3]\ndigital = false\nanalog = 3.3\n')
     assert prints(log, 0) == [
         "5 None None", "read none ValueError", "read output ValueError", "analog output ValueError",
         "digital input True", "analog input ValueError", "write input ValueError",
-        "analog analog 2.5", "digital analog ValueError", "pullup (True, 3.3)", "bad mode ValueError",
-        "IndexError",
+        "analog analog 2.5", "digital analog ValueError", "pullup (False, 3.3)",
+        "nothing connected False", "pulled up True", "IndexError",
     ]
     assert [e.data for e in events(log, "gpio_write")] == [{"pin": 1, "value": True}]
 
@@ -156,17 +159,20 @@ def test_setup_init_wait_start(simulate):
     log, robot = run_one(simulate, """
         import robot
         R = robot.Robot.setup()
-        print(hasattr(R, "motors"))
-        R.init()
+        print(hasattr(R, "motors"), hasattr(R, "zone"), len(R.gpio))
+        R.init(None)
         R.wait_start()
+        print(R.zone, R.mode, R.arena)
         R.motors[1] = 20
-        R.servos[1] = 10
+        R.servos[1] = 100
         R.stop()
         print(R.motors[1], R.servos[1])
         R.off()
         print(R.servos[1])
     """, duration=1)
-    assert prints(log, 0) == ["False", "0.0 10.0", "0.0"]
+    # setup() makes the pins but not the boards, and the start signal brings the zone; stop()
+    # zeroes the motors, and off() leaves the servos alone (it does nothing in the library).
+    assert prints(log, 0) == ["False False 5", "0 dev A", "0 100", "100"]
 
 
 def test_robot_outside_a_match():

@@ -324,7 +324,7 @@ def test_tampered_program_source(recorded, tmp_path):
     v = verify(rewrite(recorded, tmp_path / "source.mcap", edit))
     assert not v.identical and v.first_second == 3
     text = "\n".join(v.differences)
-    assert "robot 0's events differ at event 3: motor value: recorded 40.0, re-simulated 70.0" in text
+    assert "robot 0's events differ at event 3: motor value: recorded 40, re-simulated 70" in text
     # the motors change in the turn of step 141 (2.2 s + API costs < 141/64 s); pymunk moves a body
     # with the velocity it had before a step, so the pose first differs one step later
     assert "robot 0 first differs at step 142" in text

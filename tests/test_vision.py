@@ -2,7 +2,11 @@
 
 Unless a test says otherwise the viewer is robot 0 (0.40 x 0.30 x 0.30) at the origin facing +x
 (east), its camera on its front face (0.2 m ahead). Facing east, the camera's right is world -y.
-Bodies are numbered robots first, then tokens, as in the engine.
+Bodies are numbered robots first, then tokens, as in the engine. The camera is exact unless a
+test says otherwise: no corner noise, and the library told each marker's real width.
+
+libkoki computes positions from the picture with one focal length, the mean of fx and fy; at
+EXACT (fx = fy = 955 px) that is the camera's own, and its numbers are the exact geometry.
 """
 
 import json
@@ -21,7 +25,7 @@ from robocon.engine.vision import (
     capture_latency,
     stats_times,
 )
-from robocon.robot.vision import Marker, MarkerInfo, marker_sizes, picamera_focal_lengths
+from robocon.robot.vision import Marker, MarkerInfo, marker_sizes
 
 ARENA = ArenaConfig(
     size=6.0, token_size=0.11, token_mass=0.05, token_marker=0.10, wall_marker=0.25,
@@ -31,6 +35,7 @@ ROBOT = (0.4, 0.3, 0.3)  # length, width, height
 BLACK_TOKEN = 0.1 * (10 / 12)  # the black body's side, as the 2019 library computed it
 BLACK_WALL = 0.25 * (10 / 12)
 N_WALLS = 24
+EXACT = (1296, 976)
 
 
 def camera(**kw):
@@ -49,7 +54,7 @@ def shoot(robots=((0.0, 0.0, 0.0),), tokens=(), viewer=0, cam=None, res=(1920, 1
         velocities = np.zeros_like(poses)
     rng = np.random.default_rng(seed)
     return capture(scene, poses, np.asarray(velocities, dtype=float), viewer, cam or camera(), res,
-                   zone, timestamp, rng, picamera_focal_lengths)
+                   zone, timestamp, rng)
 
 
 def seen(cap, code, face=None):
@@ -78,27 +83,30 @@ def listed(cap, code):
 
 
 def test_worked_example_to_the_pixel():
-    # Camera 0.055 m up (the token's centre height) at x = 0.2; the token's -x face at x = 1.2.
-    cap = shoot(tokens=[(33, 1.255, 0.0, 0.0)], cam=camera(height=0.055))
+    # SPEC 4: camera 0.055 m above the floor (the token's centre height) at x = 0.2, res (640, 480);
+    # the token's -x face squarely 1 m ahead at x = 1.2, centred. (Its black body is 38.6 px wide,
+    # under the default min_pixels, so this camera sees smaller markers.)
+    cam = camera(height=0.055, min_pixels=10.0)
+    cap = shoot(tokens=[(33, 1.255, 0.0, 0.0)], cam=cam, res=(640, 480))
     (m,) = seen(cap, 33)
     assert m.dist == pytest.approx(1.0, abs=1e-12)
     assert m.rot_y == pytest.approx(0.0, abs=1e-9)
     assert tuple(m.orientation) == pytest.approx((0.0, 0.0, 0.0), abs=1e-9)
-    assert tuple(m.centre.image) == pytest.approx((960.0, 720.0), abs=1e-9)
+    assert tuple(m.centre.image) == pytest.approx((320.0, 240.0), abs=1e-9)
     assert tuple(m.centre.world) == pytest.approx((0.0, 0.0, 1.0), abs=1e-12)
     h = BLACK_TOKEN / 2
-    du, dv = 1393 * h, 1395 * h  # 58.04 and 58.13 px
-    expected = [(960 - du, 720 - dv), (960 + du, 720 - dv), (960 + du, 720 + dv), (960 - du, 720 + dv)]
+    d = 463 * h  # 19.29 px
+    expected = [(320 - d, 240 - d), (320 + d, 240 - d), (320 + d, 240 + d), (320 - d, 240 + d)]
     for vertex, (u, v) in zip(m.vertices, expected):
         assert tuple(vertex.image) == pytest.approx((u, v), abs=1e-9)
-        assert tuple(vertex.polar) == (0, 0, 0)
+        assert tuple(vertex.polar) == (0, 0, 0) and type(vertex.polar.length) is int
     # Top-left first, then clockwise: top-right, bottom-right, bottom-left; in metres x right, y up.
     for vertex, xyz in zip(m.vertices, [(-h, h, 1.0), (h, h, 1.0), (h, -h, 1.0), (-h, -h, 1.0)]):
         assert tuple(vertex.world) == pytest.approx(xyz, abs=1e-12)
-    assert m.vertices[1].image.x - m.vertices[0].image.x == pytest.approx(1393 * 0.08333, abs=0.01)
-    assert round(m.vertices[1].image.x - m.vertices[0].image.x) == 116
+    assert m.vertices[1].image.x - m.vertices[0].image.x == pytest.approx(463 * 0.08333, abs=0.01)
+    assert round(m.vertices[1].image.x - m.vertices[0].image.x, 1) == 38.6
     assert m.info == MarkerInfo(33, "token", "ore", 1, marker_sizes["token"])
-    assert m.timestamp == 12.5 and m.res == (1920, 1440)
+    assert m.timestamp == 12.5 and m.res == (640, 480)
     assert isinstance(m, Marker) and m.dist == m.centre.polar.length
     # Only its -x face is seen: the top is above the camera, the sides are edge-on.
     assert [r["face"] for r in listed(cap, 33)] == ["-x"]
@@ -109,6 +117,28 @@ def test_worked_example_to_the_pixel():
     # The face's centre in the world frame, for the viewer: the token's -x face at x = 1.2, y = 0,
     # at the token's centre height 0.055.
     assert rec["world"] == [1.2, 0.0, 0.055]
+
+    # With the width the 2019 library assumed (0.1 m for every marker, 1.2 x the token's black
+    # body): the same picture, and every length 1.2 times as long, as the 2019 robot said.
+    told = shoot(tokens=[(33, 1.255, 0.0, 0.0)], cam=camera(height=0.055, min_pixels=10.0,
+                                                              assumed_marker_width=0.1), res=(640, 480))
+    (m2,) = seen(told, 33)
+    assert m2.dist == pytest.approx(1.2, abs=1e-12)
+    assert [tuple(v.image) for v in m2.vertices] == [tuple(v.image) for v in m.vertices]
+    assert tuple(m2.centre.world) == pytest.approx((0.0, 0.0, 1.2), abs=1e-12)
+    assert tuple(m2.orientation) == pytest.approx((0.0, 0.0, 0.0), abs=1e-9)
+    assert m2.info.size == marker_sizes["token"]      # the library's own table: the real width
+    assert [r["world"] for r in told.record["seen"] if r["code"] == 33] == [[1.2, 0.0, 0.055]]  # the truth
+
+    # At (1920, 1440) the vertices are 1393 x 0.0833 = 116 px apart across and 1395 x 0.0833 up and
+    # down; libkoki's one focal length is their mean, 1394 px, and it measures the marker's left
+    # side (its first and last corners): depth = 1394 x width / (1395 x width) = 0.9993 m.
+    (m3,) = seen(shoot(tokens=[(33, 1.255, 0.0, 0.0)], cam=cam), 33)
+    assert round(m3.vertices[1].image.x - m3.vertices[0].image.x) == 116
+    assert m3.vertices[3].image.y - m3.vertices[0].image.y == pytest.approx(1395 * BLACK_TOKEN, abs=1e-9)
+    assert tuple(m3.centre.image) == pytest.approx((960.0, 720.0), abs=1e-9)
+    assert round(m3.dist, 4) == 0.9993
+    assert m3.dist == pytest.approx(1394 / 1395, abs=1e-12)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -189,7 +219,7 @@ def test_hidden_by_another_robot():
 
 def test_the_viewers_own_body_never_hides_anything():
     # Camera 0.1 m behind the front face, inside the viewer's own box: still sees.
-    cap = shoot(tokens=[(33, 1.255, 0.0, 0.0)], cam=camera(height=0.055, forward=0.1))
+    cap = shoot(tokens=[(33, 1.255, 0.0, 0.0)], cam=camera(height=0.055, forward=0.1), res=EXACT)
     (m,) = seen(cap, 33)
     assert m.dist == pytest.approx(1.1)
 
@@ -248,7 +278,7 @@ def test_motion_blur_moving_token_still_occludes():
 def test_wall_marker_geometry():
     # Facing west from the origin: camera at (-0.2, 0, 0.2), its right is north (+y). Marker 3 is
     # centred at (-3, 0.5, 0.175): x = 0.5, y = -0.025, z = 2.8 in the camera frame.
-    cap = shoot(robots=[(0.0, 0.0, math.pi)])
+    cap = shoot(robots=[(0.0, 0.0, math.pi)], res=EXACT)
     (m,) = seen(cap, 3)
     assert m.info == MarkerInfo(3, "arena", "none", 3, marker_sizes["arena"])
     assert tuple(m.centre.world) == pytest.approx((0.5, -0.025, 2.8), abs=1e-12)
@@ -261,12 +291,12 @@ def test_wall_marker_geometry():
     h = BLACK_WALL / 2
     assert tuple(m.vertices[0].world) == pytest.approx((0.5 - h, -0.025 + h, 2.8), abs=1e-12)
     assert tuple(m.vertices[2].world) == pytest.approx((0.5 + h, -0.025 - h, 2.8), abs=1e-12)
-    assert tuple(m.centre.image) == pytest.approx((960 + 1393 * 0.5 / 2.8, 720 + 1395 * 0.025 / 2.8))
+    assert tuple(m.centre.image) == pytest.approx((648 + 955 * 0.5 / 2.8, 488 + 955 * 0.025 / 2.8))
     # Markers 0-5 read left to right along the west wall; 2 is left of 3.
     (m2,) = seen(cap, 2)
     assert m2.centre.image.x < m.centre.image.x and m2.rot_y < 0
     # A camera 0.1 m up is below the marker centre (0.175): y > 0 and rot_x > 0.
-    (low,) = seen(shoot(robots=[(0.0, 0.0, math.pi)], cam=camera(height=0.1)), 3)
+    (low,) = seen(shoot(robots=[(0.0, 0.0, math.pi)], cam=camera(height=0.1), res=EXACT), 3)
     assert low.centre.world.y == pytest.approx(0.075) and low.centre.polar.rot_x > 0
     assert low.centre.polar.rot_x == pytest.approx(math.degrees(math.asin(0.075 / math.sqrt(0.25 + 0.075**2 + 7.84))))
 
@@ -274,7 +304,7 @@ def test_wall_marker_geometry():
 def test_pitch_up_reads_as_leaning_away():
     # Pitched up 10 degrees, the upright wall marker's top is further away: rot_x = +10, rot_y = 0.
     # Height 0.175 puts the camera level with the marker centre (at 2.8 * tan 10 = 0.49 below the axis).
-    cap = shoot(robots=[(0.0, -0.5, math.pi)], cam=camera(height=0.175, pitch=10.0))
+    cap = shoot(robots=[(0.0, -0.5, math.pi)], cam=camera(height=0.175, pitch=10.0), res=EXACT)
     (m,) = seen(cap, 2)  # centred at (-3, -0.5, 0.175), dead ahead
     assert tuple(m.orientation) == pytest.approx((10.0, 0.0, 0.0), abs=1e-9)
     assert m.centre.polar.rot_x == pytest.approx(-10.0)
@@ -300,7 +330,7 @@ def test_marker_turned_clockwise_from_above_has_positive_rot_y():
     # Token 1 m ahead turned 20 degrees clockwise seen from above (heading -20 degrees): its -x face
     # normal is (-cos 20, sin 20), i.e. (-sin 20, 0, -cos 20) in the camera frame.
     for angle in (20.0, -35.0):
-        cap = shoot(tokens=[(33, 1.255, 0.0, math.radians(-angle))], cam=camera(height=0.055))
+        cap = shoot(tokens=[(33, 1.255, 0.0, math.radians(-angle))], cam=camera(height=0.055), res=EXACT)
         (m,) = seen(cap, 33, "-x")
         assert tuple(m.orientation) == pytest.approx((0.0, angle, 0.0), abs=1e-9)
         # Its centre is 0.055 m along that normal from the token centre.
@@ -350,7 +380,7 @@ def _to_camera(p, cam, theta, pitch):
 def test_off_axis_marker_against_libkoki_by_hand():
     # Token at (1.5, -0.4) turned 25 degrees anticlockwise; camera 0.2 up pitched 10 degrees down.
     x, y, t = 1.5, -0.4, math.radians(25)
-    cap = shoot(tokens=[(33, x, y, t)], cam=camera(pitch=-10.0, min_pixels=10.0))
+    cap = shoot(tokens=[(33, x, y, t)], cam=camera(pitch=-10.0, min_pixels=10.0), res=EXACT)
     (m,) = seen(cap, 33, "-x")
     h = BLACK_TOKEN / 2
     # Its -x face: centre 0.055 behind the token centre; seen from outside, right is local -y.
@@ -359,7 +389,7 @@ def test_off_axis_marker_against_libkoki_by_hand():
     world = [(fx - h * rx_, fy - h * ry_, 0.055 + h), (fx + h * rx_, fy + h * ry_, 0.055 + h),
              (fx + h * rx_, fy + h * ry_, 0.055 - h), (fx - h * rx_, fy - h * ry_, 0.055 - h)]
     corners = [_to_camera(p, (0.2, 0.0, 0.2), 0.0, math.radians(-10)) for p in world]
-    image = [(960 + 1393 * p[0] / p[2], 720 - 1395 * p[1] / p[2]) for p in corners]
+    image = [(648 + 955 * p[0] / p[2], 488 - 955 * p[1] / p[2]) for p in corners]
     for vertex, p, uv in zip(m.vertices, corners, image):
         assert tuple(vertex.world) == pytest.approx(p, abs=1e-12)
         assert tuple(vertex.image) == pytest.approx(uv, abs=1e-9)
@@ -379,44 +409,52 @@ def test_off_axis_marker_against_libkoki_by_hand():
 
 def test_top_face_orientation_and_vertex_order():
     # Camera 0.5 up pitched 45 degrees down: its axis meets the token tops (z 0.11) at x = 0.59.
-    cap = shoot(tokens=[(33, 0.59, 0.0, 0.0)], cam=camera(height=0.5, pitch=-45.0, min_pixels=10.0))
+    cap = shoot(tokens=[(33, 0.59, 0.0, 0.0)], cam=camera(height=0.5, pitch=-45.0, min_pixels=10.0), res=EXACT)
     (m,) = seen(cap, 33, "top")
     assert m.dist == pytest.approx(0.39 * math.sqrt(2), rel=1e-12)
     assert tuple(m.centre.world) == pytest.approx((0.0, 0.0, 0.39 * math.sqrt(2)), abs=1e-12)
-    # The centre's image point is the mean of the vertices' (not the projected centre, 960, 720).
+    # The centre's image point is the mean of the vertices' (not the projected centre, 648, 488).
     assert tuple(m.centre.image) == pytest.approx(
         (sum(v.image.x for v in m.vertices) / 4, sum(v.image.y for v in m.vertices) / 4), abs=1e-9)
-    assert m.centre.image.y > 720  # the near half of the face looks bigger
+    assert m.centre.image.y > 488  # the near half of the face looks bigger
     # The principal corner is the token's local (-x, +y) corner: near (bottom of the image) and left.
     # Clockwise from there: (+x, +y) far left, (+x, -y) far right, (-x, -y) near right.
     (u0, v0), (u1, v1), (u2, v2), (u3, v3) = [tuple(v.image) for v in m.vertices]
-    assert u0 < 960 and v0 > 720 and u1 < 960 and v1 < 720
-    assert u2 > 960 and v2 < 720 and u3 > 960 and v3 > 720
+    assert u0 < 648 and v0 > 488 and u1 < 648 and v1 < 488
+    assert u2 > 648 and v2 < 488 and u3 > 648 and v3 > 488
     # Its normal (world up) is (0, cos 45, -sin 45) in the camera frame: leaning away by 45 degrees,
     # and its principal edge runs up the left of the image: turned 90 degrees anticlockwise.
     assert tuple(m.orientation) == pytest.approx((45.0, 0.0, 90.0), abs=1e-9)
     # Turning the token anticlockwise (seen from above, and so from this camera) turns its top
     # marker the same way: +45 degrees reads 135, -90 reads 0 (upright).
     for heading, rot_z in ((math.pi / 4, 135.0), (-math.pi / 2, 0.0)):
-        cap = shoot(tokens=[(33, 0.59, 0.0, heading)], cam=camera(height=0.5, pitch=-45.0, min_pixels=10.0))
+        cap = shoot(tokens=[(33, 0.59, 0.0, heading)], cam=camera(height=0.5, pitch=-45.0, min_pixels=10.0), res=EXACT)
         (m,) = seen(cap, 33, "top")
         assert tuple(m.orientation) == pytest.approx((45.0, 0.0, rot_z), abs=1e-9)
     # And against the libkoki route worked by hand, for an awkward pose.
-    cap = shoot(tokens=[(33, 0.7, 0.15, 0.4)], cam=camera(height=0.5, pitch=-40.0, min_pixels=10.0))
+    cap = shoot(tokens=[(33, 0.7, 0.15, 0.4)], cam=camera(height=0.5, pitch=-40.0, min_pixels=10.0), res=EXACT)
     (m,) = seen(cap, 33, "top")
     corners = [tuple(v.world) for v in m.vertices]
     image = [tuple(v.image) for v in m.vertices]
     assert tuple(m.orientation) == pytest.approx(_koki_by_hand(corners, image), abs=1e-9)
 
 
-def test_seen_markers_are_sorted_by_distance_then_code():
-    tokens = [(36, 1.755, 0.0, 0.0), (35, 1.255, -0.3, 0.0), (33, 1.255, 0.3, 0.0)]
-    cap = shoot(tokens=tokens, cam=camera(height=0.055, min_pixels=10.0))
-    dists = [m.dist for m in cap.markers]
-    assert dists == sorted(dists)
-    fronts = [(m.info.code, m.dist) for m, r in zip(cap.markers, cap.record["seen"]) if r["face"] == "-x"]
-    assert [code for code, _ in fronts] == [33, 35, 36]
-    assert fronts[0][1] == fronts[1][1]  # mirror images, equally far: the lower code first
+def test_markers_come_in_libkokis_raster_scan_order():
+    # libkoki meets markers as its scan of the image goes: by the image row of their top-most
+    # corner, then its column. From the robot's camera (0.2 m up, above the tokens) a far token's
+    # top edge is nearer the horizon, higher in the image, than a near one's, so the far token
+    # comes first; two tokens equally far, mirror images, share their top row: the left one (33,
+    # on the camera's left at +y) first. The wall markers behind, higher still, come before them all.
+    tokens = [(35, 1.255, -0.3, 0.0), (36, 1.755, 0.0, 0.0), (33, 1.255, 0.3, 0.0)]
+    cap = shoot(tokens=tokens, cam=camera(min_pixels=10.0))
+    fronts = [m.info.code for m, r in zip(cap.markers, cap.record["seen"]) if r["face"] == "-x"]
+    assert fronts == [36, 33, 35]
+    kinds = [m.info.marker_type for m in cap.markers]
+    assert kinds == sorted(kinds)          # every "arena" marker before every "token"
+    tops = [min((v.image.y, v.image.x) for v in m.vertices) for m in cap.markers]
+    assert tops == sorted(tops)
+    # Not the nearest first: a program acting on markers[0] gets a far wall marker.
+    assert cap.markers[0].dist > 2.5 and min(m.dist for m in cap.markers) < 1.1
 
 
 # ------------------------------------------------------------------------------------------------
@@ -428,13 +466,13 @@ def test_seen_markers_are_sorted_by_distance_then_code():
     ((1920, 1088), (2431, 2431)), ((1920, 1440), (1393, 1395)),
 ])
 def test_intrinsics_per_resolution(res, expected):
-    assert camera_intrinsics(camera(), res, picamera_focal_lengths) == expected
+    assert camera_intrinsics(camera(), res) == expected
 
 
 def test_fov_override():
-    assert camera_intrinsics(camera(fov=90.0), (1296, 976), picamera_focal_lengths) == pytest.approx((648, 648))
+    assert camera_intrinsics(camera(fov=90.0), (1296, 976)) == pytest.approx((648, 648))
     f = 320 / math.tan(math.radians(31.1))  # 62.2 degrees at 640 px: 530.2
-    assert camera_intrinsics(camera(fov=62.2), (640, 480), picamera_focal_lengths) == pytest.approx((f, f))
+    assert camera_intrinsics(camera(fov=62.2), (640, 480)) == pytest.approx((f, f))
     # With fov 90 at 1920 px, a marker 1 m ahead spans 960 * 0.0833 px.
     cap = shoot(tokens=[(33, 1.255, 0.0, 0.0)], cam=camera(height=0.055, fov=90.0))
     (m,) = seen(cap, 33)
@@ -478,7 +516,7 @@ def test_record_is_json_and_deterministic():
 
 def test_camera_record_follows_the_viewer():
     robots = [(0.0, 0.0, 0.0), (1.0, -1.0, math.pi / 2)]
-    cap = shoot(robots=robots, viewer=1, cam=camera(pitch=5.0), zone=1)
+    cap = shoot(robots=robots, viewer=1, cam=camera(pitch=5.0), zone=1, res=EXACT)
     assert cap.record["camera"]["position"] == pytest.approx([1.0, -0.8, 0.2])
     assert cap.record["camera"]["heading"] == pytest.approx(math.pi / 2)
     assert cap.record["camera"]["pitch"] == 5.0
@@ -581,3 +619,103 @@ def test_vertex_order_of_every_face_kind():
     # Every kind of face was seen, each from at least two of the viewpoints.
     assert set(kinds) == {"wall", "top", "+x", "+y", "-x", "-y"}
     assert all(len(views) >= 2 for views in kinds.values()), kinds
+
+
+# ------------------------------------------------------------------------------------------------
+# What the 2019 library made of the picture: assumed width, its focal length, corner noise
+
+
+def test_assumed_width_scales_every_length_not_the_angles():
+    # Facing west from the origin, as in test_wall_marker_geometry: marker 3 at (0.5, -0.025, 2.8).
+    # Told 0.1 m, not the wall marker's 0.2083 m: 0.48 times every length (SPEC 4), same angles.
+    exact = seen(shoot(robots=[(0.0, 0.0, math.pi)], res=EXACT), 3)[0]
+    told = seen(shoot(robots=[(0.0, 0.0, math.pi)], res=EXACT, cam=camera(assumed_marker_width=0.1)), 3)[0]
+    assert 0.1 / BLACK_WALL == pytest.approx(0.48)
+    assert told.dist == pytest.approx(exact.dist * 0.48, rel=1e-12)
+    assert tuple(told.centre.world) == pytest.approx((0.5 * 0.48, -0.025 * 0.48, 2.8 * 0.48), abs=1e-12)
+    for v, w in zip(told.vertices, exact.vertices):
+        assert tuple(v.world) == pytest.approx(tuple(c * 0.48 for c in w.world), abs=1e-12)
+        assert v.image == w.image
+    assert told.rot_y == pytest.approx(exact.rot_y, abs=1e-12)
+    assert told.centre.polar.rot_x == pytest.approx(exact.centre.polar.rot_x, abs=1e-12)
+    assert tuple(told.orientation) == pytest.approx(tuple(exact.orientation), abs=1e-9)
+    assert told.info == exact.info and told.info.size == marker_sizes["arena"]
+
+
+def test_the_librarys_focal_length_is_not_the_cameras():
+    # Told half the focal length, libkoki puts a squarely facing marker at half the depth, as far to
+    # the side as before; the picture (and so what is seen) does not change.
+    robots = [(0.0, 0.0, math.pi)]
+    exact = shoot(robots=robots, res=EXACT)
+    told = capture(build_scene(ARENA, wall_markers(ARENA), [ROBOT], []), np.array(robots), np.zeros((1, 3)),
+                   0, camera(), EXACT, 0, 12.5, np.random.default_rng(0), focal=955 / 2)
+    assert [m.info.code for m in told.markers] == [m.info.code for m in exact.markers]
+    m = seen(told, 3)[0]
+    assert tuple(m.centre.world) == pytest.approx((0.5, -0.025, 1.4), abs=1e-12)
+    assert [tuple(v.image) for v in m.vertices] == [tuple(v.image) for v in seen(exact, 3)[0].vertices]
+    assert told.record["camera"]["fx"] == 955.0       # the record keeps the camera's optics
+
+
+def test_corner_noise_is_seeded_and_comes_before_everything():
+    tokens = [(33, 1.255, 0.0, 0.0)]
+    cam = camera(height=0.055, corner_noise=0.3)
+    exact = seen(shoot(tokens=tokens, cam=camera(height=0.055), res=EXACT), 33)[0]
+    a = seen(shoot(tokens=tokens, cam=cam, res=EXACT, seed=3), 33)[0]
+    assert a == seen(shoot(tokens=tokens, cam=cam, res=EXACT, seed=3), 33)[0]    # the same seed
+    assert a != seen(shoot(tokens=tokens, cam=cam, res=EXACT, seed=4), 33)[0]
+    # After the pixel noise (one value per face), eight normal values per face, in face order:
+    # u then v of its four corners, times corner_noise (drawn for every face, seen or not, so
+    # that a marker's wobble does not depend on what else is in the picture).
+    rng = np.random.default_rng(3)
+    n_faces = N_WALLS + len(TOKEN_FACES)
+    rng.uniform(size=n_faces)
+    wobble = rng.standard_normal((n_faces, 2, 4))[N_WALLS + TOKEN_FACES.index("-x")] * 0.3
+    for i, (v, w) in enumerate(zip(a.vertices, exact.vertices)):
+        assert v.image.x == pytest.approx(w.image.x + wobble[0, i], abs=1e-9)
+        assert v.image.y == pytest.approx(w.image.y + wobble[1, i], abs=1e-9)
+    # Everything else is computed from the wobbled corners: near, never exactly the symmetric zeros.
+    assert tuple(a.centre.image) == pytest.approx(
+        (sum(v.image.x for v in a.vertices) / 4, sum(v.image.y for v in a.vertices) / 4), abs=1e-12)
+    assert a.dist == pytest.approx(1.0, rel=0.05) and a.dist != exact.dist
+    assert a.rot_y != 0.0 and abs(a.rot_y) < 0.5
+    assert all(r != 0.0 for r in a.orientation)
+
+
+def test_the_librarys_table_and_types_build_the_markers():
+    # The library looks each code up in its table for the robot's zone and leaves out the codes
+    # the table does not list; it builds the markers with its own types and says the res it was asked.
+    from collections import namedtuple
+
+    scene = build_scene(ARENA, wall_markers(ARENA), [ROBOT], [33, 34])
+    poses = np.array([(0.0, 0.0, 0.0), (1.255, 0.0, 0.0), (1.255, 0.3, 0.0)])
+    mine = MarkerInfo(33, "token", "gold", 99, 0.5)
+    types = tuple(namedtuple(name, fields) for name, fields in (
+        ("Marker", "info timestamp res vertices centre orientation"), ("Point", "image world polar"),
+        ("ImageCoord", "x y"), ("WorldCoord", "x y z"), ("PolarCoord", "length rot_x rot_y"),
+        ("Orientation", "rot_x rot_y rot_z")))
+    cap = capture(scene, poses, np.zeros_like(poses), 0, camera(height=0.055), EXACT, 0, 1.0,
+                  np.random.default_rng(0), lut={33: mine}, types=types, reported_res=None)
+    (m,) = cap.markers        # 34 and the wall markers are not in that table
+    assert m.info is mine and m.res is None
+    assert type(m) is types[0] and type(m.centre) is types[1] and type(m.centre.world) is types[3]
+    assert type(m.vertices[0].polar) is types[4] and tuple(m.vertices[0].polar) == (0, 0, 0)
+    assert [r["code"] for r in cap.record["seen"]] == [33]
+
+
+def test_koki_pose_solves_a_tilted_square_exactly():
+    # A square of side 0.2 tilted 30 degrees about the vertical, 2 m ahead and to the left: project
+    # its corners with f = 800, and libkoki's estimate gives them back.
+    from robocon.engine.vision import koki_pose
+
+    f, h, a = 800.0, 0.1, math.radians(30)
+    centre = (-0.3, 0.1, 2.0)
+    right = (math.cos(a), 0.0, math.sin(a))
+    corners = [tuple(centre[i] + sx * h * right[i] + (sy * h if i == 1 else 0.0) for i in range(3))
+               for sx, sy in ((-1, 1), (1, 1), (1, -1), (-1, -1))]
+    points = [(f * x / z, f * y / z) for x, y, z in corners]
+    for got, want in zip(koki_pose(points, f, 2 * h), corners):
+        assert got == pytest.approx(want, abs=1e-12)
+    # Told twice the width, twice as far; a degenerate quad gives nothing.
+    for got, want in zip(koki_pose(points, f, 4 * h), corners):
+        assert got == pytest.approx(tuple(2 * c for c in want), abs=1e-12)
+    assert koki_pose([(0.0, 0.0)] * 4, f, 0.1) is None
