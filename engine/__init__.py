@@ -8,7 +8,8 @@ vision      the camera model: what see() returns and why the other markers were 
 scheduler   robot programs as greenlets in simulated time; RobotContext, one robot's state
 instrument  rewriting a program's syntax tree so that running it costs simulated time
 sandbox     loading a program and its helper modules, per robot
-isolation   each robot's own copy of the robot library, and what stands in sys.modules for it
+isolation   each robot's own copies of the modules a program can change (robot, logging, warnings,
+            atexit), and what stands in sys.modules for them during a match
 python2     Python 2 programs translated on load, keeping Python 2's meaning (SPEC 3);
             python2_syntax its syntax stage (fissix), python2_runtime the helpers it runs as robot code
 process     the fixed process a program sees (argv, cwd, environ, its data files)

@@ -127,7 +127,23 @@ def _make_time_functions(orig):
     }
     for name in ("monotonic", "perf_counter", "process_time", "thread_time"):
         funcs[name], funcs[name + "_ns"] = monotonic_like(name)
-    return funcs
+    return {name: _Builtin(func, orig[name]) for name, func in funcs.items()}
+
+
+class _Builtin:
+    """A replacement that behaves like the built-in function it replaces: it does not become a
+    method when stored in a class (logging's `Formatter.converter = time.localtime`)."""
+
+    def __init__(self, func, original):
+        self._func = func
+        self.__name__, self.__qualname__ = original.__name__, original.__qualname__
+        self.__doc__, self.__module__ = original.__doc__, original.__module__
+
+    def __call__(self, *args, **kwargs):
+        return self._func(*args, **kwargs)
+
+    def __repr__(self):
+        return f"<built-in function {self.__name__}>"
 
 
 def _robot_aware(inst, name, own):

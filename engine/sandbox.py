@@ -71,7 +71,8 @@ class Program:
         b.update(__import__=self._import, print=self._print, input=_no_input, breakpoint=_no_breakpoint,
                  open=robot_open, **CODE_BUILTINS)
         self.builtins = b
-        self.private = ctx.private_modules = PrivateModules(b)
+        self.private = ctx.private_modules = PrivateModules(b, ctx.free)
+        ctx.import_module = self.import_module
         self._iter = _make_tick_iter(ctx)
         self._code_cache = {} if code_cache is None else code_cache
         self.python = getattr(ctx.config, "python", "auto")   # the robot config's `python` key
@@ -234,19 +235,6 @@ class Program:
             return self._python2_runtime()["module"](top)
         return None
 
-    def _python2_import(self, name, globals, fromlist, features):
-        """What `import name` meant in a Python 2 module, where it differs: first the program's
-        own module beside it in its package (an implicit relative import), then Python 2's view
-        of a standard module that changed (string, time, sys, Queue...). None: as in Python 3."""
-        top = name.partition(".")[0]
-        package = globals.get("__package__")
-        if package and "absolute_import" not in features and self._find(f"{package}.{top}"):
-            module = self._load(f"{package}.{name}")
-            return module if fromlist else self.modules[f"{package}.{top}"]
-        if name == top and self._find(top) is None:
-            return self._python2_runtime()["module"](top)
-        return None
-
     def import_module(self, name, package=None):
         """`importlib.import_module` in this robot: the same modules its `import` gives."""
         if name.startswith("."):
@@ -272,6 +260,7 @@ class Program:
         try:
             code, module = self._module("__main__", self.main, None)
             exec(code, module.__dict__)
+            self._at_exit()
             self._finished(0)
         except ProgramExit as exc:
             self._finished(exc.code)
@@ -282,6 +271,7 @@ class Program:
             elif not isinstance(code, int) or isinstance(code, bool):
                 ctx.write(Stream.STDERR, f"{code}\n")
                 code = 1
+            self._at_exit()
             self._finished(code)
         except GreenletExit:
             if not ctx.killed:
@@ -315,8 +305,19 @@ class Program:
         error = ctx.error = describe_error(exc, self.sources)
         for line in error.traceback.rstrip("\n").split("\n"):
             ctx.sink.log(ctx.clock, ctx.zone, Stream.TRACEBACK, line, error.file, error.line)
-        self._stop_motors()
-        ctx.event(EventKind.CRASHED, error=error.to_json())
+        try:
+            self._at_exit()
+        finally:
+            self._stop_motors()
+            ctx.event(EventKind.CRASHED, error=error.to_json())
+
+    def _at_exit(self):
+        """What the program registered with atexit runs as its process would end (not after
+        os._exit, nor when the match ends first)."""
+        def report(text, exc):
+            self.ctx.write(Stream.STDERR, text + "\n" + describe_error(exc, self.sources).traceback)
+
+        self.private.run_exit_functions(report)
 
     def _stop_motors(self):
         # As on the real robot when its program's process ends: the motor board stops.

@@ -9,6 +9,7 @@ busy-waits end, and `while True: pass` only burns its own robot's time.
 
 from __future__ import annotations
 
+import contextlib
 import random
 import sys
 import time
@@ -40,6 +41,9 @@ class Costs:
     @classmethod
     def from_microseconds(cls, loop, clock, print, api, sleep):
         return cls(*(round(v * 1000) for v in (loop, clock, print, api, sleep)))
+
+
+FREE = Costs(0, 0, 0, 0, 0)
 
 
 class ProgramExit(BaseException):
@@ -141,6 +145,16 @@ class RobotContext:
 
     def api(self):
         self.charge(self.costs.api)
+
+    @contextlib.contextmanager
+    def free(self):
+        """Run the simulator's own work in this robot (loading its copies of library modules)
+        without charging CPU costs: the program's code is what costs time."""
+        costs, self.costs = self.costs, FREE
+        try:
+            yield
+        finally:
+            self.costs = costs
 
     def see(self, res, **library):
         """Capture now; return after the camera's latency (simulated time passes meanwhile).
