@@ -2,7 +2,8 @@
 
 Builds the built-in Gold Rush arena (21 tokens) with four default robots at their zone starts
 (0.25 m into the arena from the centre of their wall, facing the centre) and times
-`robocon.engine.vision.capture` from every zone at 640 x 480 and 1920 x 1440. A trivial baseline
+`robocon.engine.vision.capture` from every zone at 640 x 480 and 1920 x 1440, with the default
+2019 camera (corner noise and libkoki's pose estimate for every marker seen). A trivial baseline
 (one small numpy operation and one random draw, the least any capture does) is timed in the same
 run so the numbers can be compared across machines.
 
@@ -20,7 +21,6 @@ import numpy as np
 from robocon.engine.arena import start_pose, wall_markers
 from robocon.engine.config import Start, load_arena, load_robot_config
 from robocon.engine.vision import build_scene, capture
-from robocon.robot.vision import picamera_focal_lengths
 
 
 def _stats(samples: list[float]) -> tuple[float, float]:
@@ -60,8 +60,7 @@ def main() -> None:
         for i in range(args.calls):
             zone = i % 4
             t0 = time.perf_counter()
-            cap = capture(scene, poses, velocities, zone, robot.camera, res, zone, 0.0, rng,
-                          picamera_focal_lengths)
+            cap = capture(scene, poses, velocities, zone, robot.camera, res, zone, 0.0, rng)
             samples.append(time.perf_counter() - t0)
             seen += len(cap.markers)
             rejected += len(cap.record["rejected"])
