@@ -156,6 +156,7 @@ def run_match(
     heartbeat=None,
     pace: float | None = None,
     recorded_files: dict | None = None,
+    mcap=None,
 ) -> Recording:
     """Simulate `match` and write its file to `output` (through `output.partial`).
 
@@ -164,9 +165,10 @@ def run_match(
     polled every step (Ctrl-C). heartbeat: see Scheduler. pace: run at this many times real
     time instead of as fast as possible (the live viewer); it never changes the file.
     recorded_files: the data files a match file holds (path -> bytes, or a folder's names), for a
-    re-simulation: the programs then read those, never the disk.
+    re-simulation: the programs then read those, never the disk. mcap: write through this
+    instead of a file (see MatchWriter; the supervised child streams the file this way).
     """
-    writer = MatchWriter(output)
+    writer = MatchWriter(output, mcap=mcap)
     try:
         return _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbeat, pace,
                     recorded_files)

@@ -19,7 +19,7 @@ import json
 import os
 from operator import itemgetter
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, BinaryIO, Mapping
 
 import numpy as np
 from mcap.writer import CompressionType, IndexType, Writer
@@ -37,15 +37,67 @@ _ATTACHED_TOPICS = frozenset({S.INPUTS, S.SOURCE})
 _by_time = itemgetter(0)
 
 
-class MatchWriter:
-    """Writes one match into NAME.partial beside NAME; finish() renames it to NAME."""
+def partial_path(path: str | Path) -> Path:
+    """Where the match file `path` is written until it is whole: NAME.partial beside NAME."""
+    path = Path(path)
+    return path.with_name(path.name + ".partial")
 
-    def __init__(self, path: str | Path):
+
+def create_partial(path: str | Path) -> BinaryIO:
+    """Open a new file at `path` for writing, exclusively: FileExistsError if anything is there
+    already (another recording's file, a folder, or a symbolic link, which is never followed)."""
+    flags = (os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_BINARY", 0)
+             | getattr(os, "O_CLOEXEC", 0))
+    return os.fdopen(os.open(path, flags, 0o644), "wb")
+
+
+def mcap_writer(stream: BinaryIO) -> Writer:
+    """The MCAP writer of a match file on `stream`: chunking, compression and indexes."""
+    return Writer(stream, chunk_size=_CHUNK_SIZE, compression=CompressionType.ZSTD, index_types=IndexType.ALL)
+
+
+def publish(file: BinaryIO, partial: Path, path: Path) -> Path:
+    """Make a finished NAME.partial the match file: fsync and close `file`, rename `partial` to
+    `path`, fsync the folder. Refuses (OSError) if `partial` is no longer the file written."""
+    try:
+        file.flush()
+        os.fsync(file.fileno())
+        written = os.fstat(file.fileno())
+    finally:
+        file.close()
+    there = os.lstat(partial)
+    if (there.st_dev, there.st_ino) != (written.st_dev, written.st_ino):
+        raise OSError(f"{partial.name} was replaced while it was being written")
+    os.replace(partial, path)
+    try:
+        fd = os.open(path.parent, os.O_RDONLY)
+    except OSError:
+        return path
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+    return path
+
+
+class MatchWriter:
+    """Writes one match into NAME.partial beside NAME; finish() renames it to NAME.
+
+    Given `mcap` (an object with mcap.writer.Writer's methods, such as formats.stream's
+    StreamWriter), it writes through that instead and touches no file: whoever replays those
+    calls owns the file (the recording process, robocon.recorder)."""
+
+    def __init__(self, path: str | Path, *, mcap=None):
         self.path = Path(path)
-        self.partial_path = self.path.with_name(self.path.name + ".partial")
-        self._file = open(self.partial_path, "wb")
-        self._writer = Writer(self._file, chunk_size=_CHUNK_SIZE, compression=CompressionType.ZSTD,
-                             index_types=IndexType.ALL)
+        self.partial_path = partial_path(self.path)
+        if mcap is None:
+            self._file = create_partial(self.partial_path)
+            self._writer = mcap_writer(self._file)
+        else:
+            self._file = None
+            self._writer = mcap
         self._writer.start(profile=S.PROFILE, library=S.LIBRARY)
         self._channels: dict[str, int] = {}
         for spec in S.CHANNELS:
@@ -246,25 +298,17 @@ class MatchWriter:
         self._check_open()
         self._write_pending()
         self._writer.flush()
-        self._file.flush()
+        if self._file is not None:
+            self._file.flush()
 
     def finish(self) -> Path:
         """Write the summary and footer, fsync, and rename NAME.partial to NAME."""
         self._check_open()
         self._write_pending()
         self._writer.finish()
-        self._close_file()
-        os.replace(self.partial_path, self.path)
-        try:
-            fd = os.open(self.path.parent, os.O_RDONLY)
-        except OSError:
-            return self.path
-        try:
-            os.fsync(fd)
-        except OSError:
-            pass
-        finally:
-            os.close(fd)
+        self._closed = True
+        if self._file is not None:
+            publish(self._file, self.partial_path, self.path)
         return self.path
 
     def close_partial(self) -> None:
@@ -279,6 +323,8 @@ class MatchWriter:
 
     def _close_file(self) -> None:
         self._closed = True
+        if self._file is None:
+            return
         try:
             self._file.flush()
             os.fsync(self._file.fileno())

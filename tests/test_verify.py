@@ -117,6 +117,7 @@ def messages(path):
 def rewrite(src, dst, edit=None):
     """Copy a match file message by message (chunks as recorded: one for what is written before
     the match starts, then one per second), passing each through edit(topic, t_ns, payload)."""
+    Path(f"{dst}.partial").unlink(missing_ok=True)    # left by an earlier example whose edit raised
     w = MatchWriter(dst)
     for topic, t, payload in messages(src):
         if edit is not None:
