@@ -21,7 +21,9 @@ from robocon.formats.records import EventKind, RobotStatus, Stream
 from robocon.formats.units import NS
 from robocon.robot.context import ContextGreenlet
 
-_wall = time.perf_counter  # bound before any patching: the backstop measures real time
+# Bound before any patching. The backstop counts the CPU time a turn took, not the wall clock: a
+# recording that was suspended (Ctrl-Z) or waited for a busy machine's CPU blames no robot.
+_cpu = time.thread_time
 
 MAX_LINE = 10_000   # characters of a printed line kept in one log line
 CUT = f" [robocon: line cut at {MAX_LINE} characters]"
@@ -55,12 +57,12 @@ class ProgramExit(BaseException):
 
 
 class Backstop(Exception):
-    """A robot's turn ran longer than the wall-clock limit; the recording must end here."""
+    """A robot's turn took more CPU time than the limit; the recording must end here."""
 
     def __init__(self, zone, file, line, seconds):
         self.zone, self.file, self.line, self.seconds = zone, file, line, seconds
         where = f" at {file}:{line}" if file else ""
-        super().__init__(f"robot {zone}'s turn ran {seconds:.1f} s of real time{where} without yielding")
+        super().__init__(f"robot {zone}'s turn ran {seconds:.1f} s of CPU time{where} without yielding")
 
 
 class RobotContext:
@@ -287,9 +289,10 @@ class Scheduler:
     """Gives each live robot its turn, in zone order, up to a simulated-time horizon."""
 
     def __init__(self, contexts, wall_limit=10.0, heartbeat=None):
-        """heartbeat: optional 2-slot int64 array shared with a supervising process: [0] counts
-        turns, [1] is the zone + 1 of the robot whose turn is running (0 between turns), so a
-        turn stuck in one long C call can be seen from outside."""
+        """wall_limit: CPU seconds one turn may take (the backstop; its name is the option's).
+        heartbeat: optional int64 array shared with a supervising process: [0] counts turns, [1]
+        is the zone + 1 of the robot whose turn is running (0 between turns), so a turn stuck in
+        one long C call can be seen from outside (robocon.watchdog)."""
         self.contexts = list(contexts)
         self.wall_limit = wall_limit
         self.heartbeat = heartbeat
@@ -311,7 +314,7 @@ class Scheduler:
             if hb is not None:
                 hb[0] += 1
                 hb[1] = ctx.zone + 1
-            started = _wall()
+            started = _cpu()
             outside = _thread_state(ctx.asyncio)
             try:
                 ctx.greenlet.switch()
@@ -321,7 +324,7 @@ class Scheduler:
                 hb[1] = 0
             if ctx.greenlet.dead:
                 ctx.done = True
-            elapsed = _wall() - started
+            elapsed = _cpu() - started
             if elapsed > self.wall_limit:
                 frame = ctx.greenlet.gr_frame
                 file, line = ctx.where(frame) if frame is not None else (None, None)
