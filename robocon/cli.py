@@ -8,8 +8,10 @@ exit status in one place, _Commands.invoke.
 
 from __future__ import annotations
 
+import errno
 import json
 import os
+import signal
 import sys
 from pathlib import Path
 
@@ -20,7 +22,9 @@ from robocon.formats.errors import RoboconError
 from robocon.formats.records import RobotStatus, Status, Stream
 from robocon.formats.units import NS, TEAM_NAMES, TEAMS
 
-HASH_SEED_COMMANDS = {"verify"}
+# Exit status of a recording ended by a signal: 128 + its number, as a shell reports it.
+SIGNAL_EXIT = {getattr(signal, name): 128 + int(getattr(signal, name))
+               for name in ("SIGINT", "SIGHUP", "SIGTERM") if hasattr(signal, name)}
 
 
 class BadInput(RoboconError):
@@ -55,11 +59,41 @@ def _demo_match() -> Path:
     return examples.path("demo.toml")
 
 
+class _Output:
+    """stdout and stderr that a closed pipe (`robocon record | head`) or a hung-up terminal
+    cannot break: once writing to one fails, it goes to os.devnull and the recording goes on."""
+
+    def __init__(self):
+        self.lost = {False: False, True: False}     # err -> that stream is gone
+
+    def echo(self, text: str = "", err: bool = False, nl: bool = True) -> None:
+        if self.lost[err]:
+            return
+        try:
+            click.echo(text, err=err, nl=nl)
+        except OSError as exc:
+            if exc.errno not in (errno.EPIPE, errno.EIO, errno.EBADF, errno.EINVAL, errno.ENXIO, None):
+                raise
+            self.lose(err)
+
+    def lose(self, err: bool) -> None:
+        """Send that stream to os.devnull from now on (the interpreter's last flush included)."""
+        self.lost[err] = True
+        stream = sys.stderr if err else sys.stdout
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, stream.fileno())
+            os.close(devnull)
+        except (OSError, ValueError, AttributeError):
+            pass
+
+
 class _Progress:
     """A one-line progress display on a terminal's stderr, kept below streamed prints."""
 
-    def __init__(self, enabled: bool):
+    def __init__(self, enabled: bool, out: _Output):
         self.enabled = enabled
+        self.out = out
         self.shown = False
         self.text = ""
 
@@ -72,14 +106,12 @@ class _Progress:
         self._draw()
 
     def _draw(self):
-        sys.stderr.write("\r\033[K" + self.text)
-        sys.stderr.flush()
+        self.out.echo("\r\033[K" + self.text, err=True, nl=False)
         self.shown = True
 
     def clear(self):
         if self.enabled and self.shown:
-            sys.stderr.write("\r\033[K")
-            sys.stderr.flush()
+            self.out.echo("\r\033[K", err=True, nl=False)
             self.shown = False
 
     def around_print(self, write):
@@ -89,14 +121,14 @@ class _Progress:
             self._draw()
 
 
-def _print_line(to_stderr: bool, colour: bool):
+def _print_line(to_stderr: bool, colour: bool, out: _Output):
     def on_print(t_ns, zone, stream, text):
         prefix = f"[{zone} {t_ns / NS:7.3f}]"
         if colour:
             prefix = click.style(prefix, fg=TEAM_NAMES[zone], bold=True)
             if stream == Stream.TRACEBACK:
                 text = click.style(text, fg="red")
-        click.echo(f"{prefix} {text}", err=to_stderr)
+        out.echo(f"{prefix} {text}", err=to_stderr)
 
     return on_print
 
@@ -155,7 +187,8 @@ def _match_options(command):
         click.option("--json", "as_json", is_flag=True, help="Print one JSON summary on stdout, nothing else."),
         click.option("-q", "--quiet", is_flag=True, help="Do not stream the robots' prints."),
         click.option("--wall-limit", default=10.0, show_default=True, type=click.FloatRange(min=0.1),
-                     help="Real seconds one robot turn may take before the recording is aborted."),
+                     help="Seconds one robot turn may take (CPU time, or waiting in one call) before the "
+                          "recording is aborted."),
         click.option("--memory-limit", default=2048, show_default=True, type=click.IntRange(min=64),
                      help="Megabytes the match may allocate beyond what the simulator itself uses."),
     ]
@@ -180,21 +213,41 @@ def _load(programs, match_file, seed, duration, output):
 
 
 def _record(match, output, as_json, quiet, wall_limit, memory_limit, pace=None, progress_bar=True):
-    """Record under supervision, streaming prints and progress; print the result; exit status."""
+    """Record under supervision, streaming prints and progress; print the result; exit status.
+
+    Whatever happens to its terminal or its readers (Ctrl-C, a hang-up, SIGTERM, stdout closed),
+    the recording's file is finished; a signal ends the match there (exit status 128 + signal).
+    """
+    out = _Output()
     for note in match.warnings:
-        click.echo(f"robocon: warning: {note}", err=True)
+        out.echo(f"robocon: warning: {note}", err=True)
     colour = sys.stderr.isatty() if as_json else sys.stdout.isatty()
-    on_print = None if quiet else _print_line(to_stderr=as_json, colour=colour)
-    progress = _Progress(enabled=progress_bar and sys.stderr.isatty() and not as_json)
+    on_print = None if quiet else _print_line(to_stderr=as_json, colour=colour, out=out)
+    progress = _Progress(progress_bar and sys.stderr.isatty() and not as_json, out)
     if on_print is not None:
         printer = on_print
         on_print = lambda lines: progress.around_print(lambda: [printer(*line) for line in lines])  # noqa: E731
+    signals = []
 
-    from robocon.supervisor import record as supervised_record
+    def on_signal(signum):
+        signals.append(signum)
+        if hasattr(signal, "SIGHUP") and signum == signal.SIGHUP:
+            out.lost[False] = out.lost[True] = True    # the terminal is gone: say nothing more
+
+    from robocon.supervisor import OutputRefused, RecordingFailed, record as supervised_record
 
     try:
         outcome = supervised_record(match, output, on_print=on_print, on_progress=progress.update,
-                                    wall_limit=wall_limit, memory_limit=memory_limit * 1024**2, pace=pace)
+                                    wall_limit=wall_limit, memory_limit=memory_limit * 1024**2, pace=pace,
+                                    on_signal=on_signal)
+    except OutputRefused as exc:
+        progress.clear()
+        out.echo(f"robocon: error: {exc}", err=True)
+        return 2
+    except RecordingFailed as exc:
+        progress.clear()
+        out.echo(f"robocon: error: {exc}", err=True)
+        return SIGNAL_EXIT.get(signals[0], 1) if signals else 1
     finally:
         progress.clear()
 
@@ -203,16 +256,16 @@ def _record(match, output, as_json, quiet, wall_limit, memory_limit, pace=None, 
 
     summary = summarize(read_match(outcome.path))
     if as_json:
-        click.echo(json.dumps(summary))
+        out.echo(json.dumps(summary))
     else:
-        click.echo(_headline(summary, output))
-        click.echo(_score_table(summary))
+        out.echo(_headline(summary, output))
+        out.echo(_score_table(summary))
     result = outcome.result
     if result.status == Status.INTERRUPTED:
-        click.echo(f"robocon: interrupted at {result.recorded_until:.2f} s; {output} holds the match up to then", err=True)
-        return 130
+        out.echo(f"robocon: interrupted at {result.recorded_until:.2f} s; {output} holds the match up to then", err=True)
+        return SIGNAL_EXIT.get(signals[0], 130) if signals else 130
     if result.status == Status.ABORTED:
-        click.echo(f"robocon: aborted: {result.abort.message}; {output} holds the match up to then", err=True)
+        out.echo(f"robocon: aborted: {result.abort.message}; {output} holds the match up to then", err=True)
         return 1
     return 0
 
@@ -324,7 +377,7 @@ def info(file, as_json):
 @cli.command()
 @click.argument("file", type=click.Path(dir_okay=False))
 @click.option("--wall-limit", default=10.0, show_default=True, type=click.FloatRange(min=0.1),
-              help="Real seconds one robot turn may take (as for record).")
+              help="Seconds one robot turn may take (as for record).")
 @click.option("--memory-limit", default=2048, show_default=True, type=click.IntRange(min=64),
               help="Megabytes the match may allocate (as for record).")
 def verify(file, wall_limit, memory_limit):
@@ -346,11 +399,16 @@ def verify(file, wall_limit, memory_limit):
 
 
 def main():
-    """Console-script entry point."""
-    # Hash randomisation would make printed sets and dict-of-set orders differ between runs:
-    # a match is simulated under a fixed hash seed, so the same inputs give the same file.
-    argv = sys.argv[1:]
-    if argv and argv[0] in HASH_SEED_COMMANDS and os.environ.get("PYTHONHASHSEED") != "0":
-        env = dict(os.environ, PYTHONHASHSEED="0")
-        os.execve(sys.executable, [sys.executable, "-P", "-m", "robocon", *argv], env)
-    cli(prog_name="robocon")
+    """Console-script entry point (robocon.__main__ catches a Ctrl-C before this is imported).
+
+    A Ctrl-C outside a recording (which handles its own) is one line and exit status 130."""
+    try:
+        code = cli.main(prog_name="robocon", standalone_mode=False)
+    except (click.Abort, KeyboardInterrupt):
+        from robocon.__main__ import interrupted
+
+        interrupted()
+    except click.ClickException as exc:
+        exc.show()
+        sys.exit(exc.exit_code)
+    sys.exit(code if isinstance(code, int) else 0)

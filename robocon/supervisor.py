@@ -1,175 +1,183 @@
-"""Runs a recording in a child process and makes sure its file is always finished.
+"""Supervised recording, from the command line's side: record() and what it does when things go wrong.
 
-The child (robocon.engine.worker) simulates and writes the match file. This side relays its
-prints and progress, forwards Ctrl-C, and watches its heartbeat: a robot turn that runs longer
-than the wall-clock limit (one C-level call that never returns) ends the recording there (SPEC 6,
-the backstop): the child's stack is dumped to name the robot's file:line, the child is killed,
-and the file is finished up to its last whole second and marked aborted. A child that dies any
-other way (a crash in a C extension, the kernel's OOM killer) is handled the same way.
+A recording runs in three processes, all started with multiprocessing's spawn start method, so
+it works the same on Linux, macOS and Windows:
+
+    the command line  --jobs, Ctrl-C-->  the recording process  --jobs, stop-->  the simulation
+    (this module)    <--prints, result--  (robocon.recorder)   <--file records--  (engine.child)
+                                           owns the match file                     runs the robots
+
+The robots run only in the simulation process, which holds no descriptor of the match file: the
+recording process, which no robot code ever reaches, writes the file from the records streamed
+to it and finishes it however the recording ends. The command line only shows what happens, so
+it can be interrupted, hung up or killed (even `kill -9`) at any moment: the recording process
+then ends the match at the next step and finishes the file, marked interrupted. If instead the
+recording process dies, this side finishes the file (formats.repair) and ends the simulation.
+
+Ctrl-C (or a hang-up, or SIGTERM) asks for the match to end at the next step; a second one ends
+the simulation at once. Either way the file is finished up to then.
 """
 
 from __future__ import annotations
 
-import ctypes
-import json
-import mmap
-import os
-import re
-import select
 import signal
-import subprocess
-import sys
-import tempfile
-import time
+from multiprocessing import get_context
+from multiprocessing.connection import wait
 from pathlib import Path
 from typing import Callable
 
-from robocon.engine.worker import HEARTBEAT_BYTES
+from robocon import spawn
 from robocon.formats.errors import RoboconError
 from robocon.formats.records import Abort, Recording, Result, Status
 
-_FRAME = re.compile(r'^\s*File "([^"/][^"]*)", line (\d+)')
+_SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGHUP", "SIGTERM") if hasattr(signal, name))
+
+
+class OutputRefused(RoboconError):
+    """The match file cannot be recorded where asked (NAME.partial in the way): bad input."""
+
+    exit_status = 2
 
 
 class RecordingFailed(RoboconError):
-    """Nothing usable was recorded (the child died before its first simulated second)."""
+    """Nothing usable was recorded, or the file could not be finished."""
 
     exit_status = 1
 
 
 def record(match, output: str | Path, *, on_print=None, on_progress=None, wall_limit: float = 10.0,
-           memory_limit: int | None = 2 * 1024**3, pace: float | None = None,
-           on_interrupt: Callable[[], None] | None = None) -> Recording:
-    """Record `match` into `output` in a supervised child process (see the module docstring)."""
+           memory_limit: int | None = 2 * 1024**3, pace: float | None = None, stop_after: int | None = None,
+           recorded_files: dict | None = None, on_signal: Callable[[int], None] | None = None) -> Recording:
+    """Record `match` into `output` in supervised processes (see the module docstring).
+
+    on_print(lines) and on_progress(done, total) as for run_match, called in this process;
+    wall_limit: seconds one robot turn may take (CPU time, or blocked in one call: the backstop);
+    memory_limit: bytes the match may allocate beyond what the simulator uses; pace: as for
+    run_match; stop_after: end the match (interrupted) after this many physics steps (verify);
+    recorded_files: the data files a re-simulation reads (as for run_match). on_signal(signum)
+    is told of each Ctrl-C, hang-up or SIGTERM while recording (in the main thread; they end the
+    match). Raises OutputRefused or RecordingFailed.
+    """
     from robocon.engine.config import to_dict
+    from robocon.recorder import main as recorder_main
 
     output = Path(output).absolute()
-    partial = output.with_name(output.name + ".partial")
-    with tempfile.TemporaryDirectory(prefix="robocon-") as tmp:
-        hb_path, dump_path = Path(tmp) / "heartbeat", Path(tmp) / "stack"
-        hb_path.write_bytes(bytes(HEARTBEAT_BYTES))
-        read_fd, write_fd = os.pipe()
-        job = {
-            "config": to_dict(match), "base_dir": str(match.base_dir), "output": str(output),
-            "wall_limit": wall_limit, "memory_limit": memory_limit, "prints": on_print is not None,
-            "pace": pace, "msg_fd": write_fd, "heartbeat": str(hb_path), "dump": str(dump_path),
-        }
-        env = dict(os.environ, PYTHONHASHSEED="0")
-        child = subprocess.Popen([sys.executable, "-P", "-m", "robocon.engine.worker"], stdin=subprocess.PIPE,
-                                 stdout=subprocess.DEVNULL, pass_fds=(write_fd,), env=env)
-        os.close(write_fd)
-        interrupts = []
-
-        def on_sigint(signum, frame):
-            interrupts.append(time.monotonic())
-            if on_interrupt is not None:
-                on_interrupt()
-            if child.poll() is None:
-                child.send_signal(signal.SIGINT)
-
-        previous = signal.signal(signal.SIGINT, on_sigint)
+    job = {"config": to_dict(match), "base_dir": str(match.base_dir), "output": str(output),
+           "wall_limit": float(wall_limit), "memory_limit": memory_limit, "prints": on_print is not None,
+           "pace": pace, "stop_after": stop_after, "recorded_files": recorded_files}
+    ctx = get_context("spawn")
+    with _Signals(on_signal) as signals:
+        conn, there = ctx.Pipe(duplex=True)
+        recorder = spawn.start(ctx, recorder_main, (there,), name="robocon-recorder", daemon=False)
+        there.close()
         try:
-            child.stdin.write(json.dumps(job).encode())
-            child.stdin.close()
-            with open(hb_path, "r+b") as hb_file:
-                hb_map = mmap.mmap(hb_file.fileno(), HEARTBEAT_BYTES)
-                heartbeat = (ctypes.c_int64 * 2).from_buffer(hb_map)
-                try:
-                    done, stuck = _relay(child, read_fd, heartbeat, wall_limit, interrupts, on_print, on_progress)
-                finally:
-                    del heartbeat
-                    hb_map.close()
+            conn.send(("job", job))
+            return _follow(conn, recorder, signals, output, on_print, on_progress)
         finally:
-            signal.signal(signal.SIGINT, previous)
-            os.close(read_fd)
-            if child.poll() is None:
-                child.kill()
-            child.wait()
-
-        if done is not None:
-            return Recording(Path(done["path"]), Result.from_json(done["result"]))
-
-        from robocon.formats.reader import MatchFileError
-        from robocon.formats.repair import finish_partial
-
-        if stuck is not None:
-            zone, seconds = stuck
-            file, line = _stuck_frame(dump_path)
-            where = f" at {file}:{line}" if file else ""
-            message = (f"robot {zone}'s turn ran over {seconds:.0f} s of real time{where} in one call that "
-                       f"never returned (the wall-clock limit is {wall_limit:g} s)")
-            status, abort = Status.ABORTED, Abort(zone, file, line, message)
-        elif interrupts:
-            status, abort = Status.INTERRUPTED, None
-        else:
-            code = child.returncode
-            how = f"was killed by signal {-code}" if code < 0 else f"exited with status {code}"
-            status, abort = Status.ABORTED, Abort(None, None, None, f"the simulation process {how}")
-        try:
-            return finish_partial(partial, output, status, abort)
-        except (MatchFileError, OSError) as exc:
-            why = abort.message if abort is not None else status
-            raise RecordingFailed(f"{why}; nothing was recorded ({exc})") from None
+            try:
+                conn.send(None)
+            except OSError:
+                pass
+            conn.close()
+            recorder.join(10)
+            if recorder.is_alive():
+                recorder.kill()
+                recorder.join()
 
 
-def _relay(child, read_fd, heartbeat, wall_limit, interrupts, on_print, on_progress):
-    """Pass messages on until the child is done; returns (done message, stuck (zone, s) or None)."""
-    buffer = b""
-    done = None
-    last_count, since = -1, time.monotonic()
+class _Signals:
+    """While recording: Ctrl-C, hang-up and SIGTERM are counted, not raised."""
 
-    def deliver(lines):
-        nonlocal done
-        for raw in lines:
-            if not raw.strip():
-                continue
-            message = json.loads(raw)
-            if "prints" in message and on_print is not None:
-                on_print([tuple(item) for item in message["prints"]])
-            elif "progress" in message and on_progress is not None:
-                on_progress(*message["progress"])
-            elif "done" in message:
-                done = message["done"]
+    def __init__(self, on_signal):
+        self.on_signal = on_signal
+        self.count = 0
+        self._previous = {}
 
+    def __enter__(self):
+        for s in _SIGNALS:
+            try:
+                self._previous[s] = signal.signal(s, self._handle)
+            except ValueError:          # not the main thread: the caller handles signals
+                break
+        return self
+
+    def _handle(self, signum, frame):
+        self.count += 1
+        if self.on_signal is not None:
+            self.on_signal(signum)
+
+    def __exit__(self, *exc):
+        for s, handler in self._previous.items():
+            signal.signal(s, handler)
+
+
+def _follow(conn, recorder, signals: _Signals, output: Path, on_print, on_progress) -> Recording:
+    """Relay the recording process's messages until it is done; finish the file if it dies."""
+    asked, sim_pid = 0, None
     while True:
-        ready, _, _ = select.select([read_fd], [], [], 0.2)
-        if ready:
-            chunk = os.read(read_fd, 1 << 16)
-            if not chunk:
-                child.wait()
-                return done, None
-            buffer += chunk
-            *lines, buffer = buffer.split(b"\n")
-            deliver(lines)
-        now = time.monotonic()
-        count, zone = heartbeat[0], heartbeat[1]
-        if count != last_count or zone == 0:
-            last_count, since = count, now
-        elif now - since > wall_limit:
-            child.send_signal(signal.SIGUSR1)
-            time.sleep(0.5)
-            child.kill()
-            child.wait()
-            return None, (zone - 1, now - since)
-        if interrupts and now - interrupts[0] > 10 and child.poll() is None:
-            # The child did not stop within 10 s of Ctrl-C (stuck in one call): end it here.
-            child.kill()
-        if child.poll() is not None and not ready:
-            # Drain whatever is left, then stop.
-            while chunk := os.read(read_fd, 1 << 16):
-                buffer += chunk
-            deliver(buffer.split(b"\n"))
-            return done, None
+        if signals.count > asked:
+            asked = signals.count
+            try:
+                conn.send(("stop",) if asked == 1 else ("kill",))
+            except OSError:
+                pass
+        ready = wait([conn, recorder.sentinel], timeout=0.2)
+        if conn in ready:
+            try:
+                message = conn.recv()
+            except (EOFError, OSError):
+                break
+            kind = message[0]
+            if kind == "prints":
+                if on_print is not None:
+                    on_print(message[1])
+            elif kind == "progress":
+                if on_progress is not None:
+                    on_progress(message[1], message[2])
+            elif kind == "started":
+                sim_pid = message[1:3]
+            elif kind == "done":
+                return Recording(Path(message[1]), Result.from_json(message[2]))
+            elif kind == "refused":
+                raise OutputRefused(message[1])
+            elif kind == "failed":
+                raise RecordingFailed(message[1])
+        elif recorder.sentinel in ready:
+            break
+    return _recorder_died(recorder, sim_pid, output, interrupted=signals.count > 0)
 
 
-def _stuck_frame(dump_path: Path):
-    """The innermost frame of robot code (relative path) in the child's stack dump."""
+def _recorder_died(recorder, sim_pid, output: Path, interrupted: bool) -> Recording:
+    """The recording process died (killed): end its simulation, finish the file here."""
+    from robocon.formats.reader import MatchFileError
+    from robocon.formats.repair import finish_partial
+    from robocon.formats.writer import partial_path
+
+    recorder.join(5)
+    if sim_pid is not None:
+        _end_orphan(*sim_pid)
+    code = recorder.exitcode
+    how = f"was killed by signal {-code}" if code is not None and code < 0 else f"exited with status {code}"
+    abort = None if interrupted else Abort(None, None, None, f"the recording process {how}")
+    status = Status.INTERRUPTED if interrupted else Status.ABORTED
+    partial = partial_path(output)
+    if not partial.exists():
+        raise RecordingFailed(f"the recording process {how} before it recorded anything")
     try:
-        text = dump_path.read_text(errors="replace")
-    except OSError:
-        return None, None
-    for line in text.splitlines():
-        match = _FRAME.match(line)
-        if match:
-            return match.group(1), int(match.group(2))
-    return None, None
+        return finish_partial(partial, output, status, abort)
+    except (MatchFileError, OSError) as exc:
+        raise RecordingFailed(f"the recording process {how}; nothing was recorded ({exc})") from None
+
+
+def _end_orphan(pid: int, created: float) -> None:
+    """Kill the simulation process the dead recording process left, if it is still that one."""
+    import psutil
+
+    try:
+        process = psutil.Process(pid)
+        if process.create_time() != created:
+            return      # that pid is another process now
+        process.kill()
+        process.wait(5)
+    except (psutil.Error, OSError):
+        pass

@@ -111,3 +111,36 @@ def decode_poses(payload):
 
     step, keyframe, count = S.decode_pose_header(payload)
     return step, keyframe, np.frombuffer(payload, S.POSE_RECORD, count, S.POSE_HEADER.size)
+
+
+# -- the command line, as a user runs it ----------------------------------------------------------
+
+FAULTS = Path(__file__).parent / "faults"     # small programs that attack or break a recording
+
+
+def fault_programs(folder: Path, *names: str) -> list[str]:
+    """Copy tests/faults/NAME.py into `folder`; their file names, for the command line."""
+    for name in names:
+        (folder / f"{name}.py").write_text((FAULTS / f"{name}.py").read_text())
+    return [f"{name}.py" for name in names]
+
+
+def recording_processes(cli_pid: int, timeout: float = 60) -> dict:
+    """The processes of the recording a `robocon` command at `cli_pid` runs, once all are up:
+    {"recorder": pid, "simulation": pid} (robocon.supervisor's three processes, less itself)."""
+    import time
+
+    import psutil
+
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            kids = [p for p in psutil.Process(cli_pid).children()
+                    if "resource_tracker" not in " ".join(p.cmdline())]
+            grandkids = [p for k in kids for p in k.children()]
+        except psutil.Error:
+            kids = grandkids = []
+        if len(kids) == 1 and len(grandkids) == 1:
+            return {"recorder": kids[0].pid, "simulation": grandkids[0].pid}
+        time.sleep(0.05)
+    raise AssertionError(f"no recording processes under {cli_pid}")

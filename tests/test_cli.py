@@ -90,7 +90,9 @@ def test_ctrl_c_finishes_the_file(tmp_path):
     (tmp_path / "spin.py").write_text("import robot\nR = robot.Robot()\nwhile True:\n    pass\n")
     proc = subprocess.Popen([sys.executable, "-m", "robocon", "record", "spin.py", "-q", "-o", "i.mcap"],
                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(3)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not _flushed(tmp_path / "i.mcap.partial", 1):
+        time.sleep(0.1)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
@@ -110,3 +112,13 @@ def test_every_error_of_robocons_own_has_one_base_and_an_exit_status():
     statuses = {cls.__name__: cls.exit_status for cls in (ConfigError, MatchFileError, ViewerError, RecordingFailed)}
     assert statuses == {"ConfigError": 2, "MatchFileError": 2, "ViewerError": 2, "RecordingFailed": 1}
     assert all(issubclass(cls, RoboconError) for cls in (ConfigError, MatchFileError, ViewerError, RecordingFailed))
+
+
+def _flushed(partial, seconds):
+    """Whether the recording into `partial` has flushed `seconds` simulated seconds."""
+    from robocon.formats.reader import read_match
+
+    try:
+        return read_match(partial).recorded_until >= seconds
+    except Exception:    # noqa: BLE001 - not there yet, or caught mid-chunk
+        return False

@@ -11,6 +11,8 @@ from click.testing import CliRunner
 
 from robocon.cli import cli
 
+from conftest import recording_processes
+
 GOOD = "import time\nimport robot\nR = robot.Robot()\nwhile True:\n    print('alive')\n    time.sleep(1)\n"
 
 
@@ -67,11 +69,6 @@ def test_memory_hog_gets_a_memory_error(tmp_path):
     assert summary["robots"][0]["status"] == "running"
 
 
-def _children(pid):
-    out = subprocess.run(["ps", "-o", "pid=", "--ppid", str(pid)], capture_output=True, text=True).stdout
-    return [int(p) for p in out.split()]
-
-
 def _spin_recording(tmp_path):
     (tmp_path / "spin.py").write_text("import robot\nR = robot.Robot()\nwhile True:\n    pass\n")
     proc = subprocess.Popen([sys.executable, "-m", "robocon", "record", "spin.py", "-q", "-o", "k.mcap"],
@@ -85,8 +82,7 @@ def _spin_recording(tmp_path):
 
 def test_simulation_killed_is_finished_as_aborted(tmp_path):
     proc = _spin_recording(tmp_path)
-    (worker,) = _children(proc.pid)
-    os.kill(worker, signal.SIGKILL)
+    os.kill(recording_processes(proc.pid)["simulation"], signal.SIGKILL)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 1, err
     assert "killed by signal 9" in err
@@ -96,9 +92,9 @@ def test_simulation_killed_is_finished_as_aborted(tmp_path):
 
 def test_everything_killed_leaves_a_partial_that_opens(tmp_path):
     proc = _spin_recording(tmp_path)
-    workers = _children(proc.pid)
+    workers = recording_processes(proc.pid)
     os.kill(proc.pid, signal.SIGKILL)
-    for pid in workers:
+    for pid in workers.values():
         os.kill(pid, signal.SIGKILL)
     proc.communicate(timeout=60)
     partial = tmp_path / "k.mcap.partial"
@@ -113,4 +109,4 @@ def test_info_says_why_a_recording_was_aborted(tmp_path):
     assert robocon(["record", "stuck.py", "--wall-limit", "1", "-q"], tmp_path).returncode == 1
     shown = robocon(["info", "match.mcap"], tmp_path)
     assert shown.returncode == 0
-    assert "aborted: robot 0's turn ran over 1 s of real time at stuck.py:4" in shown.stdout
+    assert "aborted: robot 0's turn ran over 1 s of CPU time at stuck.py:4" in shown.stdout

@@ -1,0 +1,442 @@
+"""The supervised recording from the command line: whatever happens to the robots, the processes,
+the terminal or the disk, the match file is finished (complete, interrupted or aborted and naming
+the robot at fault), nothing prints a traceback, and the file is out of the robots' reach.
+
+Each case runs `python -m robocon record` as a user would, with the small programs of
+tests/faults/. A signal "from the terminal" goes to the command's whole process group, as the
+terminal sends it; the command runs in a session of its own so that the test can do that.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import psutil
+import pytest
+
+from robocon.engine.config import load_match, match_from_programs, with_overrides
+from robocon.engine.match import run_match
+from robocon.formats.reader import read_match
+
+from conftest import fault_programs, recording_processes
+
+
+def start(args, cwd, **kwargs):
+    return subprocess.Popen([sys.executable, "-m", "robocon", *args], cwd=cwd, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True, **kwargs)
+
+
+def robocon(args, cwd, timeout=300, **kwargs):
+    return subprocess.run([sys.executable, "-m", "robocon", *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=timeout, **kwargs)
+
+
+def summary(path):
+    done = robocon(["info", str(path), "--json"], Path(path).parent)
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout)
+
+
+def wait_for_seconds(folder, name, seconds, timeout=120):
+    """Wait until the recording into folder/NAME has flushed `seconds` simulated seconds (the
+    tests that interrupt a recording record tests/faults/slow.py: it cannot end before)."""
+    partial = folder / f"{name}.partial"
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if partial.exists():
+            try:
+                if read_match(partial).recorded_until >= seconds:
+                    return
+            except Exception:    # noqa: BLE001 - a file being written may be caught mid-chunk
+                pass
+        time.sleep(0.1)
+    raise AssertionError(f"{partial} never reached {seconds} s")
+
+
+def no_traceback(*texts):
+    for text in texts:
+        assert "Traceback" not in text and "Error:" not in text.replace("robocon: error:", ""), text
+
+
+def only_files(folder, *names):
+    """The folder holds exactly the programs and these match files: no .partial, no staging."""
+    left = sorted(p.name for p in folder.iterdir() if not p.name.endswith(".py"))
+    assert left == sorted(names), left
+
+
+def gone(*pids, timeout=30):
+    """Every one of these processes has ended."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if not any(psutil.pid_exists(pid) and psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
+                   for pid in pids):
+            return True
+        time.sleep(0.1)
+    return False
+
+
+# -- byte identity ---------------------------------------------------------------------------------
+
+
+def test_record_writes_the_bytes_run_match_writes(tmp_path):
+    # The file travels as writer calls from the simulation to the recording process: same bytes.
+    programs = fault_programs(tmp_path, "good", "busy")
+    (tmp_path / "crash.py").write_text("import time, robot\nR = robot.Robot()\nR.motors[1] = 40\n"
+                                       "time.sleep(1.5)\nprint('bye')\nraise KeyError('x')\n")
+    programs.append("crash.py")
+    done = robocon(["record", *programs, "--duration", "4", "-q", "-o", "cli.mcap"], tmp_path)
+    assert done.returncode == 0, done.stderr
+    run_match(with_overrides(match_from_programs(programs, tmp_path), duration=4), tmp_path / "direct.mcap")
+    assert (tmp_path / "cli.mcap").read_bytes() == (tmp_path / "direct.mcap").read_bytes()
+
+
+def test_demo_record_writes_the_bytes_run_match_writes(tmp_path):
+    from robocon import examples
+
+    done = robocon(["record", "--duration", "6", "-q", "-o", "cli.mcap"], tmp_path)
+    assert done.returncode == 0, done.stderr
+    run_match(with_overrides(load_match(examples.path("demo.toml")), duration=6), tmp_path / "direct.mcap")
+    assert (tmp_path / "cli.mcap").read_bytes() == (tmp_path / "direct.mcap").read_bytes()
+
+
+# -- hard crashes and stuck turns name the robot ------------------------------------------------------
+
+
+@pytest.mark.parametrize("fault, reason", [("segfault", "Segmentation fault"), ("abort", "Aborted")])
+def test_hard_crash_in_a_turn_names_the_robot(tmp_path, fault, reason):
+    programs = fault_programs(tmp_path, "good", fault)
+    done = robocon(["record", *programs, "-q", "-o", "m.mcap"], tmp_path)
+    assert done.returncode == 1, done.stderr
+    line = f"robot 1 crashed the simulation process ({reason}) at {fault}.py:7"
+    assert done.stderr.strip() == f"robocon: aborted: {line}; m.mcap holds the match up to then"
+    s = summary(tmp_path / "m.mcap")
+    assert s["status"] == "aborted" and s["recorded_until"] == 2.0
+    assert s["abort"] == {"zone": 1, "file": f"{fault}.py", "line": 7, "message": line}
+    only_files(tmp_path, "m.mcap")
+
+
+def test_a_call_that_burns_cpu_ends_the_match_within_the_limit(tmp_path):
+    programs = fault_programs(tmp_path, "good", "burn")
+    done = robocon(["record", *programs, "-q", "-o", "m.mcap", "--wall-limit", "1.5"], tmp_path)
+    assert done.returncode == 1, done.stderr
+    assert ("robot 1's turn ran over 1.5 s of CPU time at burn.py:7 in one call that never returned"
+            in done.stderr), done.stderr
+    s = summary(tmp_path / "m.mcap")
+    assert s["abort"]["zone"] == 1 and (s["abort"]["file"], s["abort"]["line"]) == ("burn.py", 7)
+    assert s["recorded_until"] == 3.0
+
+
+def test_a_call_that_blocks_ends_the_match_within_the_limit(tmp_path):
+    programs = fault_programs(tmp_path, "good", "block")
+    started = time.monotonic()
+    done = robocon(["record", *programs, "-q", "-o", "m.mcap", "--wall-limit", "1.5"], tmp_path)
+    assert done.returncode == 1, done.stderr
+    assert "robot 1's turn waited over 1.5 s at block.py:7 in one call that never returned" in done.stderr
+    assert time.monotonic() - started < 60
+    s = summary(tmp_path / "m.mcap")
+    assert (s["abort"]["zone"], s["abort"]["file"], s["abort"]["line"]) == (1, "block.py", 7)
+
+
+def test_a_suspended_recording_goes_on_and_blames_nobody(tmp_path):
+    # Ctrl-Z, then fg, longer than the limit: the whole process group stopped, then continued.
+    programs = fault_programs(tmp_path, "good", "busy")
+    proc = start(["record", *programs, "--duration", "8", "-o", "m.mcap", "--wall-limit", "1"], tmp_path)
+    wait_for_seconds(tmp_path, "m.mcap", 1)
+    os.killpg(proc.pid, signal.SIGSTOP)
+    time.sleep(3)
+    os.killpg(proc.pid, signal.SIGCONT)
+    out, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err
+    assert summary(tmp_path / "m.mcap")["status"] == "complete"
+    assert "worked 5" in out
+
+
+def test_a_simulation_that_waits_for_the_cpu_blames_nobody(tmp_path):
+    # Only the simulation stopped (as if the machine gave it no CPU), for longer than the limit,
+    # in the middle of the busy robot's heavy turns.
+    programs = fault_programs(tmp_path, "busy")
+    proc = start(["record", *programs, "--duration", "8", "-q", "-o", "m.mcap", "--wall-limit", "1"], tmp_path)
+    sim = recording_processes(proc.pid)["simulation"]
+    wait_for_seconds(tmp_path, "m.mcap", 1)
+    for _ in range(3):
+        os.kill(sim, signal.SIGSTOP)
+        time.sleep(1.5)
+        os.kill(sim, signal.SIGCONT)
+        time.sleep(0.2)
+    out, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err
+    assert summary(tmp_path / "m.mcap")["status"] == "complete"
+
+
+# -- the terminal, the pipe and the processes -----------------------------------------------------------
+
+
+def test_stdout_closed_by_head_leaves_a_complete_file(tmp_path):
+    programs = fault_programs(tmp_path, "good")
+    done = subprocess.run(f"{sys.executable} -m robocon record {programs[0]} --duration 6 -o m.mcap | head -2;"
+                          " echo status ${PIPESTATUS[0]}", shell=True, executable="/bin/bash", cwd=tmp_path,
+                          capture_output=True, text=True, timeout=300)
+    assert done.stdout.splitlines() == ["[0   0.000] alive 0", "[0   1.000] alive 1", "status 0"]
+    assert done.stderr == ""
+    assert summary(tmp_path / "m.mcap")["status"] == "complete"
+    only_files(tmp_path, "m.mcap")
+
+
+def test_sigpipe_does_not_end_a_recording(tmp_path):
+    programs = fault_programs(tmp_path, "slow")
+    proc = start(["record", *programs, "--duration", "4", "-o", "m.mcap"], tmp_path)
+    wait_for_seconds(tmp_path, "m.mcap", 1)
+    os.killpg(proc.pid, signal.SIGPIPE)
+    out, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0 and err == "", err
+    assert summary(tmp_path / "m.mcap")["status"] == "complete"
+
+
+@pytest.mark.parametrize("signame, status", [("SIGINT", 130), ("SIGHUP", 129), ("SIGTERM", 143)])
+def test_a_signal_from_the_terminal_finishes_the_file(tmp_path, signame, status):
+    programs = fault_programs(tmp_path, "slow")
+    proc = start(["record", *programs, "-o", "m.mcap"], tmp_path)
+    wait_for_seconds(tmp_path, "m.mcap", 2)
+    os.killpg(proc.pid, getattr(signal, signame))
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == status, err
+    s = summary(tmp_path / "m.mcap")
+    assert s["status"] == "interrupted" and s["recorded_until"] >= 2
+    no_traceback(out, err)
+    if signame == "SIGHUP":
+        assert err == ""        # the terminal is gone: nothing more is said
+    else:
+        assert err.strip().splitlines() == [f"robocon: interrupted at {s['recorded_until']:.2f} s; m.mcap holds "
+                                            "the match up to then"]
+    only_files(tmp_path, "m.mcap")
+
+
+@pytest.mark.parametrize("delay", [0.0, 0.3, 0.5, 0.8, 1.2, 2.0])
+def test_ctrl_c_at_any_moment_is_one_line_and_130(tmp_path, delay):
+    # From the moment robocon's own code runs (the interpreter's start-up, some tens of
+    # milliseconds, is before any program's control: a Ctrl-C then ends the process as it would
+    # any program, silently, and the shell reports 130 all the same).
+    programs = fault_programs(tmp_path, "slow")
+    proc = start(["record", *programs, "-o", "m.mcap"], tmp_path)
+    time.sleep(delay)
+    os.killpg(proc.pid, signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    if delay == 0.0 and proc.returncode == -signal.SIGINT:
+        assert out == err == ""
+    else:
+        assert proc.returncode == 130, (out, err)
+        (line,) = err.strip().splitlines()
+        assert line == "robocon: interrupted" or line.startswith("robocon: interrupted at "), line
+    # Either nothing was started, or the file is finished: never a stray .partial.
+    left = [p.name for p in tmp_path.iterdir() if not p.name.endswith(".py")]
+    assert left in ([], ["m.mcap"]), left
+    if left:
+        assert summary(tmp_path / "m.mcap")["status"] == "interrupted"
+
+
+def test_the_command_killed_still_finishes_the_file(tmp_path):
+    # kill -9 of the command line: the recording process ends the match and finishes the file,
+    # and nothing is printed after the command is gone.
+    programs = fault_programs(tmp_path, "slow")
+    proc = start(["record", *programs, "-o", "m.mcap"], tmp_path)
+    procs = recording_processes(proc.pid)
+    wait_for_seconds(tmp_path, "m.mcap", 2)
+    os.kill(proc.pid, signal.SIGKILL)
+    out, err = proc.communicate(timeout=60)
+    assert gone(*procs.values())
+    s = summary(tmp_path / "m.mcap")
+    assert s["status"] == "interrupted" and s["recorded_until"] >= 2
+    assert len(s["robots"]) == 1 and s["robots"][0]["status"] == "running"
+    only_files(tmp_path, "m.mcap")
+
+
+def test_the_command_killed_leaves_no_output_on_its_terminal(tmp_path):
+    # The recording's processes share the command's stdout and stderr (here, files): after a
+    # kill -9 of the command, nothing at all is written there.
+    programs = fault_programs(tmp_path, "slow")
+    with open(tmp_path / "out.txt", "w") as out, open(tmp_path / "err.txt", "w") as err:
+        proc = subprocess.Popen([sys.executable, "-m", "robocon", "record", *programs, "-q", "-o", "m.mcap"],
+                                cwd=tmp_path, stdout=out, stderr=err, start_new_session=True)
+        procs = recording_processes(proc.pid)
+        wait_for_seconds(tmp_path, "m.mcap", 2)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(60)
+        assert gone(*procs.values())
+    assert (tmp_path / "out.txt").read_text() == "" and (tmp_path / "err.txt").read_text() == ""
+    assert summary(tmp_path / "m.mcap")["status"] == "interrupted"
+
+
+def test_the_recording_process_killed_is_finished_by_the_command(tmp_path):
+    programs = fault_programs(tmp_path, "slow")
+    proc = start(["record", *programs, "-q", "-o", "m.mcap"], tmp_path)
+    procs = recording_processes(proc.pid)
+    wait_for_seconds(tmp_path, "m.mcap", 2)
+    os.kill(procs["recorder"], signal.SIGKILL)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 1, err
+    assert "the recording process was killed by signal 9" in err
+    assert gone(procs["simulation"])
+    s = summary(tmp_path / "m.mcap")
+    assert s["status"] == "aborted" and s["recorded_until"] >= 2
+    only_files(tmp_path, "m.mcap")
+
+
+# -- the file out of the robots' reach ------------------------------------------------------------------
+
+
+def test_the_simulation_holds_no_descriptor_of_the_file(tmp_path):
+    programs = fault_programs(tmp_path, "good", "descriptors")
+    done = robocon(["record", *programs, "--duration", "4", "-o", "m.mcap"], tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "[1   2.000] match file descriptors: []" in done.stdout
+    assert summary(tmp_path / "m.mcap")["status"] == "complete"
+    assert [line for line in done.stdout.splitlines() if "alive" in line][-1] == "[0   3.000] alive 3"
+
+
+def test_a_second_recording_to_the_same_file_is_refused_and_the_first_goes_on(tmp_path):
+    programs = fault_programs(tmp_path, "slow")
+    first = start(["record", *programs, "-q", "-o", "m.mcap"], tmp_path)
+    wait_for_seconds(tmp_path, "m.mcap", 1)
+    second = robocon(["record", *programs, "--duration", "5", "-q", "-o", "m.mcap"], tmp_path)
+    assert second.returncode == 2
+    assert second.stderr.strip().splitlines() == [
+        "robocon: error: m.mcap: cannot record: m.mcap.partial exists: another recording to it is running, "
+        "or one was killed and left it (it opens with robocon info or replay); remove it to record here"]
+    assert second.stdout == ""
+    at = read_match(tmp_path / "m.mcap.partial").recorded_until
+    wait_for_seconds(tmp_path, "m.mcap", at + 2)       # the first goes on
+    os.killpg(first.pid, signal.SIGINT)
+    out, err = first.communicate(timeout=120)
+    assert first.returncode == 130, err
+    s = summary(tmp_path / "m.mcap")
+    assert s["status"] == "interrupted" and s["recorded_until"] >= at + 2
+    assert [r["program"] for r in s["robots"]] == ["slow.py"]
+
+
+@pytest.mark.parametrize("planted", ["symlink", "folder"])
+def test_a_planted_partial_is_refused_and_left_alone(tmp_path, planted):
+    programs = fault_programs(tmp_path, "good")
+    target = tmp_path / "precious.txt"
+    target.write_text("keep me")
+    if planted == "symlink":
+        (tmp_path / "m.mcap.partial").symlink_to(target)
+        what = "is a symbolic link (robocon never writes through one)"
+    else:
+        (tmp_path / "m.mcap.partial").mkdir()
+        what = "is a folder"
+    done = robocon(["record", *programs, "--duration", "2", "-q", "-o", "m.mcap"], tmp_path)
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == [f"robocon: error: m.mcap: cannot record: m.mcap.partial {what}"]
+    assert target.read_text() == "keep me" and not (tmp_path / "m.mcap").exists()
+
+
+def _tmpfs_available():
+    try:
+        return subprocess.run(["unshare", "-rm", "sh", "-c", "mount -t tmpfs -o size=64k none /mnt"],
+                              capture_output=True, timeout=20).returncode == 0
+    except (OSError, subprocess.TimeoutExpired):
+        return False
+
+
+def _fill_the_disk(tmp_path, size_kb):
+    """Record into a tiny file system of its own (a tmpfs in a private mount namespace), filled by
+    a robot that prints lines that do not compress: (stdout lines, stderr, info of the file)."""
+    (tmp_path / "noisy.py").write_text("import random, time\nimport robot\nR = robot.Robot()\nwhile True:\n"
+                                       "    print('%x' % random.getrandbits(8000))\n    time.sleep(0.02)\n")
+    (tmp_path / "noisy.toml").write_text('duration = 120\n[[robots]]\nprogram = "noisy.py"\n')
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    script = (f"mount -t tmpfs -o size={size_kb}k none {disk} && cd {disk} && "
+              f"{sys.executable} -m robocon record --match ../noisy.toml -q -o m.mcap; echo status $?; "
+              f"ls -A; {sys.executable} -m robocon info m.mcap --json")
+    done = subprocess.run(["unshare", "-rm", "bash", "-c", script], cwd=tmp_path, capture_output=True, text=True,
+                          timeout=300)
+    lines = done.stdout.splitlines()
+    at = lines.index("status 1")
+    assert lines[at + 1:-1] == ["m.mcap"], lines           # no .partial, no staging or reserve file
+    return done.stderr, json.loads(lines[-1])
+
+
+DISK_FULL = ("robocon: aborted: the match file could not be written further (No space left on device); "
+             "m.mcap holds the match up to then")
+
+
+@pytest.mark.skipif(not _tmpfs_available(), reason="needs `unshare -rm` to mount a small tmpfs")
+def test_disk_full_is_one_line_and_the_file_finished_as_far_as_written(tmp_path):
+    # The recording keeps room in reserve beside its file: when the disk fills, the file is
+    # finished up to its last whole second, marked aborted, saying why.
+    err, s = _fill_the_disk(tmp_path, 2048)
+    assert err.strip().splitlines() == [DISK_FULL]
+    assert s["status"] == "aborted" and s["recorded_until"] >= 10
+    assert s["abort"]["message"] == "the match file could not be written further (No space left on device)"
+
+
+@pytest.mark.skipif(not _tmpfs_available(), reason="needs `unshare -rm` to mount a small tmpfs")
+def test_disk_full_without_room_in_reserve_still_leaves_one_file_that_opens(tmp_path):
+    # A disk too small even for the reserve: the file is finished if it can be (in place), or
+    # else kept cut at its last whole second, under its name, and the line says which.
+    err, s = _fill_the_disk(tmp_path, 300)
+    assert s["recorded_until"] >= 1 and s["complete"] is False
+    unfinished = ("robocon: error: cannot write m.mcap: No space left on device; m.mcap holds the match up "
+                  "to its last whole second, unfinished (no room to finish it)")
+    assert err.strip().splitlines() == [DISK_FULL if s["status"] == "aborted" else unfinished]
+    assert s["status"] in ("aborted", "truncated")
+
+
+def test_garbage_from_the_simulation_is_refused_and_the_file_finished(tmp_path):
+    # A program that reaches the simulation's connection (the engine is in its process) can end
+    # the match, but not write into the file: the recording process checks every writer call.
+    programs = fault_programs(tmp_path, "good", "forger")
+    done = robocon(["record", *programs, "-q", "-o", "m.mcap"], tmp_path)
+    assert done.returncode == 1, done.stderr
+    assert done.stderr.startswith("robocon: aborted: the simulation process sent a malformed record (")
+    s = summary(tmp_path / "m.mcap")
+    assert s["status"] == "aborted" and s["recorded_until"] == 2.0
+    only_files(tmp_path, "m.mcap")
+
+
+# -- the portable paths, on Linux ---------------------------------------------------------------------
+
+
+def test_the_simulation_is_a_spawned_interpreter(tmp_path):
+    # multiprocessing's spawn start method: a fresh interpreter, as on macOS and Windows.
+    programs = fault_programs(tmp_path, "slow")
+    proc = start(["record", *programs, "-q", "-o", "m.mcap"], tmp_path)
+    try:
+        procs = recording_processes(proc.pid)
+        for pid in procs.values():
+            cmdline = psutil.Process(pid).cmdline()
+            assert "--multiprocessing-fork" in cmdline and any("spawn_main" in part for part in cmdline), cmdline
+    finally:
+        os.killpg(proc.pid, signal.SIGINT)
+        proc.communicate(timeout=120)
+    assert proc.returncode == 130
+
+
+def test_without_an_address_space_cap_the_memory_watch_names_the_hog(tmp_path):
+    # What macOS and Windows get (no RLIMIT_AS there): the recording process watches the memory
+    # the simulation really uses and ends the match when it goes over, naming the robot.
+    programs = fault_programs(tmp_path, "good", "hog")
+    env = dict(os.environ, ROBOCON_PORTABLE_ONLY="1")
+    done = robocon(["record", *programs, "-q", "-o", "m.mcap", "--memory-limit", "200"], tmp_path, env=env)
+    assert done.returncode == 1, done.stderr
+    s = summary(tmp_path / "m.mcap")
+    assert s["status"] == "aborted" and s["abort"]["zone"] == 1
+    assert s["abort"]["message"].startswith("robot 1 went over the memory limit (200 MB)")
+    assert s["abort"]["file"] in ("hog.py", None)
+    assert s["abort"]["message"] in done.stderr
+
+
+@pytest.mark.parametrize("fault, how", [("burn", "ran over 1 s of CPU time"), ("block", "waited over 1 s")])
+def test_without_stack_dump_signals_the_timer_names_the_stuck_line(tmp_path, fault, how):
+    # What Windows gets (no SIGUSR1): faulthandler's timer, re-armed every simulated second,
+    # dumps the stack of a second that lasts too long, and the backstop names that line.
+    programs = fault_programs(tmp_path, "good", fault)
+    env = dict(os.environ, ROBOCON_PORTABLE_ONLY="1")
+    done = robocon(["record", *programs, "-q", "-o", "m.mcap", "--wall-limit", "1"], tmp_path, env=env)
+    assert done.returncode == 1, done.stderr
+    assert f"robot 1's turn {how} at {fault}.py:7 in one call that never returned" in done.stderr, done.stderr
