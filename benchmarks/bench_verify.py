@@ -21,7 +21,7 @@ from pathlib import Path
 from robocon import examples
 from robocon.engine.config import load_match
 from robocon.engine.match import run_match
-from robocon.engine.verify import verify
+from robocon.verify import verify
 
 
 def main():

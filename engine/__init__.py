@@ -16,7 +16,6 @@ process     the fixed process a program sees (argv, cwd, environ, its data files
 patches     time, random, os and sys made robot-aware for the length of a match
 match       run_match(): the whole match, writing the file
 child       the simulation process of a supervised recording (robocon.recorder starts it)
-verify      `robocon verify`: re-simulate a file from its own inputs and compare
 
 It may import robocon.formats (the records, units and file format it writes) and robocon.robot
 (the module it installs for programs, whose context protocol it implements); nothing of the

@@ -383,9 +383,11 @@ def info(file, as_json):
 def verify(file, wall_limit, memory_limit):
     """Re-simulate a match from its file's own inputs and compare it, record by record.
 
-    Exit status 0 if identical, 1 if not (naming the first divergent second and what differs).
+    The file's programs run as `record` runs them: in the supervised simulation process, with
+    the same limits. Exit status 0 if identical, 1 if not (naming the first divergent second and
+    what differs).
     """
-    from robocon.engine.verify import verify as verify_file
+    from robocon.verify import verify as verify_file
 
     try:
         verdict = verify_file(file, wall_limit=wall_limit, memory_limit=memory_limit * 1024**2)

@@ -13,7 +13,7 @@ import pytest
 from robocon.engine import python2
 from robocon.engine.config import load_match
 from robocon.engine.match import run_match
-from robocon.engine.verify import verify
+from robocon.verify import verify
 from robocon.formats.reader import read_match
 
 from conftest import events, prints, write_match

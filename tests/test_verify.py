@@ -31,7 +31,7 @@ import robocon
 from robocon import examples
 from robocon.engine.config import load_match, with_overrides
 from robocon.engine.match import run_match
-from robocon.engine.verify import verify
+from robocon.verify import verify
 from robocon.formats import schema as S
 from robocon.formats.reader import MatchFileError, read_match, read_match_bytes
 from robocon.formats.records import Abort, Scene
@@ -495,7 +495,7 @@ print(sorted(names) == list(names), list(names))
 
 
 def _verify_in_child(path, hash_seed):
-    script = ("import json, sys\nfrom robocon.engine.verify import verify\nv = verify(sys.argv[1])\n"
+    script = ("import json, sys\nfrom robocon.verify import verify\nv = verify(sys.argv[1])\n"
               "print(json.dumps({'identical': v.identical, 'message': v.message, 'differences': v.differences}))\n")
     env = dict(os.environ, PYTHONHASHSEED=hash_seed)
     done = subprocess.run([sys.executable, "-c", script, str(path)], env=env, capture_output=True, text=True,
@@ -509,12 +509,17 @@ def test_hash_order_dependent_program(tmp_path):
     out = tmp_path / "hashy.mcap"
     env = dict(os.environ, PYTHONHASHSEED="0")
     subprocess.run([sys.executable, "-c", _record_script(match_path, out)], env=env, check=True, timeout=120)
+    # The re-simulation runs in the supervised simulation process, under the fixed hash seed of
+    # `robocon record`, whatever the seed of the process that asks for it.
     assert verify_ok(_verify_in_child(out, "0"))
-    # under another hash seed the set prints in another order: verify says so, and says why
-    other = _verify_in_child(out, "1")
+    assert verify_ok(_verify_in_child(out, "1"))
+    # A file recorded (in process) under another hash seed prints the set in another order.
+    other_seed = tmp_path / "hashy-seed1.mcap"
+    subprocess.run([sys.executable, "-c", _record_script(match_path, other_seed)],
+                   env=dict(os.environ, PYTHONHASHSEED="1"), check=True, timeout=120)
+    other = _verify_in_child(other_seed, "0")
     assert not other["identical"]
     assert other["differences"][0].startswith("0.000 s: robot 0's output differs at line 1")
-    assert "PYTHONHASHSEED=0" in other["message"]
 
 
 def verify_ok(result):
@@ -618,7 +623,7 @@ def test_memory_limit_contains_the_re_simulation(tmp_path):
     assert robot["status"] == "crashed" and robot["error"]["type"] == "MemoryError" and robot["error"]["line"] == 7
     script = textwrap.dedent("""
         import json, resource, sys
-        from robocon.engine.verify import verify
+        from robocon.verify import verify
         before = resource.getrlimit(resource.RLIMIT_AS)
         v = verify(sys.argv[1], memory_limit=64 << 20)
         assert resource.getrlimit(resource.RLIMIT_AS) == before

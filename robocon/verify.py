@@ -2,21 +2,25 @@
 
 The file carries everything a match needs (the resolved config, the seed and the source of every
 program and helper module), so `verify` lays those sources out in a temporary folder, runs the
-match again there and compares the new file with the recorded one. Identical bytes is the fast
-path; otherwise every record is compared (robocon.formats.diff), and the verdict names the first
-divergent simulated second and what differs (which body and where, which robot's output...).
+match again from there and compares the new file with the recorded one. Identical bytes is the
+fast path; otherwise every record is compared (robocon.formats.diff), and the verdict names the
+first divergent simulated second and what differs (which body and where, which robot's output...).
+
+The re-simulation runs the file's programs exactly as `robocon record` runs a match: in the
+supervised simulation process (robocon.supervisor: the backstop, the memory cap, contained
+faults, the fixed hash seed), never in this process, and its file is written by the recording
+process from what the simulation streamed. The comparison runs here, on those bytes, in code the
+programs cannot reach. (The simulation process is where confinement belongs: engine/child.py,
+before it loads the programs; keep the re-simulated file's folder, `out`, outside what it may
+write.)
 
 A file that ended early (interrupted, aborted, truncated by a crash) is re-simulated only as far
-as it was recorded and compared over that span. The re-simulation runs the embedded programs, as
-`robocon record` does, and it needs the same fixed hash seed (PYTHONHASHSEED=0) to reproduce
-programs whose output depends on hash order: the command line sets it.
+as it was recorded and compared over that span.
 """
 
 from __future__ import annotations
 
-import contextlib
 import io
-import itertools
 import posixpath
 import sys
 import tempfile
@@ -27,7 +31,6 @@ from typing import Any, NamedTuple
 
 import robocon
 from robocon.engine.config import ConfigError, from_dict
-from robocon.engine.match import run_match
 from robocon.formats import schema as S
 from robocon.formats.diff import Difference, compare, second_of, seconds_text
 from robocon.formats.reader import MatchFileError, MatchLog, read_match_bytes
@@ -61,12 +64,12 @@ class _Span(NamedTuple):
 # Public API
 
 
-def verify(path, *, wall_limit: float = 10.0, memory_limit: int | None = None) -> Verdict:
+def verify(path, *, wall_limit: float = 10.0, memory_limit: int | None = 2 * 1024**3) -> Verdict:
     """Re-simulate the match file at `path` from its own inputs alone and compare the result.
 
-    Raises MatchFileError (one line) if the file is not a readable match file. wall_limit: as for
-    record (a turn longer than this many real seconds ends the re-simulation); memory_limit: bytes
-    the re-simulation may allocate beyond what this process uses (None: no limit; POSIX only).
+    Raises MatchFileError (one line) if the file is not a readable match file, KeyboardInterrupt
+    if a Ctrl-C (or hang-up, or SIGTERM) ended the re-simulation. wall_limit and memory_limit
+    (bytes beyond what the simulator uses; None: no cap): as for `robocon record`.
     """
     name = str(path)
     try:
@@ -88,7 +91,8 @@ def verify(path, *, wall_limit: float = 10.0, memory_limit: int | None = None) -
         head.append(f"{name}: the file ends early ({span.ended}); re-simulated and compared up to "
                     f"{seconds_text(span.steps * STEP_NS)}")
 
-    with tempfile.TemporaryDirectory(prefix="robocon-verify-") as tmp:
+    with tempfile.TemporaryDirectory(prefix="robocon-verify-") as tmp, \
+            tempfile.TemporaryDirectory(prefix="robocon-verify-out-") as out_folder:
         base = _lay_out_sources(log, config, Path(tmp), name)
         for program in _programs(config):
             if posixpath.normpath(program) not in log.sources:
@@ -100,17 +104,17 @@ def verify(path, *, wall_limit: float = 10.0, memory_limit: int | None = None) -
             if not mismatch:
                 raise MatchFileError(name, f"its embedded match config is invalid: {exc}") from None
             return _cannot(name, head, f"its match config does not load in this version: {exc}")
-        out = Path(tmp) / "out" / "verify.mcap"
-        out.parent.mkdir()
-        should_stop = None if span.steps is None else _stop_after(span.steps)
+        from robocon.supervisor import RecordingFailed, record
+
+        signals = []
         try:
-            with _memory_capped(memory_limit):
-                outcome = run_match(match, out, should_stop=should_stop, wall_limit=wall_limit,
-                                    recorded_files=log.files)
-        except Exception as exc:
-            if not mismatch:
-                raise
-            return _cannot(name, head, f"the re-simulation failed: {type(exc).__name__}: {exc}")
+            outcome = record(match, Path(out_folder) / "verify.mcap", wall_limit=wall_limit,
+                             memory_limit=memory_limit, stop_after=span.steps, recorded_files=log.files,
+                             on_signal=signals.append)
+        except RecordingFailed as exc:
+            return _cannot(name, head, f"the re-simulation failed: {exc}")
+        if signals:
+            raise KeyboardInterrupt
         again = outcome.path.read_bytes()
 
     if again == data:
@@ -144,12 +148,6 @@ def _span(log: MatchLog) -> _Span:
     if not (isinstance(second, int) and 0 <= second < 1e7):
         raise MatchFileError(log.path, f"its last state hash names second {second!r}")
     return _Span(second * STEPS_PER_SECOND, f"truncated after {second} s")
-
-
-def _stop_after(steps: int):
-    """A should_stop for run_match that lets exactly `steps` physics steps run."""
-    calls = itertools.count(1)
-    return lambda: next(calls) > steps
 
 
 def _ups(rel: Any, name: str, what: str) -> int:
@@ -220,31 +218,6 @@ def _source_bytes(text: str) -> bytes:
         return raw
 
 
-@contextlib.contextmanager
-def _memory_capped(extra: int | None):
-    """Cap this process's address space at its current size plus `extra` bytes, then restore."""
-    if not extra:
-        yield
-        return
-    try:
-        import resource
-
-        with open("/proc/self/status") as status:
-            used = next(int(line.split()[1]) * 1024 for line in status if line.startswith("VmSize:"))
-        soft, hard = resource.getrlimit(resource.RLIMIT_AS)
-    except (ImportError, OSError, StopIteration, ValueError):
-        yield
-        return
-    limit = used + int(extra)
-    if hard != resource.RLIM_INFINITY:
-        limit = min(limit, hard)
-    resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
-    try:
-        yield
-    finally:
-        resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
-
-
 # --------------------------------------------------------------------------------------------------
 # Verdicts
 
@@ -269,10 +242,7 @@ def _verdict(name: str, head: list[str], diffs: list[Difference], span: _Span, m
                  f"({first_second - 1}-{first_second} s)")
     lines.append(f"{name}: DIFFERENT: {where}: {(untimed[0] if untimed else first).text}")
     if sim_abort:
-        lines.append(f"the re-simulation was aborted by the wall-clock backstop: {sim_abort.message}")
-    if sys.flags.hash_randomization:
-        lines.append("note: this process does not run under PYTHONHASHSEED=0, so programs whose output "
-                     "depends on hash order can differ (`robocon verify` sets it)")
+        lines.append(f"the re-simulation was aborted: {sim_abort.message}")
     texts = [d.text if d.t_ns is None else f"{seconds_text(d.t_ns)}: {d.text}" for d in diffs]
     if len(texts) > MAX_LISTED:
         texts = texts[:MAX_LISTED] + [f"... and {len(texts) - MAX_LISTED} more differences"]
