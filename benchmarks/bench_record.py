@@ -2,6 +2,9 @@
 
     python benchmarks/bench_record.py [--rounds 3] [--against REV]
 
+"demo record" is run_match in this process; "robocon record" is the whole command as a user runs
+it (three processes: the simulation streams the file to the recording process, which writes it),
+start-up included.
 The floor is the same pymunk scene (standard arena, the demo's four robots) with every robot
 driving (wheel targets set every step), stepped for 180 s, with no programs, no vision and no
 log. Rounds alternate floor and demo so both see the same machine load; the figures are medians.
@@ -94,6 +97,19 @@ def record_with(path_dir: Path | None, out: Path) -> dict:
     return json.loads(done.stdout)
 
 
+def command_with(path_dir: Path | None, out: Path) -> float:
+    """Seconds the whole `robocon record` of the demo takes with that code (start-up included)."""
+    env = dict(os.environ)
+    if path_dir is not None:
+        env["PYTHONPATH"] = str(path_dir)
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-P", "-m", "robocon", "record", "-q", "-o", str(out)], env=env, check=True,
+                   stdout=subprocess.DEVNULL, cwd=out.parent)
+    seconds = time.perf_counter() - start
+    out.unlink()
+    return seconds
+
+
 def compare(rev: str, rounds: int, tmp: Path) -> None:
     """Record the demo with REV's code and this tree's, alternating, and print the ratios."""
     tree = tmp / "against"
@@ -101,9 +117,12 @@ def compare(rev: str, rounds: int, tmp: Path) -> None:
     try:
         shim = _package_shim(tree, tmp / "shim")
         runs = {"this": [], rev: []}
+        commands = {"this": [], rev: []}
         for _ in range(rounds):
             runs[rev].append(record_with(shim, tmp / "against.mcap"))
             runs["this"].append(record_with(None, tmp / "this.mcap"))
+            commands[rev].append(command_with(shim, tmp / "against-command.mcap"))
+            commands["this"].append(command_with(None, tmp / "this-command.mcap"))
     finally:
         subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(tree)], check=True)
     assert all(r["code"].startswith(str(shim)) for r in runs[rev]), "REV's run did not use REV's code"
@@ -114,6 +133,17 @@ def compare(rev: str, rounds: int, tmp: Path) -> None:
     print(f"demo record, {rev:<14} {rev_s:.3f} s   file {rev_b / 1e6:.3f} MB")
     print(f"demo record, this tree     {this_s:.3f} s   file {this_b / 1e6:.3f} MB")
     print(f"this / {rev:<19} time {this_s / rev_s:.3f}x   size {this_b / rev_b:.3f}x   (medians of {rounds})")
+    this_c, rev_c = statistics.median(commands["this"]), statistics.median(commands[rev])
+    print(f"robocon record, {rev:<11} {rev_c:.3f} s   (the whole command, start-up included)")
+    print(f"robocon record, this tree  {this_c:.3f} s")
+    print(f"this / {rev:<19} time {this_c / rev_c:.3f}x")
+
+
+def record_command(out: Path) -> float:
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "robocon", "record", "-q", "-o", str(out)], check=True,
+                   stdout=subprocess.DEVNULL)
+    return time.perf_counter() - start
 
 
 def peak_memory_mb(out: Path) -> float:
@@ -134,17 +164,20 @@ def main():
         return
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "demo.mcap"
-        floors, demos = [], []
+        floors, demos, commands = [], [], []
         for _ in range(args.rounds):
             floors.append(physics_floor(match))
             demos.append(record_demo(match, out))
+            commands.append(record_command(Path(tmp) / "command.mcap"))
+            (Path(tmp) / "command.mcap").unlink()
         size = out.stat().st_size
         memory = peak_memory_mb(Path(tmp) / "mem.mcap")
-    floor, demo = statistics.median(floors), statistics.median(demos)
+    floor, demo, command = statistics.median(floors), statistics.median(demos), statistics.median(commands)
     print(f"match length           {match.duration:.0f} s simulated, {len(match.robots)} robots")
     print(f"physics floor          {floor:.3f} s  ({match.duration / floor:.0f}x real time)")
     print(f"demo record            {demo:.3f} s  ({match.duration / demo:.0f}x real time)   target >= 150x")
     print(f"demo / floor           {demo / floor:.2f}x                      target <= 4x")
+    print(f"robocon record         {command:.3f} s  ({command / demo:.2f}x demo record: start-up and processes)")
     print(f"peak memory (process)  {memory:.0f} MB                     target < 300 MB")
     print(f"match file             {size / 1e6:.2f} MB                    target < 2 MB")
 
