@@ -22,12 +22,16 @@ from robocon.formats.units import NS, TEAMS
 from robocon.formats.writer import MatchWriter, create_partial, mcap_writer, publish
 
 
-def finish_partial(partial: str | Path, path: str | Path, status: Status, abort: Abort | None = None) -> Recording:
+def finish_partial(partial: str | Path, path: str | Path, status: Status, abort: Abort | None = None, *,
+                   data: bytes | None = None) -> Recording:
     """Turn `partial` into the complete match file `path`, ended with `status` (aborted or
     interrupted) at its last whole second. Raises MatchFileError if nothing usable is there,
-    OSError if the finished file cannot be written (`partial` is then left as it was)."""
+    OSError if the finished file cannot be written (`partial` is then left as it was).
+    data: the bytes written into `partial`, as its writer kept them (robocon.recorder: what is
+    on disk may have been changed by another program); read from `partial` if None."""
     partial, path = Path(partial), Path(path)
-    data = _read(partial)
+    if data is None:
+        data = _read(partial)
     staging = path.with_name(f"{path.name}.{secrets.token_hex(4)}.finishing")
     file = create_partial(staging)
     try:
@@ -41,18 +45,23 @@ def finish_partial(partial: str | Path, path: str | Path, status: Status, abort:
     return Recording(path, result)
 
 
-def finish_cut(partial: str | Path, path: str | Path, size: int, status: Status, abort: Abort | None = None) -> Recording:
+def finish_cut(partial: str | Path, path: str | Path, size: int, status: Status, abort: Abort | None = None, *,
+               data: bytes | None = None) -> Recording:
     """Finish a recording whose disk filled up: cut `partial` back to `size` bytes (the end of
     its last whole second), then finish it as finish_partial does; if there is no room for a
     copy, finish it in place (it then needs room only for its result and index). Raises OSError
-    if even that does not fit: `partial` is then left cut at its last whole second."""
+    if even that does not fit: `partial` is then left cut at its last whole second. data: as
+    for finish_partial (its first `size` bytes are used)."""
     partial, path = Path(partial), Path(path)
     os.truncate(partial, size)
+    if data is not None:
+        data = data[:size]
     try:
-        return finish_partial(partial, path, status, abort)
+        return finish_partial(partial, path, status, abort, data=data)
     except OSError:
         pass
-    data = _read(partial)
+    if data is None:
+        data = _read(partial)
     finished = io.BytesIO()
     result = _finish(data, str(partial), status, abort, finished)
     fd = os.open(partial, os.O_WRONLY | getattr(os, "O_BINARY", 0))

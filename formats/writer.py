@@ -45,8 +45,9 @@ def partial_path(path: str | Path) -> Path:
 
 def create_partial(path: str | Path) -> BinaryIO:
     """Open a new file at `path` for writing, exclusively: FileExistsError if anything is there
-    already (another recording's file, a folder, or a symbolic link, which is never followed)."""
-    flags = (os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_BINARY", 0)
+    already (another recording's file, a folder, or a symbolic link, which is never followed).
+    It is open for reading too, so that its writer can check what is on disk (os.pread)."""
+    flags = (os.O_RDWR | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_BINARY", 0)
              | getattr(os, "O_CLOEXEC", 0))
     return os.fdopen(os.open(path, flags, 0o644), "wb")
 

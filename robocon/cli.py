@@ -234,12 +234,16 @@ def _record(match, output, as_json, quiet, wall_limit, memory_limit, pace=None, 
         if hasattr(signal, "SIGHUP") and signum == signal.SIGHUP:
             out.lost[False] = out.lost[True] = True    # the terminal is gone: say nothing more
 
+    def on_warning(text):
+        progress.clear()
+        out.echo(f"robocon: warning: {text}", err=True)
+
     from robocon.supervisor import OutputRefused, RecordingFailed, record as supervised_record
 
     try:
         outcome = supervised_record(match, output, on_print=on_print, on_progress=progress.update,
                                     wall_limit=wall_limit, memory_limit=memory_limit * 1024**2, pace=pace,
-                                    on_signal=on_signal)
+                                    on_signal=on_signal, on_warning=on_warning)
     except OutputRefused as exc:
         progress.clear()
         out.echo(f"robocon: error: {exc}", err=True)

@@ -13,9 +13,15 @@ unpickled), and finishes the file however the recording ends:
   finished up to its last whole simulated second (formats.repair);
 - the disk full: the file is cut back to its last whole second and finished if there is room.
 
+The simulation runs as the same user, so a robot can still open NAME.partial by its path (or
+through /proc): the recording process keeps its own copy of every byte it writes (`Copy`), and
+finishes the file from that copy, saying so, if what is on disk is not what it wrote. A match
+file is a few MB (the demo's is 2 MB), so the copy costs that much memory here.
+
 Messages with the command line (pickled: both ends are trusted, the simulation reaches neither):
 in ("job", dict), ("stop",), ("kill",), None (no more jobs); out ("started", pid, create time),
-("prints", lines), ("progress", done, total), ("done", path, result JSON), ("refused", text):
+("prints", lines), ("progress", done, total), ("warning", text), ("done", path, result JSON),
+("refused", text):
 bad output (exit 2), ("failed", text): nothing usable recorded (exit 1). One recording process
 can run several jobs, reusing its simulation process while that stays healthy.
 """
@@ -25,6 +31,7 @@ from __future__ import annotations
 import errno
 import json
 import os
+import secrets
 import signal
 import tempfile
 import time
@@ -159,6 +166,44 @@ def main(cli) -> None:
                 child.close()
 
 
+class Copy:
+    """The match file as the recording process writes it, with a copy of every byte kept here:
+    what the mcap Writer writes into (write, tell, flush)."""
+
+    def __init__(self, file):
+        self.file = file
+        self.data = bytearray()
+
+    def write(self, data) -> int:
+        self.file.write(data)
+        self.data += data
+        return len(data)
+
+    def tell(self) -> int:
+        return len(self.data)
+
+    def flush(self) -> None:
+        self.file.flush()
+
+    def intact(self, path: Path) -> bool:
+        """Whether `path` is still this file and holds exactly the bytes written (call after
+        flush)."""
+        fd = self.file.fileno()
+        try:
+            there, written = os.lstat(path), os.fstat(fd)
+        except OSError:
+            return False
+        if (there.st_dev, there.st_ino) != (written.st_dev, written.st_ino) or written.st_size != len(self.data):
+            return False
+        view, at = memoryview(self.data), 0
+        while at < len(view):
+            got = os.pread(fd, min(len(view) - at, 1 << 24), at)
+            if not got or got != view[at:at + len(got)]:
+                return False
+            at += len(got)
+        return True
+
+
 class Job:
     """One recording: the file, the stream into it, the watch over the child, the ending."""
 
@@ -171,6 +216,7 @@ class Job:
         # second longer than any that is not stuck: over the limit, and over a paced second.
         self.dump_after = job["dump_after"] = self.limit + 1 + (1 / job["pace"] if job.get("pace") else 0)
         self.file = None
+        self.copy: Copy | None = None   # the file's bytes as written here (see the module docstring)
         self.replay = None
         self.good_size = 0          # bytes of the file that end at a whole simulated second
         self.result: Result | None = None
@@ -210,11 +256,12 @@ class Job:
         try:
             self.file = create_partial(self.partial)
         except OSError as exc:
-            self.tell("refused", _refusal(self.output, self.partial, exc))
+            self.tell("refused", refusal(self.output, self.partial, exc))
             return self.cli is not None
         self.reserve = _reserve(self.output.parent, RESERVE_BYTES)
         try:
-            self.replay = StreamReplay(mcap_writer(self.file))
+            self.copy = Copy(self.file)
+            self.replay = StreamReplay(mcap_writer(self.copy))
             hb = self.child.heartbeat
             hb[sim.TURNS] = hb[sim.ZONE] = hb[sim.STOP] = 0
             # The child is told only the file's name: it never opens the file.
@@ -331,7 +378,7 @@ class Job:
                     self.child.kill()
                     return True
                 if "flush" in calls:
-                    self.good_size = self.file.tell()
+                    self.good_size = self.copy.tell()
                 if "finish" in calls:
                     self.finished = True
             elif kind == b"P":
@@ -363,22 +410,31 @@ class Job:
             self.reserve = None
         if self.disk_error is None and self.finished and self.result is not None and self.failure is None:
             try:
-                path = publish(self.file, self.partial, self.output)
+                path = self._publish()
             except OSError as exc:
                 self.disk_error = exc
             else:
                 self.tell("done", str(path), self.result.to_json())
                 return
+        changed = False
+        if self.disk_error is None and self.copy is not None:
+            try:
+                changed = not self._intact()
+            except OSError:
+                pass        # the disk's trouble, not another program's: finished from the copy anyway
         self._close_file()
         if self.disk_error is not None:
             self._after_disk_error()
             return
+        if changed:
+            self._warn_changed()
         status, abort = self._why()
         from robocon.formats.reader import MatchFileError
         from robocon.formats.repair import finish_partial
 
         try:
-            done = finish_partial(self.partial, self.output, status, abort)
+            done = finish_partial(self.partial, self.output, status, abort,
+                                  data=bytes(self.copy.data) if self.copy is not None else None)
         except (MatchFileError, OSError) as exc:
             if isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG):
                 self.disk_error = exc
@@ -389,6 +445,34 @@ class Job:
             self.tell("failed", f"{why}; nothing was recorded ({exc})")
             return
         self.tell("done", str(done.path), done.result.to_json())
+
+    def _intact(self) -> bool:
+        """Whether NAME.partial holds what was written (OSError: it cannot even be flushed)."""
+        self.file.flush()
+        return self.copy.intact(self.partial)
+
+    def _publish(self) -> Path:
+        """Make the finished file the match file; if what is on disk is not what was written
+        (another program wrote into it, replaced or removed it), write it afresh from the copy."""
+        if self._intact():
+            return publish(self.file, self.partial, self.output)
+        self._warn_changed()
+        self._close_file()
+        staging = self.output.with_name(f"{self.output.name}.{secrets.token_hex(4)}.finishing")
+        file = create_partial(staging)
+        try:
+            with file:
+                file.write(self.copy.data)
+                publish(file, staging, self.output)
+        except BaseException:
+            _unlink(staging)
+            raise
+        _unlink(self.partial)
+        return self.output
+
+    def _warn_changed(self) -> None:
+        self.tell("warning", f"{self.partial.name} was changed by another program while it was recorded "
+                             f"(a robot?); {self.output.name} is finished from robocon's own copy")
 
     def _close_file(self) -> None:
         if self.file is not None and not self.file.closed:
@@ -440,7 +524,8 @@ class Job:
             return
         abort = Abort(None, None, None, f"the match file could not be written further ({reason})")
         try:
-            done = finish_cut(self.partial, self.output, self.good_size, Status.ABORTED, abort)
+            done = finish_cut(self.partial, self.output, self.good_size, Status.ABORTED, abort,
+                              data=bytes(self.copy.data) if self.copy is not None else None)
         except OSError:
             kept = self.partial
             if not self.output.exists():
@@ -455,7 +540,8 @@ class Job:
         self.tell("done", str(done.path), done.result.to_json())
 
 
-def _refusal(output: Path, partial: Path, exc: OSError) -> str:
+def refusal(output: Path, partial: Path, exc: OSError) -> str:
+    """The one line saying why `output` cannot be recorded: `partial` could not be created."""
     if isinstance(exc, FileExistsError):
         if partial.is_symlink():
             what = "is a symbolic link (robocon never writes through one)"

@@ -47,7 +47,8 @@ class RecordingFailed(RoboconError):
 
 def record(match, output: str | Path, *, on_print=None, on_progress=None, wall_limit: float = 10.0,
            memory_limit: int | None = 2 * 1024**3, pace: float | None = None, stop_after: int | None = None,
-           recorded_files: dict | None = None, on_signal: Callable[[int], None] | None = None) -> Recording:
+           recorded_files: dict | None = None, on_signal: Callable[[int], None] | None = None,
+           on_warning: Callable[[str], None] | None = None) -> Recording:
     """Record `match` into `output` in supervised processes (see the module docstring).
 
     on_print(lines) and on_progress(done, total) as for run_match, called in this process;
@@ -56,7 +57,8 @@ def record(match, output: str | Path, *, on_print=None, on_progress=None, wall_l
     run_match; stop_after: end the match (interrupted) after this many physics steps (verify);
     recorded_files: the data files a re-simulation reads (as for run_match). on_signal(signum)
     is told of each Ctrl-C, hang-up or SIGTERM while recording (in the main thread; they end the
-    match). Raises OutputRefused or RecordingFailed.
+    match). on_warning(text): what went wrong without ending the recording (the match file
+    changed by another program). Raises OutputRefused or RecordingFailed.
     """
     from robocon.engine.config import to_dict
     from robocon.recorder import main as recorder_main
@@ -72,7 +74,7 @@ def record(match, output: str | Path, *, on_print=None, on_progress=None, wall_l
         there.close()
         try:
             conn.send(("job", job))
-            return _follow(conn, recorder, signals, output, on_print, on_progress)
+            return _follow(conn, recorder, signals, output, on_print, on_progress, on_warning)
         finally:
             try:
                 conn.send(None)
@@ -111,7 +113,7 @@ class _Signals:
             signal.signal(s, handler)
 
 
-def _follow(conn, recorder, signals: _Signals, output: Path, on_print, on_progress) -> Recording:
+def _follow(conn, recorder, signals: _Signals, output: Path, on_print, on_progress, on_warning) -> Recording:
     """Relay the recording process's messages until it is done; finish the file if it dies."""
     asked, sim_pid = 0, None
     while True:
@@ -134,6 +136,9 @@ def _follow(conn, recorder, signals: _Signals, output: Path, on_print, on_progre
             elif kind == "progress":
                 if on_progress is not None:
                     on_progress(message[1], message[2])
+            elif kind == "warning":
+                if on_warning is not None:
+                    on_warning(message[1])
             elif kind == "started":
                 sim_pid = message[1:3]
             elif kind == "done":

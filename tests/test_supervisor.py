@@ -21,6 +21,7 @@ import pytest
 from robocon.engine.config import load_match, match_from_programs, with_overrides
 from robocon.engine.match import run_match
 from robocon.formats.reader import read_match
+from robocon.formats.units import NS
 
 from conftest import fault_programs, recording_processes
 
@@ -66,6 +67,27 @@ def only_files(folder, *names):
     """The folder holds exactly the programs and these match files: no .partial, no staging."""
     left = sorted(p.name for p in folder.iterdir() if not p.name.endswith(".py"))
     assert left == sorted(names), left
+
+
+def the_good_robot_went_on(path, until):
+    """The well-behaved robot (tests/faults/good.py, zone 0) kept printing 'alive i' each second
+    (at i s, plus the few microseconds its code is charged): the file holds every one of its
+    lines before `until` seconds, and nothing else of it."""
+    lines = [(line.t_ns, line.text) for line in read_match(path).logs if line.zone == 0]
+    assert [text for _, text in lines] == [f"alive {i}" for i in range(len(lines))], lines
+    assert all(i * NS <= t_ns < i * NS + NS // 100 for i, (t_ns, _) in enumerate(lines)), lines
+    assert len(lines) >= until, lines
+
+
+def finished_whole(path, status):
+    """The file is finished (result record, summary and index: every tool opens it whole), with
+    `status`, and holds every simulated second up to where it says it ends."""
+    log = read_match(path)
+    assert not log.truncated and log.result is not None and log.result.status == status, (log.result, log.notes)
+    assert log.complete == (status == "complete") and not log.notes, log.notes
+    assert log.recorded_until == log.result.recorded_until
+    assert [h.second for h in log.hashes] == list(range(1, int(log.recorded_until) + 1))
+    return log
 
 
 def gone(*pids, timeout=30):
@@ -116,6 +138,8 @@ def test_hard_crash_in_a_turn_names_the_robot(tmp_path, fault, reason):
     s = summary(tmp_path / "m.mcap")
     assert s["status"] == "aborted" and s["recorded_until"] == 2.0
     assert s["abort"] == {"zone": 1, "file": f"{fault}.py", "line": 7, "message": line}
+    finished_whole(tmp_path / "m.mcap", "aborted")
+    the_good_robot_went_on(tmp_path / "m.mcap", 2)
     only_files(tmp_path, "m.mcap")
 
 
@@ -128,6 +152,8 @@ def test_a_call_that_burns_cpu_ends_the_match_within_the_limit(tmp_path):
     s = summary(tmp_path / "m.mcap")
     assert s["abort"]["zone"] == 1 and (s["abort"]["file"], s["abort"]["line"]) == ("burn.py", 7)
     assert s["recorded_until"] == 3.0
+    finished_whole(tmp_path / "m.mcap", "aborted")
+    the_good_robot_went_on(tmp_path / "m.mcap", 3)
 
 
 def test_a_call_that_blocks_ends_the_match_within_the_limit(tmp_path):
@@ -139,6 +165,8 @@ def test_a_call_that_blocks_ends_the_match_within_the_limit(tmp_path):
     assert time.monotonic() - started < 60
     s = summary(tmp_path / "m.mcap")
     assert (s["abort"]["zone"], s["abort"]["file"], s["abort"]["line"]) == (1, "block.py", 7)
+    finished_whole(tmp_path / "m.mcap", "aborted")
+    the_good_robot_went_on(tmp_path / "m.mcap", s["recorded_until"])
 
 
 def test_a_suspended_recording_goes_on_and_blames_nobody(tmp_path):
@@ -396,6 +424,53 @@ def test_garbage_from_the_simulation_is_refused_and_the_file_finished(tmp_path):
     assert done.stderr.startswith("robocon: aborted: the simulation process sent a malformed record (")
     s = summary(tmp_path / "m.mcap")
     assert s["status"] == "aborted" and s["recorded_until"] == 2.0
+    finished_whole(tmp_path / "m.mcap", "aborted")
+    the_good_robot_went_on(tmp_path / "m.mcap", 2)
+    only_files(tmp_path, "m.mcap")
+
+
+CHANGED = ("robocon: warning: m.mcap.partial was changed by another program while it was recorded (a robot?); "
+           "m.mcap is finished from robocon's own copy")
+
+
+@pytest.mark.parametrize("attack", ["overwrite", "replace"])
+def test_a_program_that_writes_the_file_by_its_path_changes_nothing(tmp_path, attack):
+    # The simulation runs as the user who records, so a program can open NAME.partial by its
+    # path (or the recording process's descriptor through /proc): the recording process keeps
+    # its own copy of what it wrote and finishes the file from that, saying so.
+    programs = fault_programs(tmp_path, "good", attack)
+    done = robocon(["record", *programs, "--duration", "4", "-q", "-o", "m.mcap"], tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.strip().splitlines() == [CHANGED]
+    log = finished_whole(tmp_path / "m.mcap", "complete")
+    assert [line.text for line in log.logs if line.zone == 1] == [
+        "wrote over the file" if attack == "overwrite" else "replaced the file"]
+    the_good_robot_went_on(tmp_path / "m.mcap", 4)
+    only_files(tmp_path, "m.mcap")
+    # Re-simulated, the attack finds other files (the overwriter finds the re-simulation's, through
+    # the recording process's descriptors, and that one too is finished from the copy), so it
+    # runs differently from 2 s on; everything before is reproduced.
+    again = robocon(["verify", "m.mcap"], tmp_path)
+    assert again.returncode == 1, again.stdout + again.stderr
+    lines = again.stdout.strip().splitlines()
+    if attack == "overwrite":
+        assert lines.pop(0) == ("m.mcap: re-simulating: verify.mcap.partial was changed by another program while "
+                                "it was recorded (a robot?); verify.mcap is finished from robocon's own copy")
+    assert lines[0].startswith("m.mcap: DIFFERENT: the re-simulation first diverges in second 3 (2-3 s): "
+                               "robot 1's output differs at line 1"), lines
+
+
+def test_a_file_written_over_then_aborted_is_finished_from_the_copy(tmp_path):
+    programs = fault_programs(tmp_path, "good", "overwrite")
+    (tmp_path / "overwrite.py").write_text((tmp_path / "overwrite.py").read_text()
+                                           + "time.sleep(0.5)\nimport ctypes\nctypes.string_at(0)\n")
+    done = robocon(["record", *programs, "-q", "-o", "m.mcap"], tmp_path)
+    assert done.returncode == 1, done.stderr
+    assert done.stderr.strip().splitlines() == [
+        CHANGED, "robocon: aborted: robot 1 crashed the simulation process (Segmentation fault) at overwrite.py:26; "
+                 "m.mcap holds the match up to then"]
+    finished_whole(tmp_path / "m.mcap", "aborted")
+    the_good_robot_went_on(tmp_path / "m.mcap", 2)
     only_files(tmp_path, "m.mcap")
 
 
@@ -429,6 +504,8 @@ def test_without_an_address_space_cap_the_memory_watch_names_the_hog(tmp_path):
     assert s["abort"]["message"].startswith("robot 1 went over the memory limit (200 MB)")
     assert s["abort"]["file"] in ("hog.py", None)
     assert s["abort"]["message"] in done.stderr
+    finished_whole(tmp_path / "m.mcap", "aborted")
+    the_good_robot_went_on(tmp_path / "m.mcap", s["recorded_until"])
 
 
 @pytest.mark.parametrize("fault, how", [("burn", "ran over 1 s of CPU time"), ("block", "waited over 1 s")])
