@@ -20,6 +20,7 @@ the simulation at once. Either way the file is finished up to then.
 
 from __future__ import annotations
 
+import os
 import signal
 from multiprocessing import get_context
 from multiprocessing.connection import wait
@@ -61,9 +62,15 @@ def record(match, output: str | Path, *, on_print=None, on_progress=None, wall_l
     changed by another program). Raises OutputRefused or RecordingFailed.
     """
     from robocon.engine.config import to_dict
-    from robocon.recorder import main as recorder_main
+    from robocon.formats.writer import partial_path
+    from robocon.recorder import main as recorder_main, refusal
 
     output = Path(output).absolute()
+    partial = partial_path(output)
+    if os.path.lexists(partial):
+        # Refused at once, before any process starts (the recording process's exclusive
+        # creation of NAME.partial is what makes it certain).
+        raise OutputRefused(refusal(output, partial, FileExistsError(partial)))
     job = {"config": to_dict(match), "base_dir": str(match.base_dir), "output": str(output),
            "wall_limit": float(wall_limit), "memory_limit": memory_limit, "prints": on_print is not None,
            "pace": pace, "stop_after": stop_after, "recorded_files": recorded_files}
