@@ -6,6 +6,7 @@ physics     the pymunk world (walls, tokens, robots, drive, contacts)
 scoring     the rules of section 2 of the spec
 vision      the camera model: what see() returns and why the other markers were not
 scheduler   robot programs as greenlets in simulated time; RobotContext, one robot's state
+memory      each robot's share of the memory limit, enforced in its own turns
 instrument  rewriting a program's syntax tree so that running it costs simulated time
 sandbox     loading a program and its helper modules, per robot
 isolation   each robot's own copies of the modules a program can change (robot, logging, warnings,

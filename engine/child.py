@@ -104,8 +104,9 @@ def _run(conn, heartbeat, dump, job: dict, from_dict, run_match, StreamWriter) -
     arm()
     try:
         match = from_dict(job["config"], Path(job["base_dir"]))
-        if job.get("memory_limit") and os.environ.get(PORTABLE_ONLY) != "1":
-            cap_address_space(int(job["memory_limit"]))
+        # Each robot's share of the limit, in its own turns, under a cap of the whole process
+        # with a reserve for the simulator (engine/memory.py); portable: the recorder's watch only.
+        memory_limit = job.get("memory_limit") if os.environ.get(PORTABLE_ONLY) != "1" else None
         stream = StreamWriter(lambda frame: send(b"W" + frame))
         stop_after = job.get("stop_after")
         steps = itertools.count(1)
@@ -120,7 +121,8 @@ def _run(conn, heartbeat, dump, job: dict, from_dict, run_match, StreamWriter) -
             match, job["output"], mcap=stream, on_print=on_print,
             on_progress=on_progress,
             should_stop=should_stop, wall_limit=job["wall_limit"], heartbeat=heartbeat,
-            pace=job.get("pace"), recorded_files=job.get("recorded_files"))
+            pace=job.get("pace"), recorded_files=job.get("recorded_files"),
+            memory_limit=int(memory_limit) if memory_limit else None)
     except (BrokenPipeError, EOFError, ConnectionError):
         raise
     except BaseException as exc:   # noqa: BLE001 - a fault of the simulator itself, reported as such
@@ -131,27 +133,6 @@ def _run(conn, heartbeat, dump, job: dict, from_dict, run_match, StreamWriter) -
         if timer:
             faulthandler.cancel_dump_traceback_later()
     send(b"D" + json.dumps(outcome.result.to_json()).encode())
-
-
-def cap_address_space(extra_bytes: int) -> bool:
-    """Cap this process's address space at its size now plus `extra_bytes` (POSIX RLIMIT_AS),
-    so that runaway allocation fails with MemoryError. False where the OS offers no such cap
-    (Windows); the recording process also watches the memory the child really uses."""
-    try:
-        import resource
-    except ImportError:
-        return False
-    import psutil
-
-    limit = psutil.Process().memory_info().vms + extra_bytes
-    soft, hard = resource.getrlimit(resource.RLIMIT_AS)
-    if hard != resource.RLIM_INFINITY:
-        limit = min(limit, hard)
-    try:
-        resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
-    except (ValueError, OSError):
-        return False
-    return True
 
 
 if __name__ == "__main__":

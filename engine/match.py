@@ -7,6 +7,7 @@ the same MatchConfig and programs give a byte-identical file.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import hashlib
 import importlib.metadata
@@ -26,6 +27,7 @@ import robocon
 from robocon.engine import arena as arena_geometry
 from robocon.engine import isolation, scoring, vision
 from robocon.engine.config import MatchConfig, to_dict
+from robocon.engine.memory import MemoryShares
 from robocon.engine.patches import patched
 from robocon.engine.physics import World
 from robocon.engine.process import DataFiles
@@ -43,30 +45,37 @@ SCORE_EVERY = 16                   # steps: the live score every 0.25 s
 
 class _Recorder:
     """The sink robots write to: everything goes to the match file; printed lines are also
-    queued for `on_print`, which the engine calls between turns, outside any robot."""
+    queued for `on_print`, which the engine calls between turns, outside any robot. It writes
+    under the engine's memory cap (`engine`), so a robot at the end of its memory share cannot
+    stop a record half-way."""
 
-    def __init__(self, writer: MatchWriter, on_print):
+    def __init__(self, writer: MatchWriter, on_print, engine=contextlib.nullcontext()):
         self.writer = writer
         self.on_print = on_print
         self.pending = []
+        self.engine = engine
 
     def log(self, t, zone, stream, text, file, line):
-        self.writer.log(t, zone, stream, text, file, line)
-        if self.on_print is not None:
-            self.pending.append((t, zone, stream, text))
+        with self.engine:
+            self.writer.log(t, zone, stream, text, file, line)
+            if self.on_print is not None:
+                self.pending.append((t, zone, stream, text))
 
     def deliver(self):
         pending, self.pending = self.pending, []
         self.on_print(pending)
 
     def event(self, t, zone, kind, **fields):
-        self.writer.event(t, zone, kind, **fields)
+        with self.engine:
+            self.writer.event(t, zone, kind, **fields)
 
     def source(self, t, zone, path, text, python=None):
-        self.writer.source(t, zone, path, text, python)
+        with self.engine:
+            self.writer.source(t, zone, path, text, python)
 
     def file(self, t, zone, path, value):
-        self.writer.file(t, zone, path, value)
+        with self.engine:
+            self.writer.file(t, zone, path, value)
 
 
 def source_name(match: MatchConfig, program_path: Path) -> str:
@@ -157,6 +166,7 @@ def run_match(
     pace: float | None = None,
     recorded_files: dict | None = None,
     mcap=None,
+    memory_limit: int | None = None,
 ) -> Recording:
     """Simulate `match` and write its file to `output` (through `output.partial`).
 
@@ -167,20 +177,22 @@ def run_match(
     recorded_files: the data files a match file holds (path -> bytes, or a folder's names), for a
     re-simulation: the programs then read those, never the disk. mcap: write through this
     instead of a file (see MatchWriter; the supervised child streams the file this way).
+    memory_limit: bytes the robots may allocate, an equal share each, enforced in each robot's
+    turns (engine/memory.py); None: no limit.
     """
     writer = MatchWriter(output, mcap=mcap)
     try:
         return _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbeat, pace,
-                    recorded_files)
+                    recorded_files, MemoryShares(memory_limit, [r.zone for r in match.robots]))
     except BaseException:
         writer.close_partial()
         raise
 
 
-def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbeat, pace, recorded_files):
+def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbeat, pace, recorded_files, memory):
     c = match.cpu
     costs = Costs.from_microseconds(c.loop, c.clock, c.print, c.api, c.sleep)
-    recorder = _Recorder(writer, on_print)
+    recorder = _Recorder(writer, on_print, memory.engine)
     writer.inputs({
         "version": robocon.__version__,
         # What else decides the numbers: a file re-simulated under other versions may differ.
@@ -203,6 +215,7 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
         offsets.append(tuple(noise.uniform(-noise_level, noise_level, size=2)) if noise_level else (0.0, 0.0))
         ctx = RobotContext(entry.zone, entry.program, entry.config, match.mode, costs, program_rng, noise, recorder,
                            numpy_seed=numpy_seed)
+        ctx.memory = memory
         contexts.append(ctx)
     scheduler = Scheduler(contexts, wall_limit=wall_limit, heartbeat=heartbeat)
     code_cache: dict = {}
@@ -218,7 +231,7 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
         [(b.length, b.width, b.height) for b in world.bodies if b.kind == BodyKind.ROBOT],
         [b.ident for b in world.bodies if b.kind == BodyKind.TOKEN])
     for index, ctx in enumerate(contexts):
-        ctx.camera = _camera(index, ctx, world, vision_scene, writer)
+        ctx.camera = _camera(index, ctx, world, vision_scene, writer, memory.engine)
 
     a = match.arena
     zone_rects = [arena_geometry.zone_rect(a, z) for z in TEAMS]
@@ -240,7 +253,7 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
     # file with its inputs, which can be finished and opened.
     writer.flush()
     wall_start = _wall()
-    with patched(), isolation.match_state():
+    with patched(), isolation.match_state(), memory:
         try:
             for step in range(1, total_steps + 1):
                 if should_stop is not None and should_stop():
@@ -310,12 +323,17 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
     return Recording(writer.finish(), result)
 
 
-def _camera(index, ctx, world, scene, writer):
-    """Robot `index`'s camera: capture from the world as it is now, log the see() record.
-    `library` is how the robot's library reads the picture (vision.capture's keywords)."""
+def _camera(index, ctx, world, scene, writer, engine):
+    """Robot `index`'s camera: capture from the world as it is now, log the see() record (under
+    the engine's memory cap: see _Recorder). `library` is how the robot's library reads the
+    picture (vision.capture's keywords)."""
     config = ctx.config.camera
 
     def camera(res, t_ns, **library):
+        with engine:
+            return capture(res, t_ns, **library)
+
+    def capture(res, t_ns, **library):
         for mode in vision.CAMERA_FOCAL_LENGTHS:
             if mode == res:
                 res = mode

@@ -277,14 +277,17 @@ class Program:
             if not ctx.killed:
                 self._crashed(RuntimeError("the program was stopped from outside"))
         except BaseException as exc:
-            self._crashed(exc)
-            # A crashed program's objects (its globals, its frames via the traceback) would stay
-            # alive with the module table: after a MemoryError they hold the memory the rest of
-            # the match needs.
-            exc.__traceback__ = None
-            for module in self.modules.values():
-                module.__dict__.clear()
-            gc.collect()
+            with ctx.memory.engine:   # the robot may be at the end of its memory share
+                if isinstance(exc, MemoryError) and not exc.args and ctx.memory.active:
+                    exc.args = (ctx.memory.describe(ctx.zone),)
+                self._crashed(exc)
+                # A crashed program's objects (its globals, its frames via the traceback) would
+                # stay alive with the module table: after a MemoryError they hold the memory the
+                # rest of the match needs.
+                exc.__traceback__ = None
+                for module in self.modules.values():
+                    module.__dict__.clear()
+                gc.collect()
         finally:
             ctx.flush_output()
 

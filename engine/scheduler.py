@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 from greenlet import GreenletExit, getcurrent
 
+from robocon.engine.memory import MemoryShares
 from robocon.formats.records import EventKind, RobotStatus, Stream
 from robocon.formats.units import NS
 from robocon.robot.context import ContextGreenlet
@@ -106,6 +107,7 @@ class RobotContext:
         self.power_cut_at = None     # (file, line) of the R.stop() that cut it
         self.warned = set()          # the keys of the warnings given once
         self.process = None          # what its program sees of its process (engine.process.ProcessView)
+        self.memory = MemoryShares(None, ())   # the match's memory account (engine/memory.py); none by default
 
     # -- time ------------------------------------------------------------------------------
     def charge(self, ns):
@@ -122,7 +124,10 @@ class RobotContext:
     def pause(self):
         """Return to the scheduler until the world catches up with this robot's clock."""
         if not self.killed:
+            memory = self.memory
+            memory.leave(self)
             self.parent.switch()
+            memory.enter(self)
         if self.killed:
             raise GreenletExit
 
@@ -300,7 +305,11 @@ class Scheduler:
 
     def start(self, ctx, run):
         """Create the robot's greenlet; `run()` is its whole life (load and run the program)."""
-        g = ContextGreenlet(run, self.main, ctx)
+        def life():
+            ctx.memory.enter(ctx)   # each turn runs under what is left of the robot's memory share
+            run()
+
+        g = ContextGreenlet(life, self.main, ctx)
         ctx.parent = self.main
         ctx.greenlet = g
 
@@ -319,6 +328,7 @@ class Scheduler:
             try:
                 ctx.greenlet.switch()
             finally:
+                ctx.memory.leave(ctx)
                 ctx.asyncio = _thread_state(outside)
             if hb is not None:
                 hb[1] = 0
@@ -341,5 +351,6 @@ class Scheduler:
                 try:
                     g.throw(GreenletExit)
                 finally:
+                    ctx.memory.leave(ctx)
                     ctx.asyncio = _thread_state(outside)
             ctx.done = True

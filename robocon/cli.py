@@ -190,7 +190,8 @@ def _match_options(command):
                      help="Seconds one robot turn may take (CPU time, or waiting in one call) before the "
                           "recording is aborted."),
         click.option("--memory-limit", default=2048, show_default=True, type=click.IntRange(min=64),
-                     help="Megabytes the match may allocate beyond what the simulator itself uses."),
+                     help="Megabytes the robots may allocate, an equal share each (a robot over its "
+                          "share gets a MemoryError; the simulator keeps its own reserve)."),
     ]
     for option in reversed(options):
         command = option(command)
@@ -383,7 +384,7 @@ def info(file, as_json):
 @click.option("--wall-limit", default=10.0, show_default=True, type=click.FloatRange(min=0.1),
               help="Seconds one robot turn may take (as for record).")
 @click.option("--memory-limit", default=2048, show_default=True, type=click.IntRange(min=64),
-              help="Megabytes the match may allocate (as for record).")
+              help="Megabytes the robots may allocate, an equal share each (as for record).")
 def verify(file, wall_limit, memory_limit):
     """Re-simulate a match from its file's own inputs and compare it, record by record.
 

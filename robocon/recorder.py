@@ -41,6 +41,7 @@ from pathlib import Path
 
 from robocon import spawn
 from robocon.engine import child as sim
+from robocon.engine.memory import RESERVE
 from robocon.formats.records import Abort, Result, Status
 from robocon.formats.stream import StreamError, StreamReplay
 from robocon.formats.writer import create_partial, mcap_writer, partial_path, publish
@@ -320,8 +321,9 @@ class Job:
         if sample is None:
             return False
         if self.memory_limit is None and self.good_size and self.job.get("memory_limit"):
-            # What the simulator itself uses, once it has loaded and written its first second.
-            self.memory_limit = sample.rss + int(self.job["memory_limit"])
+            # What the simulator itself uses, once it has loaded and written its first second,
+            # plus the robots' limit and the simulator's own reserve (engine/memory.py).
+            self.memory_limit = sample.rss + int(self.job["memory_limit"]) + RESERVE
         hb = self.child.heartbeat
         turn = (hb[sim.TURNS], hb[sim.ZONE])
         if turn != self.turn:

@@ -69,7 +69,7 @@ def verify(path, *, wall_limit: float = 10.0, memory_limit: int | None = 2 * 102
 
     Raises MatchFileError (one line) if the file is not a readable match file, KeyboardInterrupt
     if a Ctrl-C (or hang-up, or SIGTERM) ended the re-simulation. wall_limit and memory_limit
-    (bytes beyond what the simulator uses; None: no cap): as for `robocon record`.
+    (bytes the robots may allocate, an equal share each; None: no cap): as for `robocon record`.
     """
     name = str(path)
     try:

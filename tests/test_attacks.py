@@ -37,8 +37,8 @@ def record(tmp_path, *programs, args=(), duration=4, timeout=120):
     return proc, summary, log
 
 
-def verify(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "robocon", "verify", "match.mcap"], cwd=tmp_path,
+def verify(tmp_path, *args):
+    proc = subprocess.run([sys.executable, "-m", "robocon", "verify", "match.mcap", *args], cwd=tmp_path,
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "identical" in proc.stdout
@@ -120,3 +120,20 @@ def test_exec_eval_and_compile_cost_simulated_time(tmp_path):
     proc, summary, log = record(tmp_path, "exec_loop.py")
     # 100,000 iterations at 2 us each, plus the 10 us clock read between the two time.time().
     assert [text for _, text in lines(log, 1)] == ["exec 0.20001", "eval 0.20001", "compile 0.20001"]
+
+
+def test_a_hoarder_fails_at_its_own_line_and_the_others_still_allocate(tmp_path):
+    # 768 MB shared by three robots: 256 MB each. The hoarder takes all of its share it can in
+    # 10 MB blocks and keeps it; at 1 s the robot beside it allocates 100 MB at once, which
+    # fails if the cap is the whole match's (the hoarder took it all).
+    proc, summary, log = record(tmp_path, "hoard.py", "big.py", args=("--memory-limit", "768"))
+    [(_, hoarded)] = lines(log, 1)
+    # its program and what it imported took a few MB of its share
+    assert hoarded.startswith("hoarded ") and 200 <= int(hoarded.split()[1]) <= 250, hoarded
+    kind, file, at, message = error_of(summary)
+    assert (kind, file, at) == ("MemoryError", "hoard.py", 12)
+    assert message.startswith("robot 1 ran out of its share of memory: 256 MB (the memory limit of 768 MB "
+                              "shared by 3 robots")
+    assert [robot["status"] for robot in summary["robots"]] == ["running", "crashed", "finished"]
+    assert lines(log, 2) == [(1.0, "allocated 100 MB"), (1.5, "still here")]
+    verify(tmp_path, "--memory-limit", "768")
