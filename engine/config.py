@@ -178,6 +178,7 @@ class MatchConfig:
     base_dir: pathlib.Path
     files: tuple[tuple[str, str], ...]
     warnings: tuple[str, ...] = ()
+    untrusted: bool = False   # robot code held to engine/untrusted.py (record --untrusted)
 
 
 class ConfigError(RoboconError):
@@ -327,6 +328,7 @@ MATCH_SCHEMA: dict = {
     "seed": F(int, f"[0, {2**63 - 1}]", desc="the match seed", default=0),
     "duration": F(float, "(0, 3600]", "s", "match length", default=MATCH_SECONDS),
     "mode": F(str, desc="R.mode", choices=("dev", "comp"), default="dev"),
+    "untrusted": F(bool, desc="hold robot code to the rules of --untrusted (engine/untrusted.py)", default=False),
     "arena": F(str, desc="arena file", allowed=_PATH + " to an arena file"),
     "cpu": CPU_SCHEMA,
     "robots": Rows(ROBOT_ENTRY_SCHEMA),
@@ -342,6 +344,7 @@ _DICT_SCHEMA: dict = {
     "seed": MATCH_SCHEMA["seed"],
     "duration": MATCH_SCHEMA["duration"],
     "mode": MATCH_SCHEMA["mode"],
+    "untrusted": MATCH_SCHEMA["untrusted"],
     "arena": ARENA_SCHEMA,
     "cpu": CPU_SCHEMA,
     "robots": Rows(_DICT_ROBOT_SCHEMA),
@@ -895,6 +898,7 @@ def load_match(path: str | Path) -> MatchConfig:
         seed=int(top["seed"]),
         duration=float(top["duration"]),
         mode=str(top["mode"]),
+        untrusted=bool(top["untrusted"]),
         arena=arena,
         robots=tuple(sorted(entries, key=lambda e: e.zone)),
         cpu=CpuCosts(**{k: float(v) for k, v in cpu.items()}),
@@ -937,9 +941,13 @@ def match_from_programs(programs: Sequence[str], base_dir: Path) -> MatchConfig:
     )
 
 
-def with_overrides(match: MatchConfig, *, seed: int | None = None, duration: float | None = None) -> MatchConfig:
-    """The match with a command-line --seed / --duration applied, validated like the match file."""
+def with_overrides(match: MatchConfig, *, seed: int | None = None, duration: float | None = None,
+                   untrusted: bool = False) -> MatchConfig:
+    """The match with a command-line --seed / --duration applied, validated like the match file;
+    untrusted=True (--untrusted) makes it untrusted (a match file's `untrusted = true` stays)."""
     changes: dict[str, Any] = {}
+    if untrusted:
+        changes["untrusted"] = True
     if seed is not None:
         _check_field(seed, MATCH_SCHEMA["seed"], _Src("command line"), ("--seed",))
         changes["seed"] = int(seed)
@@ -975,6 +983,8 @@ def to_dict(match: MatchConfig) -> dict:
         ],
         "files": [[p, t] for p, t in match.files],
         "warnings": list(match.warnings),
+        # Only when set: the files of every other match stay as they were, byte for byte.
+        **({"untrusted": True} if match.untrusted else {}),
     }
 
 
@@ -1007,6 +1017,7 @@ def from_dict(d: dict, base_dir: Path) -> MatchConfig:
         seed=int(top["seed"]),
         duration=float(top["duration"]),
         mode=str(top["mode"]),
+        untrusted=bool(top["untrusted"]),
         arena=arena,
         robots=tuple(sorted(entries, key=lambda e: e.zone)),
         cpu=CpuCosts(**{k: float(v) for k, v in _defaults(CPU_SCHEMA, d.get("cpu", {})).items()}),

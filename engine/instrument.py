@@ -5,17 +5,26 @@ Every loop iteration and every call of a function defined in the program charges
 each function body, and around each comprehension's iterable. Every `except` handler first calls
 `__robocon_check__()`, so that a program cannot swallow the end of the match with a bare
 `except:`. Line numbers are kept, so tracebacks point at the student's own lines.
+
+No program may name the hooks (`__robocon_*`): it could replace them and run for free. With
+--untrusted (guard=True), each attribute engine/untrusted.py watches (`x._y`, `x.gi_frame`,
+every attribute set or deleted) is first passed through `__robocon_guard__(x, "name", store)`,
+which refuses what a robot may not reach, at the program's line.
 """
 
 import ast
 import builtins
 import copy
 
+from robocon.engine.untrusted import watched
+
 _compile = builtins.compile   # bound before patches.py puts the robot-aware one in its place
 
 TICK = "__robocon_tick__"
 ITER = "__robocon_iter__"
 CHECK = "__robocon_check__"
+GUARD = "__robocon_guard__"
+HOOK_PREFIX = "__robocon"
 
 
 def _call(name, node):
@@ -33,10 +42,53 @@ def _has_docstring(body):
 
 
 class _Instrumenter(ast.NodeTransformer):
-    def __init__(self, calls: bool = True):
+    def __init__(self, calls: bool = True, guard: bool = False, filename: str = "<string>"):
         self.calls = calls
+        self.guard = guard
+        self.filename = filename
+
+    def _refuse(self, node, message):
+        line = getattr(node, "lineno", None)
+        raise SyntaxError(message, (self.filename, line, getattr(node, "col_offset", 0) + 1, None))
+
+    def _hook_name(self, name, node):
+        if name.startswith(HOOK_PREFIX):
+            self._refuse(node, f"the name {name} is the simulator's (it charges the program's time)")
+
+    def visit_Name(self, node):
+        self._hook_name(node.id, node)
+        if self.guard and node.id == "__builtins__":
+            if not isinstance(node.ctx, ast.Load):
+                self._refuse(node, "__builtins__ cannot be changed with --untrusted")
+            return ast.copy_location(_guard_call(ast.Constant(None), "__builtins__", False), node)
+        return node
+
+    def visit_arg(self, node):
+        self._hook_name(node.arg, node)
+        return self.generic_visit(node)
+
+    def visit_Attribute(self, node):
+        self.generic_visit(node)
+        self._hook_name(node.attr, node)
+        if self.guard:
+            store = not isinstance(node.ctx, ast.Load)
+            if watched(node.attr, store):
+                node.value = ast.copy_location(_guard_call(node.value, node.attr, store), node.value)
+        return node
+
+    def _names(self, node):
+        for name in node.names:   # aliases of an import; names of global and nonlocal
+            self._hook_name(name if isinstance(name, str) else name.asname or name.name, node)
+        return self.generic_visit(node)
+
+    visit_Import = visit_ImportFrom = visit_Global = visit_Nonlocal = _names
+
+    def visit_ClassDef(self, node):
+        self._hook_name(node.name, node)
+        return self.generic_visit(node)
 
     def _function(self, node):
+        self._hook_name(node.name, node)
         self.generic_visit(node)
         if self.calls:
             at = 1 if _has_docstring(node.body) else 0
@@ -76,16 +128,21 @@ class _Instrumenter(ast.NodeTransformer):
         return node
 
 
-def instrument(tree: ast.AST, calls: bool = True) -> ast.AST:
+def _guard_call(value, name, store):
+    return ast.Call(ast.Name(GUARD, ast.Load()), [value, ast.Constant(name), ast.Constant(store)], [])
+
+
+def instrument(tree: ast.AST, calls: bool = True, guard: bool = False, filename: str = "<string>") -> ast.AST:
     """Return `tree` with the time-charging calls inserted (the tree is modified in place).
-    calls=False charges loops only, not calls (for helpers that stand in for builtins)."""
-    tree = _Instrumenter(calls).visit(tree)
+    calls=False charges loops only, not calls (for helpers that stand in for builtins); guard:
+    the checks of --untrusted. A SyntaxError names a use of the simulator's own names."""
+    tree = _Instrumenter(calls, guard, filename).visit(tree)
     return ast.fix_missing_locations(tree)
 
 
-def compile_tree(tree: ast.Module, filename: str, calls: bool = True):
+def compile_tree(tree: ast.Module, filename: str, calls: bool = True, guard: bool = False):
     """Instrument and compile a parsed program (a Python 2 one arrives translated)."""
-    return _compile(instrument(tree, calls), filename, "exec", dont_inherit=True)
+    return _compile(instrument(tree, calls, guard, filename), filename, "exec", dont_inherit=True)
 
 
 def compile_program(source: str, filename: str):
@@ -93,13 +150,16 @@ def compile_program(source: str, filename: str):
     return compile_tree(ast.parse(source, filename=filename), filename)
 
 
-def compile_instrumented(source, filename, mode: str, flags: int = 0, optimize: int = -1, feature_version: int = -1):
+def compile_instrumented(source, filename, mode: str, flags: int = 0, optimize: int = -1, feature_version: int = -1,
+                         guard: bool = False):
     """compile() of code a program compiles itself (exec, eval, compile), instrumented like its
-    modules; `source` is text, bytes or a syntax tree (which is copied, not changed). Errors are
-    Python's own (a SyntaxError names the string's line)."""
+    modules (guard: with the checks of --untrusted); `source` is text, bytes or a syntax tree
+    (which is copied, not changed). Errors are Python's own (a SyntaxError names the string's
+    line)."""
     if isinstance(source, ast.AST):
         tree = copy.deepcopy(source)
     else:
         tree = _compile(source, filename, mode, flags | ast.PyCF_ONLY_AST, True, optimize,
                         _feature_version=feature_version)
-    return _compile(instrument(tree), filename, mode, flags & ~ast.PyCF_ONLY_AST, True, optimize)
+    return _compile(instrument(tree, True, guard, filename), filename, mode, flags & ~ast.PyCF_ONLY_AST, True,
+                    optimize)

@@ -216,6 +216,7 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
         ctx = RobotContext(entry.zone, entry.program, entry.config, match.mode, costs, program_rng, noise, recorder,
                            numpy_seed=numpy_seed)
         ctx.memory = memory
+        ctx.untrusted = match.untrusted
         contexts.append(ctx)
     scheduler = Scheduler(contexts, wall_limit=wall_limit, heartbeat=heartbeat)
     code_cache: dict = {}

@@ -35,9 +35,10 @@ import time
 import types
 from collections.abc import MutableMapping
 
-from robocon.engine.instrument import CHECK, ITER, TICK, compile_instrumented
+from robocon.engine.instrument import CHECK, GUARD, ITER, TICK, compile_instrumented
 from robocon.engine.process import SysModule
 from robocon.engine.scheduler import ProgramExit
+from robocon.engine.untrusted import refused
 from robocon.formats.records import Stream
 from robocon.formats.units import EPOCH_NS, NS
 from robocon.robot.context import current_context
@@ -647,10 +648,16 @@ _FUTURE_FLAGS = functools.reduce(operator.or_, (getattr(__future__, name).compil
 
 
 def _hooks(frame):
-    """The time-charging hooks of the robot code running in `frame`, or None if it is not robot
-    code (the engine, the import system, the standard library)."""
+    """The hooks of the robot code running in `frame` (the time-charging ones, and the guard of
+    --untrusted or None), or None if it is not robot code (the engine, the import system, the
+    standard library)."""
     found = frame.f_globals
-    return (found[TICK], found[ITER], found[CHECK]) if TICK in found else None
+    return (found[TICK], found[ITER], found[CHECK], found.get(GUARD)) if TICK in found else None
+
+
+def _guard_of(hooks):
+    """The robot's engine.untrusted.Guard, if its match is --untrusted."""
+    return None if hooks is None or hooks[3] is None else _ctx().guard
 
 
 def _make_code_functions(real_compile, real_exec, real_eval):
@@ -661,18 +668,37 @@ def _make_code_functions(real_compile, real_exec, real_eval):
     ones. Either way they behave as Python's own: the caller's __future__ features are
     inherited, and exec/eval without a namespace use the caller's."""
 
-    def _compile(source, filename, mode, flags, optimize, feature_version, robot):
-        if robot and not flags & ast.PyCF_ONLY_AST:
-            return compile_instrumented(source, filename, mode, flags, optimize, feature_version)
+    def _compile(source, filename, mode, flags, optimize, feature_version, hooks):
+        if hooks is not None and not flags & ast.PyCF_ONLY_AST:
+            guard = _guard_of(hooks)
+            code = compile_instrumented(source, filename, mode, flags, optimize, feature_version,
+                                        guard=guard is not None)
+            return code if guard is None else guard.note_compiled(code)
         return real_compile(source, filename, mode, flags, True, optimize, _feature_version=feature_version)
 
     def compile(source, filename, mode, flags=0, dont_inherit=False, optimize=-1, *, _feature_version=-1):
         frame = sys._getframe(1)
         if not dont_inherit:
             flags |= frame.f_code.co_flags & _FUTURE_FLAGS
-        return _compile(source, filename, mode, flags, optimize, _feature_version, _hooks(frame) is not None)
+        return _compile(source, filename, mode, flags, optimize, _feature_version, _hooks(frame))
+
+    def code_of(source, mode, frame, hooks):
+        if isinstance(source, types.CodeType):
+            guard = _guard_of(hooks)
+            if guard is not None and not guard.may_run(source):
+                raise refused(f"{mode}() of a code object the program's compile() did not make")
+            return source
+        if mode == "eval":
+            if isinstance(source, str):
+                source = source.lstrip(" \t")
+            elif isinstance(source, (bytes, bytearray)):
+                source = bytes(source).lstrip(b" \t")
+        return _compile(source, "<string>", mode, frame.f_code.co_flags & _FUTURE_FLAGS, -1, -1, hooks)
 
     def namespace(frame, globals, locals, hooks):
+        if globals is not None and globals is not frame.f_globals and _guard_of(hooks) is not None:
+            # It could change the hooks in a namespace of its own (engine/untrusted.py).
+            raise refused(f"{sys._getframe(1).f_code.co_name}() in a namespace of the program's own")
         if globals is None:
             globals = frame.f_globals
             if locals is None:
@@ -680,15 +706,15 @@ def _make_code_functions(real_compile, real_exec, real_eval):
         if isinstance(globals, dict):
             globals.setdefault("__builtins__", frame.f_builtins)
             if hooks is not None:
-                globals[TICK], globals[ITER], globals[CHECK] = hooks
+                globals[TICK], globals[ITER], globals[CHECK] = hooks[:3]
+                if hooks[3] is not None:
+                    globals[GUARD] = hooks[3]
         return globals, locals
 
     def exec(source, globals=None, locals=None, /, *, closure=None):
         frame = sys._getframe(1)
         hooks = _hooks(frame)
-        if not isinstance(source, types.CodeType):
-            flags = frame.f_code.co_flags & _FUTURE_FLAGS
-            source = _compile(source, "<string>", "exec", flags, -1, -1, hooks is not None)
+        source = code_of(source, "exec", frame, hooks)
         globals, locals = namespace(frame, globals, locals, hooks)
         if closure is not None:
             return real_exec(source, globals, locals, closure=closure)
@@ -697,13 +723,7 @@ def _make_code_functions(real_compile, real_exec, real_eval):
     def eval(source, globals=None, locals=None, /):
         frame = sys._getframe(1)
         hooks = _hooks(frame)
-        if not isinstance(source, types.CodeType):
-            if isinstance(source, str):
-                source = source.lstrip(" \t")
-            elif isinstance(source, (bytes, bytearray)):
-                source = bytes(source).lstrip(b" \t")
-            flags = frame.f_code.co_flags & _FUTURE_FLAGS
-            source = _compile(source, "<string>", "eval", flags, -1, -1, hooks is not None)
+        source = code_of(source, "eval", frame, hooks)
         globals, locals = namespace(frame, globals, locals, hooks)
         return real_eval(source, globals, locals)
 

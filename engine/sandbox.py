@@ -27,11 +27,12 @@ from pathlib import Path, PurePosixPath
 from greenlet import GreenletExit
 
 from robocon.engine import python2
-from robocon.engine.instrument import CHECK, ITER, TICK, compile_tree
+from robocon.engine.instrument import CHECK, GUARD, ITER, TICK, compile_tree
 from robocon.engine.isolation import PrivateModules, is_private
 from robocon.engine.patches import CODE_BUILTINS, make_datetime_module, robot_open
 from robocon.engine.process import DataFiles, ProcessView
 from robocon.engine.scheduler import ProgramExit
+from robocon.engine.untrusted import Guard, check_module, guard
 from robocon.formats.records import ErrorRecord, EventKind, RobotStatus, Stream
 
 _real_import = builtins.__import__
@@ -71,9 +72,18 @@ class Program:
         b.update(__import__=self._import, print=self._print, input=_no_input, breakpoint=_no_breakpoint,
                  open=robot_open, **CODE_BUILTINS)
         self.builtins = b
-        self.private = ctx.private_modules = PrivateModules(b, ctx.free)
+        # The hooks the instrumentation calls are closures, not the context's bound methods, so
+        # that `__self__` leads nowhere (and no program may name them: engine/instrument.py).
+        self._tick, self._check = _make_tick(ctx), _make_check(ctx)
+        self._iter = _make_tick_iter(self._tick)
+        untrusted = getattr(ctx, "untrusted", False)
+        # The private copies (engine/isolation.py) are the library's code: with --untrusted they
+        # import as the simulator does, and the program gets them through its guard.
+        library = dict(b, __import__=self._library_import) if untrusted else b
+        self.private = ctx.private_modules = PrivateModules(library, ctx.free)
         ctx.import_module = self.import_module
-        self._iter = _make_tick_iter(ctx)
+        # --untrusted (engine/untrusted.py): its builtins checked, its imports copies of its own
+        self.guard = ctx.guard = Guard(self.process.sys, b) if untrusted else None
         self._code_cache = {} if code_cache is None else code_cache
         self.python = getattr(ctx.config, "python", "auto")   # the robot config's `python` key
         self._python2_modules: dict[str, frozenset] = {}      # module name -> its __future__ features
@@ -117,9 +127,10 @@ class Program:
             "__builtins__": self.builtins,
             "__spec__": None,
             "__loader__": None,
-            TICK: self.ctx.tick,
+            TICK: self._tick,
             ITER: self._iter,
-            CHECK: self.ctx.check,
+            CHECK: self._check,
+            **({} if self.guard is None else {GUARD: guard}),
         }
 
     def _load(self, dotted: str) -> types.ModuleType:
@@ -162,13 +173,14 @@ class Program:
         """(code, 2 or 3, __future__ features) of a module; its source goes to the match file
         first, noting when it is read as Python 2."""
         text = self._read(rel)
-        key = (rel, text, self.python, "__main__" in self._python2_modules)
+        guarded = self.guard is not None
+        key = (rel, text, self.python, "__main__" in self._python2_modules, guarded)
         entry = self._code_cache.get(key)
         try:
             if entry is None:
                 prefer = 2 if "__main__" in self._python2_modules else 3
                 version, tree, features = python2.choose(text, rel, self.python, prefer)
-                entry = self._code_cache[key] = (compile_tree(tree, rel), version, features)
+                entry = self._code_cache[key] = (compile_tree(tree, rel, guard=guarded), version, features)
         except python2.Python2Error:
             self.ctx.sink.source(self.ctx.clock, self.ctx.zone, rel, text, python=2)
             raise
@@ -181,11 +193,26 @@ class Program:
     def _python2_runtime(self) -> dict:
         """python2_runtime.py's names, run in this robot's space (made on first use)."""
         if self._runtime is None:
-            namespace = {"__name__": "python2_runtime", "__builtins__": self.builtins, TICK: self.ctx.tick,
-                         ITER: self._iter, CHECK: self.ctx.check}
+            # The runtime is the simulator's code: what it imports itself is not the program's
+            # import (--untrusted holds the program's imports to engine/untrusted.py, not its).
+            own = {name: self.builtins[name] for name in _GUARDED_BUILTINS}
+            builtins_ = dict(self.builtins, __import__=self._library_import,
+                             **{name: getattr(builtins, name) for name in _GUARDED_BUILTINS if name != "__import__"})
+            namespace = {"__name__": "python2_runtime", "__builtins__": builtins_, TICK: self._tick,
+                         ITER: self._iter, CHECK: self._check}
             exec(_runtime_code(), namespace)
+            namespace["BUILTINS"].update(own)   # what Python 2 modules get: the program's own
             self._runtime = namespace
         return self._runtime
+
+    def _library_import(self, name, globals=None, locals=None, fromlist=(), level=0):
+        """The import of the simulator's own code run in the robot (its private copies, the
+        Python 2 runtime): the program's import without --untrusted's checks."""
+        guard, self.guard = self.guard, None
+        try:
+            return self._import(name, globals, locals, fromlist, level)
+        finally:
+            self.guard = guard
 
     # -- builtins ---------------------------------------------------------------------------
     def _import(self, name, globals=None, locals=None, fromlist=(), level=0):
@@ -197,22 +224,23 @@ class Program:
         if level:
             package = (globals or {}).get("__package__")
             if package and is_private(package):
-                return self.private.import_(importlib.util.resolve_name("." * level + name, package), fromlist)
+                return self._guarded(self.private.import_(importlib.util.resolve_name("." * level + name, package),
+                                                          fromlist))
             if not package or package.partition(".")[0] not in self.modules:
-                return _real_import(name, globals, locals, fromlist, level)
+                return self._library(name, globals, locals, fromlist, level)
             name = importlib.util.resolve_name("." * level + name, package)
             if not fromlist:
                 self._load(name)
                 return self.modules[name.partition(".")[0]]
         top = name.partition(".")[0]
         if is_private(name) and (top in _NEVER_LOCAL or self._find(top) is None):
-            return self.private.import_(name, fromlist)
+            return self._guarded(self.private.import_(name, fromlist))
         if top == "datetime":
             return self._datetime
         if top == "sys":
-            return self.process.sys
+            return self.process.sys if self.guard is None else self.guard.sys
         if self._find(top) is None:
-            return _real_import(name, globals, locals, fromlist, level)
+            return self._library(name, globals, locals, fromlist, level)
         module = self._load(name)
         if not fromlist:
             return self.modules[top]
@@ -221,6 +249,18 @@ class Program:
                 if item != "*" and not hasattr(module, item) and self._find(f"{name}.{item}"):
                     self._load(f"{name}.{item}")
         return module
+
+    def _library(self, name, globals, locals, fromlist, level):
+        """A module not of the program's own: Python's import, or with --untrusted, the robot's
+        checked copy of it (engine/untrusted.py)."""
+        if self.guard is None:
+            return _real_import(name, globals, locals, fromlist, level)
+        if not level:
+            check_module(name)
+        return self.guard.module(_real_import(name, globals, locals, fromlist, level))
+
+    def _guarded(self, module):
+        return module if self.guard is None else self.guard.module(module)
 
     def _python2_import(self, name, globals, fromlist, features):
         """What `import name` meant in a Python 2 module, where it differs: first the program's
@@ -232,7 +272,8 @@ class Program:
             module = self._load(f"{package}.{name}")
             return module if fromlist else self.modules[f"{package}.{top}"]
         if name == top and self._find(top) is None:
-            return self._python2_runtime()["module"](top)
+            module = self._python2_runtime()["module"](top)
+            return None if module is None else self._guarded(module)
         return None
 
     def import_module(self, name, package=None):
@@ -329,6 +370,10 @@ class Program:
         ctx.set_motor(2, 0.0)
 
 
+# The builtins a program's own differ in (its import; with --untrusted, engine/untrusted.py's).
+_GUARDED_BUILTINS = ("__import__", "getattr", "hasattr", "setattr", "delattr", "vars", "locals", "globals")
+
+
 @functools.lru_cache(maxsize=1)
 def _runtime_code():
     """python2_runtime.py compiled as robot code: its loops charge time, calls to it do not."""
@@ -336,8 +381,27 @@ def _runtime_code():
     return compile_tree(ast.parse(text), "<python2 runtime>", calls=False)
 
 
-def _make_tick_iter(ctx):
-    tick = ctx.tick
+def _make_tick(ctx):
+    """__robocon_tick__: one loop iteration or call of the program's (RobotContext.tick)."""
+    loop = ctx.costs.loop
+
+    def tick():
+        ctx.clock += loop
+        if ctx.clock >= ctx.deadline:
+            ctx.pause()
+
+    return tick
+
+
+def _make_check(ctx):
+    """__robocon_check__: the first thing of every `except` handler (RobotContext.check)."""
+    def check():
+        ctx.check()
+
+    return check
+
+
+def _make_tick_iter(tick):
 
     class TickIter:
         """Wraps a comprehension's iterable: each item charges one loop iteration."""

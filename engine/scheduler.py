@@ -108,6 +108,8 @@ class RobotContext:
         self.warned = set()          # the keys of the warnings given once
         self.process = None          # what its program sees of its process (engine.process.ProcessView)
         self.memory = MemoryShares(None, ())   # the match's memory account (engine/memory.py); none by default
+        self.untrusted = False       # its code held to engine/untrusted.py (record --untrusted)
+        self.guard = None            # then its engine.untrusted.Guard (made by the sandbox)
 
     # -- time ------------------------------------------------------------------------------
     def charge(self, ns):

@@ -192,13 +192,17 @@ def _match_options(command):
         click.option("--memory-limit", default=2048, show_default=True, type=click.IntRange(min=64),
                      help="Megabytes the robots may allocate, an equal share each (a robot over its "
                           "share gets a MemoryError; the simulator keeps its own reserve)."),
+        click.option("--untrusted", is_flag=True,
+                     help="Refuse robot code what would reach the simulator or the other robots (gc, "
+                          "ctypes, inspect, frames...): for teams that do not trust each other. Raises the "
+                          "bar; not a security boundary (README, Trust)."),
     ]
     for option in reversed(options):
         command = option(command)
     return command
 
 
-def _load(programs, match_file, seed, duration, output):
+def _load(programs, match_file, seed, duration, output, untrusted=False):
     """The MatchConfig the options describe (ConfigError or BadInput if it cannot be)."""
     from robocon.engine.config import load_match, match_from_programs, with_overrides
 
@@ -208,7 +212,7 @@ def _load(programs, match_file, seed, duration, output):
         match = match_from_programs(list(programs), Path.cwd())
     else:
         match = load_match(match_file if match_file else _demo_match())
-    match = with_overrides(match, seed=seed, duration=duration)
+    match = with_overrides(match, seed=seed, duration=duration, untrusted=untrusted)
     _check_writable(output)
     return match
 
@@ -277,13 +281,13 @@ def _record(match, output, as_json, quiet, wall_limit, memory_limit, pace=None, 
 
 @cli.command()
 @_match_options
-def record(programs, match_file, seed, duration, output, as_json, quiet, wall_limit, memory_limit):
+def record(programs, match_file, seed, duration, output, as_json, quiet, wall_limit, memory_limit, untrusted):
     """Simulate a match headless, as fast as possible, and write its file.
 
     PROGRAMS take zones 0, 1, ... with the default robot config. With neither programs nor
     --match, records the bundled demo: four example robots.
     """
-    match = _load(programs, match_file, seed, duration, output)
+    match = _load(programs, match_file, seed, duration, output, untrusted)
     sys.exit(_record(match, output, as_json, quiet, wall_limit, memory_limit))
 
 
@@ -293,7 +297,8 @@ def record(programs, match_file, seed, duration, output, as_json, quiet, wall_li
               help="Simulated seconds per real second.")
 @click.option("--host", default="127.0.0.1", show_default=True, help="Address the viewer listens on.")
 @click.option("--port", default=8080, show_default=True, type=int, help="Viewer port (0: any free port).")
-def run(programs, match_file, seed, duration, output, as_json, quiet, wall_limit, memory_limit, speed, host, port):
+def run(programs, match_file, seed, duration, output, as_json, quiet, wall_limit, memory_limit, untrusted, speed,
+        host, port):
     """Simulate at real-time pace with the viewer following live, writing the same file as record.
 
     The viewer can be paused and scrubbed back while the match goes on. When the match is over
@@ -301,7 +306,7 @@ def run(programs, match_file, seed, duration, output, as_json, quiet, wall_limit
     """
     from robocon.viewer.server import start_live
 
-    match = _load(programs, match_file, seed, duration, output)
+    match = _load(programs, match_file, seed, duration, output, untrusted)
     live = start_live(output, host, port, ready=lambda url: click.echo(f"robocon: viewer at {url}", err=True))
     status = 1
     try:
