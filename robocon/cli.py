@@ -22,6 +22,8 @@ from robocon.formats.errors import RoboconError
 from robocon.formats.records import RobotStatus, Status, Stream
 from robocon.formats.units import NS, TEAM_NAMES, TEAMS
 
+ROTATE_CHOICES = ("none", "rotations", "all")
+
 # Exit status of a recording ended by a signal: 128 + its number, as a shell reports it.
 SIGNAL_EXIT = {getattr(signal, name): 128 + int(getattr(signal, name))
                for name in ("SIGINT", "SIGHUP", "SIGTERM") if hasattr(signal, name)}
@@ -172,6 +174,7 @@ def cli():
     robocon info match.mcap         what happened in a match file
     robocon export match.mcap       one HTML page of it that plays offline, to send
     robocon verify match.mcap       re-simulate it from the file alone and compare
+    robocon batch a.py b.py --seeds 0-99 --rotate   many matches, a results table
     """
 
 
@@ -408,6 +411,148 @@ def verify(file, wall_limit, memory_limit):
     for line in verdict.differences:
         click.echo(f"  {line}")
     sys.exit(0 if verdict.identical else 1)
+
+
+class _BatchProgress:
+    """The progress of a batch on stderr: on a terminal one line kept up to date (matches done,
+    failed, rate, ETA), elsewhere a line each time another tenth of the batch is done."""
+
+    def __init__(self, total: int, out: _Output, terminal: bool):
+        import time
+
+        self.total, self.out, self.terminal = total, out, terminal
+        self.failed = 0
+        self.started = time.monotonic()
+        self._tenths = 0
+        self._clock = time.monotonic
+
+    def update(self, row: dict, done: int, kept: int) -> None:
+        if row["status"] in ("failed", "aborted", "truncated"):
+            self.failed += 1
+        elapsed = max(self._clock() - self.started, 1e-6)
+        ran = done - kept
+        rate = ran / elapsed
+        eta = (self.total - done) / rate if rate > 0 else 0.0
+        minutes, seconds = divmod(int(eta + 0.5), 60)
+        text = (f"{done}/{self.total} matches, {self.failed} failed, {rate * 60:.1f} matches/min, "
+                f"ETA {minutes // 60}:{minutes % 60:02d}:{seconds:02d}")
+        if self.terminal:
+            width = 24
+            filled = width * done // self.total if self.total else width
+            self.out.echo(f"\r\033[K[{'#' * filled}{'.' * (width - filled)}] {text}", err=True, nl=False)
+        else:
+            tenths = 10 * done // self.total if self.total else 10
+            if tenths > self._tenths:
+                self._tenths = tenths
+                self.out.echo(f"robocon: {text}", err=True)
+
+    def clear(self) -> None:
+        if self.terminal:
+            self.out.echo("\r\033[K", err=True, nl=False)
+
+
+def _scheduler_pool(address: str):
+    """A Dask pool on the cluster at `address`, or BadInput if it cannot be reached."""
+    from robocon.cluster import ClusterUnavailable, DaskPool
+
+    try:
+        return DaskPool.connect(address)
+    except ClusterUnavailable as exc:
+        raise BadInput(str(exc)) from None
+
+
+@cli.command()
+@click.argument("programs", nargs=-1, type=click.Path(dir_okay=False))
+@click.option("--match", "match_path", type=click.Path(), help="A match file (TOML), or a folder of them.")
+@click.option("--batch", "batch_file", type=click.Path(dir_okay=False),
+              help="A batch file (TOML) with any of these options as keys; options given here win.")
+@click.option("--seeds", help="Seeds: 0-99, 3,5,8 or 0-9,20-29 [default: the match's own seed].")
+@click.option("--rotate", type=click.Choice(ROTATE_CHOICES), is_flag=False, flag_value="rotations",
+              help="Move the robots round the zones: --rotate (the 4 rotations) or --rotate=all "
+                   "(every assignment of the robots to zones).")
+@click.option("--duration", type=click.FloatRange(min=0, min_open=True), help="Match length in seconds.")
+@click.option("-o", "--output", help="The folder for the match files and the table [default: batch].")
+@click.option("-j", "--jobs", type=click.IntRange(min=1), help="Matches at once [default: the number of cores].")
+@click.option("--scheduler", help="Run on the Dask cluster whose scheduler is at tcp://HOST:PORT "
+                                  "(pip install 'robocon[cluster]').")
+@click.option("--resume", is_flag=True, help="Keep the matches whose file is already finished from the same inputs.")
+@click.option("--wall-limit", type=click.FloatRange(min=0.1),
+              help="Seconds one robot turn may take, as for record [default: 10].")
+@click.option("--memory-limit", type=click.IntRange(min=64),
+              help="Megabytes each match may allocate, as for record [default: 2048].")
+def batch(programs, match_path, batch_file, seeds, rotate, duration, output, jobs, scheduler, resume,
+          wall_limit, memory_limit):
+    """Run many matches (seeds x line-ups) on all cores or a Dask cluster, with a results table.
+
+    \b
+    robocon batch mine.py rival.py --seeds 0-99 --rotate
+    robocon batch --match league.toml --seeds 0-9 -o league --scheduler tcp://10.0.0.5:8786
+
+    Every match file is what `robocon record` makes for the same inputs, supervised the same
+    way (a crash or a hang ends that match alone). The folder gets one match file per match,
+    results.csv and results.json; the end prints each program's scores, wins and crashes.
+    """
+    from robocon.batch import BatchSpec, load_bases, load_batch_file, parse_seeds, plan, run_batch
+    from robocon.results import summary_text
+
+    given = load_batch_file(batch_file) if batch_file else {}
+    if batch_file and (programs or match_path) and ("programs" in given or "match" in given):
+        raise BadInput("give the matches in the batch file or on the command line, not both")
+    programs = programs or tuple(given.get("programs", ()))
+    match_path = match_path or given.get("match")
+    seed_list = parse_seeds(seeds) if seeds is not None else given.get("seeds")
+    rotate = rotate or given.get("rotate", "none")
+    duration = duration if duration is not None else given.get("duration")
+    output = Path(output or given.get("output", "batch"))
+    jobs = jobs or given.get("jobs") or os.cpu_count() or 1
+    scheduler = scheduler or given.get("scheduler")
+    wall_limit = wall_limit or given.get("wall_limit", 10.0)
+    memory_limit = (memory_limit or given.get("memory_limit", 2048)) * 1024**2
+
+    bases = load_bases(programs, match_path, Path.cwd())
+    planned = plan(BatchSpec(bases, seed_list, rotate, duration))
+    if output.exists() and not output.is_dir():
+        raise BadInput(f"{output}: cannot write the batch there: it is not a folder")
+    if output.is_dir() and not resume:
+        there = [p.name for p in planned if (output / p.name).exists()]
+        if there:
+            more = f" (and {len(there) - 1} more)" if len(there) > 1 else ""
+            raise BadInput(f"{output}: already holds {there[0]}{more}; --resume keeps the finished ones, "
+                           "or choose another folder with -o")
+    try:
+        output.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise BadInput(f"{output}: cannot make the folder: {exc.strerror or exc}") from None
+    if not os.access(output, os.W_OK):
+        raise BadInput(f"{output}: cannot write the batch there: the folder is not writable")
+    pool = _scheduler_pool(scheduler) if scheduler else None
+
+    out = _Output()
+    for match in bases:
+        for note in match.warnings:
+            out.echo(f"robocon: warning: {note}", err=True)
+    where = f"the cluster at {scheduler}" if pool else f"{min(jobs, len(planned))} local workers"
+    out.echo(f"robocon: {len(planned)} matches on {where}, into {output}/", err=True)
+    progress = _BatchProgress(len(planned), out, sys.stderr.isatty())
+    try:
+        ran = run_batch(planned, output, jobs=jobs, pool=pool, wall_limit=wall_limit, memory_limit=memory_limit,
+                        resume=resume, on_done=progress.update)
+    finally:
+        progress.clear()
+        if pool is not None:
+            pool.close()
+    if ran.kept:
+        out.echo(f"robocon: kept {ran.kept} finished matches from before (--resume)", err=True)
+    out.echo(summary_text(ran.rows))
+    out.echo(f"{output / 'results.csv'}, {output / 'results.json'}: {len(ran.rows)} of {len(planned)} matches")
+    if ran.interrupted:
+        out.echo(f"robocon: interrupted: {len(ran.rows)} of {len(planned)} matches finished, in the table; "
+                 "run the same command with --resume for the rest", err=True)
+        sys.exit(130)
+    failed = [row for row in ran.rows if row["status"] == "failed"]
+    for row in failed:
+        out.echo(f"robocon: error: {row['name']}: {row['error']}", err=True)
+    sys.exit(1 if failed else 0)
 
 
 def main():
