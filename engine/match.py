@@ -83,9 +83,16 @@ def source_name(match: MatchConfig, program_path: Path) -> str:
     return os.path.relpath(program_path, match.base_dir).replace(os.sep, "/")
 
 
+def runtime_versions() -> dict[str, str]:
+    """The versions besides robocon's that decide a match file's bytes: Python (its float
+    arithmetic, e.g. sum() changed in 3.12), pymunk and numpy (physics and maths), and fissix
+    (which translates Python 2 programs). Every match file records them in its inputs."""
+    return {"python": platform.python_version(), "pymunk": pymunk.version, "numpy": np.__version__,
+            "fissix": _version("fissix")}
+
+
 def _version(distribution: str) -> str:
-    """An installed distribution's version (fissix translates Python 2 programs: its version can
-    change what they become)."""
+    """An installed distribution's version, or "none"."""
     try:
         return importlib.metadata.version(distribution)
     except importlib.metadata.PackageNotFoundError:
@@ -196,8 +203,7 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
     writer.inputs({
         "version": robocon.__version__,
         # What else decides the numbers: a file re-simulated under other versions may differ.
-        "runtime": {"python": platform.python_version(), "pymunk": pymunk.version, "numpy": np.__version__,
-                    "fissix": _version("fissix")},
+        "runtime": runtime_versions(),
         "seed": match.seed,
         "config": to_dict(match),
         "files": dict(match.files),

@@ -25,19 +25,23 @@ class Difference(NamedTuple):
     text: str
 
 
-def compare(rec: MatchLog, sim: MatchLog, steps: int | None = None, *, ignore_version: bool = False) -> list[Difference]:
+def compare(rec: MatchLog, sim: MatchLog, steps: int | None = None, *, ignore_version: bool = False,
+            ignore_runtime: bool = False) -> list[Difference]:
     """Every difference between a recorded and a re-simulated match, earliest first.
 
     steps: compare only the first `steps` physics steps (a file that ended early): poses, scores
     and hashes up to that time, robot output and events strictly before it (what the end of a
-    recording flushes is not part of the match), and not the result.
+    recording flushes is not part of the match), and not the result. ignore_version and
+    ignore_runtime leave robocon's version and the runtime's versions out of the inputs compared
+    (a re-simulation under other versions says so once, not as a difference).
     """
     cut = None if steps is None else steps * STEP_NS
     diffs: list[Difference] = []
     a_in, b_in = dict(rec.inputs), dict(sim.inputs)
-    if ignore_version:
-        a_in.pop("version", None)
-        b_in.pop("version", None)
+    for key, ignored in (("version", ignore_version), ("runtime", ignore_runtime)):
+        if ignored:
+            a_in.pop(key, None)
+            b_in.pop(key, None)
     _json_item(diffs, None, "inputs", a_in, b_in)
     _json_item(diffs, None, "scene", rec.scene.to_json(), sim.scene.to_json())
     _compare_sources(diffs, rec.sources, sim.sources, partial=cut is not None)

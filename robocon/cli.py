@@ -20,6 +20,7 @@ import click
 import robocon
 from robocon.formats.errors import RoboconError
 from robocon.formats.records import RobotStatus, Status, Stream
+from robocon.console import COLOR_CHOICES, Progress, colour_setting, colours, is_terminal as _is_terminal
 from robocon.formats.units import NS, TEAM_NAMES, TEAMS
 
 ROTATE_CHOICES = ("none", "rotations", "all")
@@ -27,6 +28,7 @@ ROTATE_CHOICES = ("none", "rotations", "all")
 # Exit status of a recording ended by a signal: 128 + its number, as a shell reports it.
 SIGNAL_EXIT = {getattr(signal, name): 128 + int(getattr(signal, name))
                for name in ("SIGINT", "SIGHUP", "SIGTERM") if hasattr(signal, name)}
+_NO_ARGS = getattr(click.exceptions, "NoArgsIsHelpError", ())  # click >= 8.2
 
 
 class BadInput(RoboconError):
@@ -34,7 +36,24 @@ class BadInput(RoboconError):
 
 
 class _Commands(click.Group):
-    """The command group: a RoboconError from any command is one line on stderr and its exit status."""
+    """The command group: every error is one line on stderr, `robocon: error: ...`, and an exit
+    status: a RoboconError from any command its own, a usage error (an unknown option, a bad
+    value) 2. Every command also takes --color (see robocon.console)."""
+
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
+        try:
+            status = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        except _NO_ARGS as exc:  # `robocon` alone: the help, as click shows it
+            exc.show()
+            sys.exit(exc.exit_code)
+        except click.UsageError as exc:
+            where = exc.ctx.command_path if exc.ctx is not None else "robocon"
+            click.echo(f"robocon: error: {exc.format_message().rstrip('.')} (see '{where} --help')", err=True)
+            sys.exit(exc.exit_code)
+        except click.ClickException as exc:
+            click.echo(f"robocon: error: {exc.format_message()}", err=True)
+            sys.exit(exc.exit_code)
+        sys.exit(status if isinstance(status, int) else 0)  # a Ctrl-C (click.Abort) goes on to main()
 
     def invoke(self, ctx):
         try:
@@ -42,6 +61,36 @@ class _Commands(click.Group):
         except RoboconError as exc:
             click.echo(f"robocon: error: {exc}", err=True)
             ctx.exit(exc.exit_status)
+
+    def add_command(self, cmd, name=None):
+        cmd.params.append(_color_option())
+        super().add_command(cmd, name)
+
+
+def _set_colour(ctx, param, value):
+    """--color: the colour setting of this command's context (click.echo and the progress follow it);
+    on the group also the environment's (NO_COLOR, FORCE_COLOR), which a command's --color overrides."""
+    if value is not None or ctx.parent is None:
+        ctx.color = colour_setting(value)
+
+
+def _color_option() -> click.Option:
+    return click.Option(["--color"], type=click.Choice(COLOR_CHOICES), default=None, expose_value=False,
+                        callback=_set_colour, is_eager=True,
+                        help="Colour: auto (on a terminal; NO_COLOR, FORCE_COLOR), always or never.")
+
+
+def _show_version(ctx, param, value):
+    """--version: robocon's and the versions that decide a match file's bytes."""
+    if not value or ctx.resilient_parsing:
+        return
+    from robocon.engine.match import runtime_versions
+
+    runtime = runtime_versions()
+    click.echo(f"robocon {robocon.__version__}")
+    click.echo(f"Python {runtime['python']}, pymunk {runtime['pymunk']}, numpy {runtime['numpy']}, "
+               f"fissix {runtime['fissix']} (a match file's bytes depend on these versions too)")
+    ctx.exit(0)
 
 
 def _check_writable(output: str, what: str = "the match file") -> None:
@@ -68,11 +117,11 @@ class _Output:
     def __init__(self):
         self.lost = {False: False, True: False}     # err -> that stream is gone
 
-    def echo(self, text: str = "", err: bool = False, nl: bool = True) -> None:
+    def echo(self, text: str = "", err: bool = False, nl: bool = True, color: bool | None = None) -> None:
         if self.lost[err]:
             return
         try:
-            click.echo(text, err=err, nl=nl)
+            click.echo(text, err=err, nl=nl, color=color)
         except OSError as exc:
             if exc.errno not in (errno.EPIPE, errno.EIO, errno.EBADF, errno.EINVAL, errno.ENXIO, None):
                 raise
@@ -90,47 +139,18 @@ class _Output:
             pass
 
 
-class _Progress:
-    """A one-line progress display on a terminal's stderr, kept below streamed prints."""
-
-    def __init__(self, enabled: bool, out: _Output):
-        self.enabled = enabled
-        self.out = out
-        self.shown = False
-        self.text = ""
-
-    def update(self, done: float, total: float):
-        if not self.enabled:
-            return
-        width = 30
-        filled = int(width * done / total) if total else width
-        self.text = f"[{'#' * filled}{'.' * (width - filled)}] {done:5.0f}/{total:.0f} s"
-        self._draw()
-
-    def _draw(self):
-        self.out.echo("\r\033[K" + self.text, err=True, nl=False)
-        self.shown = True
-
-    def clear(self):
-        if self.enabled and self.shown:
-            self.out.echo("\r\033[K", err=True, nl=False)
-            self.shown = False
-
-    def around_print(self, write):
-        self.clear()
-        write()
-        if self.enabled and self.text:
-            self._draw()
-
-
-def _print_line(to_stderr: bool, colour: bool, out: _Output):
-    def on_print(t_ns, zone, stream, text):
-        prefix = f"[{zone} {t_ns / NS:7.3f}]"
-        if colour:
-            prefix = click.style(prefix, fg=TEAM_NAMES[zone], bold=True)
-            if stream == Stream.TRACEBACK:
-                text = click.style(text, fg="red")
-        out.echo(f"{prefix} {text}", err=to_stderr)
+def _print_line(to_stderr: bool, colour: bool, out: _Output, progress: Progress | None):
+    """on_print for a batch of robot prints: each with its zone and time, above the progress bar."""
+    def on_print(lines):
+        for t_ns, zone, stream, text in lines:
+            prefix = f"[{zone} {t_ns / NS:7.3f}]"
+            if colour:
+                prefix = click.style(prefix, fg=TEAM_NAMES[zone], bold=True)
+                if stream == Stream.TRACEBACK:
+                    text = click.style(text, fg="red")
+            line = f"{prefix} {text}"
+            if progress is None or not progress.above(line, to_stderr):
+                out.echo(line, err=to_stderr, color=colour)
 
     return on_print
 
@@ -163,11 +183,13 @@ def _headline(summary: dict, path) -> str:
 
 
 @click.group(cls=_Commands, context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(robocon.__version__, prog_name="robocon")
+@click.option("--version", is_flag=True, expose_value=False, is_eager=True, callback=_show_version,
+              help="Show robocon's version and the Python, pymunk, numpy and fissix versions, then exit.")
 def cli():
     """robocon: simulate Hills Road RoboCon 2019 "Gold Rush" matches.
 
     \b
+    robocon new my-team             the example robots and a match.toml, to start from
     robocon record my_robot.py      simulate a 180 s match, write match.mcap
     robocon replay match.mcap       watch it in the browser
     robocon run my_robot.py         record at real-time pace, watching live
@@ -175,7 +197,13 @@ def cli():
     robocon export match.mcap       one HTML page of it that plays offline, to send
     robocon verify match.mcap       re-simulate it from the file alone and compare
     robocon batch a.py b.py --seeds 0-99 --rotate   many matches, a results table
+
+    Tab completion: eval "$(_ROBOCON_COMPLETE=bash_source robocon)" in ~/.bashrc (zsh:
+    zsh_source in ~/.zshrc; fish: fish_source).
     """
+
+
+cli.params.append(_color_option())  # the group's own --color (each command has one too)
 
 
 def _match_options(command):
@@ -220,6 +248,11 @@ def _load(programs, match_file, seed, duration, output, untrusted=False):
     return match
 
 
+def _clear(progress: Progress | None) -> None:
+    if progress is not None:
+        progress.close()
+
+
 def _record(match, output, as_json, quiet, wall_limit, memory_limit, pace=None, progress_bar=True):
     """Record under supervision, streaming prints and progress; print the result; exit status.
 
@@ -229,12 +262,11 @@ def _record(match, output, as_json, quiet, wall_limit, memory_limit, pace=None, 
     out = _Output()
     for note in match.warnings:
         out.echo(f"robocon: warning: {note}", err=True)
-    colour = sys.stderr.isatty() if as_json else sys.stdout.isatty()
-    on_print = None if quiet else _print_line(to_stderr=as_json, colour=colour, out=out)
-    progress = _Progress(progress_bar and sys.stderr.isatty() and not as_json, out)
-    if on_print is not None:
-        printer = on_print
-        on_print = lambda lines: progress.around_print(lambda: [printer(*line) for line in lines])  # noqa: E731
+    setting = click.get_current_context().color
+    progress = Progress(colours(setting, sys.stderr), write=lambda text: out.echo(text, err=True, nl=False),
+                        stdout_is_terminal=not as_json and _is_terminal(sys.stdout)) if progress_bar else None
+    on_print = None if quiet else _print_line(as_json, colours(setting, sys.stderr if as_json else sys.stdout), out,
+                                              progress)
     signals = []
 
     def on_signal(signum):
@@ -243,25 +275,27 @@ def _record(match, output, as_json, quiet, wall_limit, memory_limit, pace=None, 
             out.lost[False] = out.lost[True] = True    # the terminal is gone: say nothing more
 
     def on_warning(text):
-        progress.clear()
-        out.echo(f"robocon: warning: {text}", err=True)
+        line = f"robocon: warning: {text}"
+        if progress is None or not progress.above(line, True):
+            out.echo(line, err=True)
 
     from robocon.supervisor import OutputRefused, RecordingFailed, record as supervised_record
 
     try:
-        outcome = supervised_record(match, output, on_print=on_print, on_progress=progress.update,
+        outcome = supervised_record(match, output, on_print=on_print,
+                                    on_progress=progress.update if progress is not None else None,
                                     wall_limit=wall_limit, memory_limit=memory_limit * 1024**2, pace=pace,
                                     on_signal=on_signal, on_warning=on_warning)
     except OutputRefused as exc:
-        progress.clear()
+        _clear(progress)
         out.echo(f"robocon: error: {exc}", err=True)
         return 2
     except RecordingFailed as exc:
-        progress.clear()
+        _clear(progress)
         out.echo(f"robocon: error: {exc}", err=True)
         return SIGNAL_EXIT.get(signals[0], 1) if signals else 1
     finally:
-        progress.clear()
+        _clear(progress)
 
     from robocon.formats.reader import read_match
     from robocon.formats.summary import summarize
@@ -300,8 +334,9 @@ def record(programs, match_file, seed, duration, output, as_json, quiet, wall_li
               help="Simulated seconds per real second.")
 @click.option("--host", default="127.0.0.1", show_default=True, help="Address the viewer listens on.")
 @click.option("--port", default=8080, show_default=True, type=int, help="Viewer port (0: any free port).")
+@click.option("--open", "open_browser", is_flag=True, help="Open the viewer in the web browser.")
 def run(programs, match_file, seed, duration, output, as_json, quiet, wall_limit, memory_limit, untrusted, speed,
-        host, port):
+        host, port, open_browser):
     """Simulate at real-time pace with the viewer following live, writing the same file as record.
 
     The viewer can be paused and scrubbed back while the match goes on. When the match is over
@@ -310,7 +345,7 @@ def run(programs, match_file, seed, duration, output, as_json, quiet, wall_limit
     from robocon.viewer.server import start_live
 
     match = _load(programs, match_file, seed, duration, output, untrusted)
-    live = start_live(output, host, port, ready=lambda url: click.echo(f"robocon: viewer at {url}", err=True))
+    live = start_live(output, host, port, ready=_announce(open_browser, "robocon: viewer at {url}", err=True))
     status = 1
     try:
         status = _record(match, output, as_json, quiet, wall_limit, memory_limit, pace=speed, progress_bar=False)
@@ -329,11 +364,47 @@ def run(programs, match_file, seed, duration, output, as_json, quiet, wall_limit
 @click.argument("file", type=click.Path(dir_okay=False))
 @click.option("--host", default="127.0.0.1", show_default=True, help="Address to listen on.")
 @click.option("--port", default=8080, show_default=True, type=int, help="Port (0: any free port).")
-def replay(file, host, port):
+@click.option("--open", "open_browser", is_flag=True, help="Open the viewer in the web browser.")
+def replay(file, host, port, open_browser):
     """Play a match file in the browser: pause, scrub, speed, vision beams, consoles, scores."""
     from robocon.viewer.server import serve
 
-    serve(file, host, port, ready=lambda url: click.echo(f"robocon: viewer at {url} (Ctrl-C to stop)"))
+    serve(file, host, port, ready=_announce(open_browser, "robocon: viewer at {url} (Ctrl-C to stop)"))
+
+
+def _announce(open_browser: bool, text: str, err: bool = False):
+    """The viewer's ready(url): print where it is, and open it in the browser if asked."""
+    def ready(url):
+        click.echo(text.format(url=url), err=err)
+        if open_browser:
+            import webbrowser
+
+            if not webbrowser.open(url):
+                click.echo(f"robocon: warning: no web browser could be opened; open {url} yourself", err=True)
+
+    return ready
+
+
+@cli.command()
+@click.argument("folder", default=".", type=click.Path(file_okay=False))
+def new(folder):
+    """Start a team folder: the example robots and a match.toml that plays them.
+
+    FOLDER (default: the current one) is created if need be; no file in it is overwritten.
+    Then: cd FOLDER && robocon record --match match.toml && robocon replay match.mcap
+    """
+    from robocon import examples
+
+    try:
+        written = examples.copy_starter(Path(folder))
+    except FileExistsError as exc:
+        raise BadInput(f"{exc.filename}: already exists; robocon new does not overwrite files "
+                       "(choose an empty folder)") from None
+    except OSError as exc:
+        raise BadInput(f"{exc.filename or folder}: cannot write: {exc.strerror or exc}") from None
+    click.echo(f"robocon: wrote {', '.join(p.name for p in written)} into {folder}")
+    go = "" if Path(folder).resolve() == Path.cwd().resolve() else f"cd {folder} && "
+    click.echo(f"next: {go}robocon record --match match.toml && robocon replay match.mcap")
 
 
 @cli.command()
@@ -402,12 +473,19 @@ def verify(file, wall_limit, memory_limit):
     """
     from robocon.verify import verify as verify_file
 
+    notes = []
+
+    def on_note(line):  # printed at once: a re-simulation can take minutes
+        notes.append(line)
+        click.echo(line)
+
     try:
-        verdict = verify_file(file, wall_limit=wall_limit, memory_limit=memory_limit * 1024**2)
+        verdict = verify_file(file, wall_limit=wall_limit, memory_limit=memory_limit * 1024**2, on_note=on_note)
     except KeyboardInterrupt:
         click.echo("robocon: verify interrupted", err=True)
         sys.exit(130)
-    click.echo(verdict.message)
+    lines = verdict.message.splitlines()
+    click.echo("\n".join(lines[len(notes):] if lines[:len(notes)] == notes else lines))
     for line in verdict.differences:
         click.echo(f"  {line}")
     sys.exit(0 if verdict.identical else 1)
@@ -560,12 +638,8 @@ def main():
 
     A Ctrl-C outside a recording (which handles its own) is one line and exit status 130."""
     try:
-        code = cli.main(prog_name="robocon", standalone_mode=False)
+        cli.main(prog_name="robocon")  # it exits with the status (_Commands.main)
     except (click.Abort, KeyboardInterrupt):
         from robocon.__main__ import interrupted
 
         interrupted()
-    except click.ClickException as exc:
-        exc.show()
-        sys.exit(exc.exit_code)
-    sys.exit(code if isinstance(code, int) else 0)

@@ -27,7 +27,7 @@ import tempfile
 import tokenize
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any, Callable, NamedTuple
 
 import robocon
 from robocon.engine.config import ConfigError, from_dict
@@ -64,12 +64,16 @@ class _Span(NamedTuple):
 # Public API
 
 
-def verify(path, *, wall_limit: float = 10.0, memory_limit: int | None = 2 * 1024**3) -> Verdict:
+def verify(path, *, wall_limit: float = 10.0, memory_limit: int | None = 2 * 1024**3,
+           on_note: Callable[[str], object] | None = None) -> Verdict:
     """Re-simulate the match file at `path` from its own inputs alone and compare the result.
 
     Raises MatchFileError (one line) if the file is not a readable match file, KeyboardInterrupt
     if a Ctrl-C (or hang-up, or SIGTERM) ended the re-simulation. wall_limit and memory_limit
     (bytes the robots may allocate, an equal share each; None: no cap): as for `robocon record`.
+    on_note(line) is called with each note on what is compared (another robocon version, another
+    runtime, a file that ends early) as soon as it is known, before the re-simulation; the notes
+    also head the verdict's message.
     """
     name = str(path)
     try:
@@ -80,24 +84,32 @@ def verify(path, *, wall_limit: float = 10.0, memory_limit: int | None = 2 * 102
     recorded_version = str(log.inputs.get("version", "unknown"))
     mismatch = recorded_version != robocon.__version__
     head = []
+
+    def note(line: str) -> None:
+        head.append(line)
+        if on_note is not None:
+            on_note(line)
+
     if mismatch:
-        head.append(f"{name}: recorded with robocon {recorded_version}, this is robocon "
-                    f"{robocon.__version__}: the re-simulation may differ")
+        note(f"{name}: recorded with robocon {recorded_version}, this is robocon "
+             f"{robocon.__version__}: the re-simulation may differ")
+    runtime_differs = _runtime_note(name, log.inputs.get("runtime"))
+    if runtime_differs:
+        note(runtime_differs)
     config = log.inputs.get("config")
     if not isinstance(config, dict):
         raise MatchFileError(name, f"its {S.INPUTS} record holds no match config")
     span = _span(log)
     if span.ended:
-        head.append(f"{name}: the file ends early ({span.ended}); re-simulated and compared up to "
-                    f"{seconds_text(span.steps * STEP_NS)}")
+        note(f"{name}: the file ends early ({span.ended}); re-simulated and compared up to "
+             f"{seconds_text(span.steps * STEP_NS)}")
 
     with tempfile.TemporaryDirectory(prefix="robocon-verify-") as tmp, \
             tempfile.TemporaryDirectory(prefix="robocon-verify-out-") as out_folder:
         base = _lay_out_sources(log, config, Path(tmp), name)
         for program in _programs(config):
             if posixpath.normpath(program) not in log.sources:
-                head.append(f"{name}: the file holds no source for {program}, so the re-simulation "
-                            "cannot run it")
+                note(f"{name}: the file holds no source for {program}, so the re-simulation cannot run it")
         try:
             match = from_dict(config, base)
         except ConfigError as exc:
@@ -121,9 +133,29 @@ def verify(path, *, wall_limit: float = 10.0, memory_limit: int | None = 2 * 102
         return _verdict(name, head, [], span, mismatch, sim_abort=None)
     log = read_match_bytes(data, name)
     sim = read_match_bytes(again, "re-simulation")
-    diffs = compare(log, sim, span.steps, ignore_version=mismatch)
+    diffs = compare(log, sim, span.steps, ignore_version=mismatch, ignore_runtime=bool(runtime_differs))
     sim_abort = outcome.result.abort if outcome.result.status == Status.ABORTED else None
-    return _verdict(name, head, diffs, span, mismatch, sim_abort)
+    return _verdict(name, head, diffs, span, mismatch, sim_abort, runtime_differs=bool(runtime_differs))
+
+
+def _runtime_note(name: str, recorded: Any) -> str | None:
+    """A line saying how the runtime the file was recorded under differs from this one (the
+    versions that decide the numbers, engine.match.runtime_versions), or None if it does not."""
+    from robocon.engine.match import runtime_versions
+
+    here = runtime_versions()
+    if not isinstance(recorded, dict):
+        recorded = {}
+    differ = [key for key in here if str(recorded.get(key, "unknown")) != here[key]]
+    if not differ:
+        return None
+    then = ", ".join(f"{_RUNTIME_NAMES[key]} {recorded.get(key, 'unknown')}" for key in differ)
+    now = ", ".join(f"{_RUNTIME_NAMES[key]} {here[key]}" for key in differ)
+    return (f"{name}: recorded under {then}; this is {now}: the numbers may differ in the last digits, "
+            "and the re-simulation with them")
+
+
+_RUNTIME_NAMES = {"python": "Python", "pymunk": "pymunk", "numpy": "numpy", "fissix": "fissix"}
 
 
 # --------------------------------------------------------------------------------------------------
@@ -222,11 +254,13 @@ def _source_bytes(text: str) -> bytes:
 # Verdicts
 
 
-def _verdict(name: str, head: list[str], diffs: list[Difference], span: _Span, mismatch: bool, sim_abort) -> Verdict:
+def _verdict(name: str, head: list[str], diffs: list[Difference], span: _Span, mismatch: bool, sim_abort,
+             runtime_differs: bool = False) -> Verdict:
     lines = list(head)
     over = "every record matches" if span.steps is None else "every record in that span matches"
     if not diffs:
-        apart = " apart from the version" if mismatch else ""
+        apart = {(True, False): " apart from the version", (False, True): " apart from the runtime's versions",
+                 (True, True): " apart from the version and the runtime's"}.get((mismatch, runtime_differs), "")
         lines.append(f"{name}: identical: re-simulated from the file's own inputs alone, {over}{apart}")
         return Verdict(True, "\n".join(lines), None, [], mismatch)
     timed = [d for d in diffs if d.t_ns is not None]

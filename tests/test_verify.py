@@ -348,6 +348,35 @@ def test_other_version_is_stated(recorded, tmp_path):
     assert "0.0.1" in v.message and "robot 1's output differs at line 6" in v.differences[0]
 
 
+def test_other_runtime_is_stated_before_the_re_simulation(recorded, tmp_path, monkeypatch):
+    # Recorded under Python 3.13 and another fissix (sum() of floats changed in 3.12): said at
+    # once, before the re-simulation starts, and not counted as a difference of the inputs.
+    from robocon import supervisor
+    from robocon.engine.match import runtime_versions
+
+    here = runtime_versions()
+    edit = edit_json(S.INPUTS, lambda t, o: True,
+                     lambda o: o["runtime"].update(python="3.13.1", fissix="25.1"))
+    other = rewrite(recorded, tmp_path / "py313.mcap", edit)
+    notes, simulated_after = [], []
+    real_record = supervisor.record
+
+    def record_spy(*args, **kwargs):  # the re-simulation
+        simulated_after.append(list(notes))
+        return real_record(*args, **kwargs)
+
+    monkeypatch.setattr(supervisor, "record", record_spy)
+    v = verify(other, on_note=notes.append)
+    line = (f"{other}: recorded under Python 3.13.1, fissix 25.1; this is Python {here['python']}, "
+            f"fissix {here['fissix']}: the numbers may differ in the last digits, and the re-simulation with them")
+    assert notes == [line] and simulated_after == [[line]]
+    assert v.identical and v.message.splitlines()[0] == line
+    assert "apart from the runtime's versions" in v.message
+    # the same runtime: no note
+    notes.clear()
+    assert verify(recorded, on_note=notes.append).identical and notes == []
+
+
 def test_other_version_that_cannot_run(recorded, tmp_path):
     def change(o):
         o["version"] = "9.0"

@@ -37,11 +37,11 @@ def _in_use(host: str, port: int) -> ViewerError:
 
 
 def check_port(host: str, port: int) -> None:
-    """Raise ViewerError unless `port` on `host` can be listened on now (port 0 always can)."""
+    """Raise ViewerError unless `port` on `host` can be listened on now. Port 0 (any free port)
+    is checked too: the host must name an address of this machine, or the server would never
+    start listening."""
     if not 0 <= int(port) <= 65535:
         raise ViewerError(f"port {port} is not a port number (0-65535)")
-    if port == 0:
-        return
     try:
         infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)
     except socket.gaierror as exc:
@@ -56,7 +56,8 @@ def check_port(host: str, port: int) -> None:
                 if exc.errno == errno.EADDRINUSE:
                     raise _in_use(host, port) from None
                 if k == 0:
-                    raise ViewerError(f"cannot listen on {host} port {port}: {exc.strerror or exc}") from None
+                    where = f"{host} port {port}" if port else host
+                    raise ViewerError(f"cannot listen on {where}: {exc.strerror or exc}") from None
 
 
 def _url(host: str, port: int) -> str:

@@ -1,0 +1,166 @@
+"""How the command line talks to a person: whether to colour, and the progress of a recording.
+
+Colour follows the usual conventions: `--color always|never` decides; with `--color auto` (the
+default) a non-empty NO_COLOR turns it off (no-color.org), else a non-empty FORCE_COLOR turns it
+on (force-color.org), else each stream is coloured when it is a terminal.
+
+Progress goes to stderr: on a terminal a bar (rich) with the percentage, the simulated seconds
+per real second and the time left, kept below the robots' streamed prints; elsewhere (a CI log, a
+file) one line every 10 % of the match, so a long recording is never silent.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import shutil
+import sys
+import time
+from typing import Callable, TextIO
+
+from rich.console import Console
+from rich.progress import BarColumn, ProgressColumn, TaskProgressColumn, TextColumn, TimeRemainingColumn
+from rich.progress import Progress as Bar
+from rich.text import Text
+
+COLOR_CHOICES = ("auto", "always", "never")
+
+
+def colour_setting(choice: str | None, environ=os.environ) -> bool | None:
+    """True (always colour), False (never) or None (colour a stream if it is a terminal), from the
+    --color choice and the environment."""
+    if choice == "always":
+        return True
+    if choice == "never":
+        return False
+    if environ.get("NO_COLOR"):
+        return False
+    if environ.get("FORCE_COLOR"):
+        return True
+    return None
+
+
+def colours(setting: bool | None, stream: TextIO) -> bool:
+    """Whether to colour what goes to `stream` under `setting` (see colour_setting)."""
+    return setting if setting is not None else is_terminal(stream)
+
+
+def is_terminal(stream: TextIO) -> bool:
+    """Whether `stream` is a terminal that can show colour and a bar (not TERM=dumb)."""
+    try:
+        return stream.isatty() and os.environ.get("TERM") != "dumb"
+    except (AttributeError, ValueError):
+        return False
+
+
+def _clock(seconds: float) -> str:
+    minutes, secs = divmod(int(seconds + 0.5), 60)
+    hours, minutes = divmod(minutes, 60)
+    return f"{hours}:{minutes:02d}:{secs:02d}"
+
+
+class Progress:
+    """The progress of a recording on stderr (a bar on a terminal, else a line every 10 %).
+
+    update(done, total) takes simulated seconds; close() removes the bar. While the bar shows, a
+    line for the terminal goes through above(line, err), which prints it above the bar.
+    Everything is written with write(text), which must not raise if stderr has gone (a closed
+    pipe, a hung-up terminal): the command line's robust output.
+    """
+
+    def __init__(self, colour: bool, write: Callable[[str], object], stdout_is_terminal: bool,
+                 terminal: bool | None = None):
+        self.colour = colour
+        self.write = write
+        self.stdout_is_terminal = stdout_is_terminal
+        self.terminal = is_terminal(sys.stderr) if terminal is None else terminal
+        self.started = time.monotonic()
+        self._bar = None
+        self._task = None
+        self._tenths = 0
+        self._first: tuple[float, float] | None = None  # (time, done) of the first update
+
+    def update(self, done: float, total: float) -> None:
+        if self.terminal:
+            self._draw(done, total)
+        else:
+            self._line(done, total)
+
+    def above(self, line: str, err: bool) -> bool:
+        """Print `line` (ANSI colours allowed) above the bar and return True, if a bar shows on
+        the terminal the line is for (stderr, or stdout on a terminal); else False: the caller
+        prints it where it goes."""
+        if self._bar is None or not (err or self.stdout_is_terminal):
+            return False
+        self._bar.console.print(Text.from_ansi(line), soft_wrap=True, highlight=False, markup=False)
+        return True
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.stop()
+            self._bar = None
+
+    # -- off a terminal: a line every 10 % -----------------------------------------------------------
+
+    def _line(self, done: float, total: float) -> None:
+        rate = self._rate(done)
+        tenths = int(10 * done / total + 1e-9) if total > 0 else 10
+        if tenths <= self._tenths:
+            return
+        self._tenths = tenths
+        eta = (total - done) / rate if rate > 0 else 0.0
+        self.write(f"robocon: {10 * tenths}% ({done:.0f} of {total:.0f} s simulated, "
+                   f"{rate:.1f} sim-s/s, ETA {_clock(eta)})\n")
+
+    def _rate(self, done: float) -> float:
+        """Simulated seconds per real second: since the first update (the child's start-up is
+        not simulating), or since the start if this is the first."""
+        now = time.monotonic()
+        if self._first is None:
+            self._first = (now, done)
+        t0, d0 = self._first
+        if now - t0 > 0.05 and done > d0:
+            return (done - d0) / (now - t0)
+        return done / max(now - self.started, 1e-6)
+
+    # -- on a terminal: a bar ------------------------------------------------------------------------
+
+    def _draw(self, done: float, total: float) -> None:
+        if self._bar is None:
+            self._start(total)
+        self._bar.update(self._task, completed=done, total=total)
+
+    def _start(self, total: float) -> None:
+        console = Console(file=_Through(self.write), force_terminal=True, no_color=not self.colour,
+                          color_system="auto" if self.colour else None, highlight=False,
+                          width=shutil.get_terminal_size().columns)
+        # No redirection of sys.stdout: click writes to the stream's buffer, past rich's proxy;
+        # the robots' lines come through above() instead.
+        self._bar = Bar(TextColumn("recording"), BarColumn(), TaskProgressColumn(),
+                        TextColumn("{task.completed:>4.0f}/{task.total:.0f} s"), _Rate(),
+                        TextColumn("ETA"), TimeRemainingColumn(),
+                        console=console, transient=True, redirect_stdout=False, redirect_stderr=False)
+        self._task = self._bar.add_task("recording", total=total)
+        self._bar.start()
+
+
+class _Through(io.TextIOBase):
+    """A text stream for rich's console that writes with the command line's write(text)."""
+
+    def __init__(self, write: Callable[[str], object]):
+        self._write = write
+
+    def write(self, text: str) -> int:
+        self._write(text)
+        return len(text)
+
+    def isatty(self) -> bool:
+        return True
+
+
+class _Rate(ProgressColumn):
+    """Simulated seconds per real second, as rich estimates the task's speed."""
+
+    def render(self, task) -> Text:
+        speed = task.speed
+        return Text("  ... sim-s/s" if speed is None else f"{speed:5.1f} sim-s/s", style="progress.data.speed")
