@@ -35,6 +35,16 @@ def test_wheel_contents(venv):
             "robocon/formats/foxglove-layout.json"} <= set(names)
     tops = {name.split("/")[0] for name in names}
     assert tops <= {"robocon"} | {n for n in tops if n.endswith(".dist-info")}
+    # the metadata: one version (robocon.__version__), the SPDX licence with both licence files
+    import robocon
+
+    (metadata,) = [n for n in names if n.endswith(".dist-info/METADATA")]
+    lines = zipfile.ZipFile(wheel).read(metadata).decode().split("\n\n")[0].splitlines()
+    assert f"Version: {robocon.__version__}" in lines and "License-Expression: MIT" in lines
+    assert {"License-File: LICENSE", "License-File: formats/foxglove_schemas/LICENSE"} <= set(lines)
+    assert {"Classifier: Operating System :: POSIX :: Linux", "Classifier: Operating System :: MacOS"} <= set(lines)
+    assert {n.split(".dist-info/")[1] for n in names if "/licenses/" in n} == {
+        "licenses/LICENSE", "licenses/formats/foxglove_schemas/LICENSE"}
 
 
 def test_installed_cli_from_another_folder(venv, tmp_path):
