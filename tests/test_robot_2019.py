@@ -37,6 +37,13 @@ def set_mode(pin, mode):
     return go
 
 import robot.vision, robot.wrapper, robot.greengiant, robot.cytron, robot.log
+row("module.__all__", lambda: robot.__all__)
+row("module classes", lambda: [robot.Robot.__name__, robot.NoCameraPresent.__name__])
+def star_names():
+    ns = {}
+    exec("from robot import *", ns)
+    return sorted(n for n in ns if not n.startswith("__"))
+row("star import names", star_names)
 row("module public names", lambda: sorted(n for n in vars(robot) if not n.startswith("_")))
 row("import names", lambda: [m.__name__ for m in (robot.vision, robot.wrapper, robot.greengiant, robot.cytron, robot.log)])
 v = robot.vision
@@ -45,12 +52,26 @@ row("vision marker_offsets", lambda: sorted(v.marker_offsets.items()))
 row("vision marker_sizes", lambda: sorted(v.marker_sizes.items()))
 row("vision group counts", lambda: v.marker_group_counts["dev"])
 row("vision luts", lambda: [tuple(v.marker_luts["dev"]["A"][z][c]) for z, c in ((0, 42), (1, 45), (0, 54), (0, 72), (0, 23), (0, 41))])
+row("vision tables", lambda: (sorted(v.picamera_focal_lengths.items()), v.usbcamera_focal_lengths == v.picamera_focal_lengths,
+                               v.usbcamera_focal_lengths is not v.picamera_focal_lengths))
+row("vision tuple types", lambda: [(t.__name__, t._fields) for t in (v.MarkerInfo, v.ImageCoord, v.WorldCoord, v.PolarCoord,
+                                                                    v.Orientation, v.Point, v.MarkerBase, v.Marker)])
+row("vision.Marker mro", lambda: [c.__name__ for c in v.Marker.__mro__])
+row("vision names", lambda: (v.MARKER_ARENA, v.MARKER_TOKEN, v.TOKEN_NONE, v.TOKEN_ORE, v.TOKEN_GOLD, v.TOKEN_FOOLS_GOLD))
 row("vision has", lambda: [hasattr(v, n) for n in ("marker_luts", "create_marker_lut", "Vision", "Timer")])
 row("Robot public names", lambda: sorted(n for n in vars(Robot) if not n.startswith("_")))
 row("init argspec", lambda: inspect.getfullargspec(Robot.init).args)
+row("argspecs", lambda: [(name, a.args, a.defaults, a.varargs, a.varkw) for name, a in
+                         ((name, inspect.getfullargspec(getattr(Robot, name)))
+                          for name in ("__init__", "setup", "see", "stop", "off", "wait_start"))])
+row("setup is a classmethod", lambda: isinstance(vars(Robot)["setup"], classmethod))
+row("NoCameraPresent", lambda: ([c.__name__ for c in NoCameraPresent.__mro__], str(NoCameraPresent())))
 R = Robot()
 row("R public attrs", lambda: sorted(n for n in vars(R) if not n.startswith("_")))
 row("R.startfifo", lambda: R.startfifo)
+row("R start info", lambda: (R.zone, R.mode, R.arena, R.usbkey, hasattr(R, "vision")))
+row("R.gpio", lambda: (len(R.gpio), R.gpio[0]))
+row("board public names", lambda: [sorted(n for n in dir(b) if not n.startswith("_")) for b in (R.motors, R.servos, R.gpio[1])])
 row("types", lambda: [type(x).__name__ for x in (R.motors, R.servos, R.gpio, R.gpio[1], R.vision)])
 row("init()", lambda: R.init())
 row("init(None)", lambda: R.init(None))
@@ -95,6 +116,9 @@ row("mode = OUTPUT", set_mode(p, OUTPUT))
 def write_digital():
     p.digital = True
 row("digital = True (OUTPUT)", write_digital)
+def write_digital_1():
+    p.digital = 1
+row("digital = 1 (OUTPUT)", write_digital_1)
 row("digital read (OUTPUT)", lambda: p.digital)
 row("mode = INPUT", set_mode(p, INPUT))
 row("digital read (INPUT)", lambda: p.digital)
@@ -135,6 +159,7 @@ def off():
     returned = R.off()
     return [m[1], m[2]], returned, s[1]
 row("R.off()", off)
+row("wait_start_blink() once started", R.wait_start_blink)
 row("R.stop() then motors[1] = 30", stop_then)
 row("see(res=(1296, 736))", lambda: [mk.res for mk in R.see(res=(1296, 736))][:1])
 row("see() after", lambda: [mk.res for mk in R.see()][:1])
@@ -155,11 +180,38 @@ REAL = {
                    "0.08333333333333334), (54, 'token', 'fools-gold', 22, 0.08333333333333334), "
                    "(72, 'bucket-side', 'none', 0, 0.08333333333333334), (23, 'arena', 'none', 23, "
                    "0.20833333333333334), (41, 'token', 'ore', 9, 0.08333333333333334)]",
+    "module.__all__": "list ['Robot', 'NoCameraPresent', 'OUTPUT', 'INPUT', 'INPUT_ANALOG', 'INPUT_PULLUP', "
+                      "'MARKER_ARENA', 'MARKER_TOKEN', 'TOKEN_NONE', 'TOKEN_ORE', 'TOKEN_GOLD', 'TOKEN_FOOLS_GOLD']",
+    "module classes": "list ['Robot', 'NoCameraPresent']",
+    "star import names": "list ['INPUT', 'INPUT_ANALOG', 'INPUT_PULLUP', 'MARKER_ARENA', 'MARKER_TOKEN', "
+                         "'NoCameraPresent', 'OUTPUT', 'Robot', 'TOKEN_FOOLS_GOLD', 'TOKEN_GOLD', 'TOKEN_NONE', "
+                         "'TOKEN_ORE']",
+    "vision tables": "tuple ([((640, 480), (463, 463)), ((1296, 736), (962, 962)), ((1296, 976), (955, 955)), "
+                     "((1920, 1088), (2431, 2431)), ((1920, 1440), (1393, 1395))], True, True)",
+    "vision tuple types": "list [('MarkerInfo', ('code', 'marker_type', 'token_type', 'offset', 'size')), "
+                          "('ImageCoord', ('x', 'y')), ('WorldCoord', ('x', 'y', 'z')), "
+                          "('PolarCoord', ('length', 'rot_x', 'rot_y')), ('Orientation', ('rot_x', 'rot_y', 'rot_z')), "
+                          "('Point', ('image', 'world', 'polar')), "
+                          "('Marker', ('info', 'timestamp', 'res', 'vertices', 'centre', 'orientation')), "
+                          "('Marker', ('info', 'timestamp', 'res', 'vertices', 'centre', 'orientation'))]",
+    "vision.Marker mro": "list ['Marker', 'Marker', 'tuple', 'object']",
+    "vision names": "tuple ('arena', 'token', 'none', 'ore', 'gold', 'fools-gold')",
     "vision has": "list [True, True, True, True]",
     "Robot public names": "list ['init', 'off', 'see', 'setup', 'stop', 'wait_start', 'wait_start_blink']",
     "init argspec": "list ['self', 'bus']",
+    "argspecs": "list [('__init__', ['self', 'quiet', 'init', 'config_logging', 'use_usb_camera'], "
+                "(False, True, True, False), None, None), "
+                "('setup', ['cls', 'quiet', 'config_logging', 'use_usb_camera'], (False, True, False), None, None), "
+                "('see', ['self', 'res', 'stats', 'save'], ((640, 480), False, True), None, None), "
+                "('stop', ['self'], None, None, None), ('off', ['self'], None, None, None), "
+                "('wait_start', ['self'], None, None, None)]",
+    "setup is a classmethod": "bool True",
+    "NoCameraPresent": "tuple (['NoCameraPresent', 'Exception', 'BaseException', 'object'], 'No camera found.')",
     "R public attrs": "list ['arena', 'gpio', 'mode', 'motors', 'servos', 'startfifo', 'usbkey', 'vision', 'zone']",
     "R.startfifo": "str '/tmp/shepherd-fifo-robocon'",    # a path, as the competition software passed
+    "R start info": "tuple (0, 'dev', 'A', None, True)",
+    "R.gpio": "tuple (5, None)",
+    "board public names": "list [['stop'], ['off'], ['analog', 'digital', 'mode']]",
     "types": "list ['CytronBoard', 'GreenGiantPWM', 'list', 'GreenGiantGPIOPin', 'Vision']",
     "init()": "raises TypeError",
     "init(None)": "raises AlreadyInitialised",
@@ -211,6 +263,7 @@ REAL = {
     "analog read (None)": "raises ValueError",
     "mode = OUTPUT": "int 0",
     "digital = True (OUTPUT)": "NoneType None",
+    "digital = 1 (OUTPUT)": "NoneType None",
     "digital read (OUTPUT)": "raises ValueError",
     "mode = INPUT": "int 1",
     # SPEC 3: with nothing connected an INPUT pin reads False (the 2019 run's stand-in board said True).
@@ -238,6 +291,8 @@ REAL = {
     "see(save=False)": "str 'list'",
     "marker shape": "tuple ('int', True, ['dist', 'rot_y'], [(0, 0, 0), (0, 0, 0), (0, 0, 0), (0, 0, 0)], 'list')",
     "R.off()": "tuple ([30, 30], None, 100)",
+    # Started already, so it lights the status LED and returns (test_wait_start_blink_lights_the_led).
+    "wait_start_blink() once started": "NoneType None",
     "R.stop() then motors[1] = 30": "tuple ([0, 0], 30)",
     # SPEC 3: the real robot raised UnboundLocalError here and then hung every later see(); the
     # simulator works and warns once (test_see.test_other_resolutions_work_with_one_warning).
@@ -293,3 +348,50 @@ def test_the_12v_rail_stays_cut(conformance):
     poses = log.poses[:, 0]
     after = [i for i, t in enumerate(log.pose_times) if t > stopped + 2 * 10**8]
     assert after and all(math.hypot(*(poses[i, :2] - poses[after[0], :2])) < 1e-6 for i in after)
+
+
+def test_wait_start_blink_lights_the_led(conformance):
+    # wait_start_blink() blinks the status LED until the start signal; the match has started, so
+    # it leaves the LED on and returns at once, as the library did once the start had come.
+    _, log = conformance
+    assert [e.data for e in events(log, "status_led")] == [{"on": True}]
+
+
+SETUP = r'''
+import robot
+
+def row(name, fn):
+    try:
+        value = fn()
+    except Exception as e:
+        print("%s -> raises %s" % (name, type(e).__name__))
+    else:
+        print("%s -> %s %r" % (name, type(value).__name__, value))
+
+R = robot.Robot.setup()
+row("see() before init", lambda: R.see())
+row("zone before the start", lambda: R.zone)
+row("init(1)", lambda: R.init(1))
+row("init(1) again", lambda: R.init(1))
+row("see() before the start", lambda: R.see())
+row("wait_start()", lambda: R.wait_start())
+row("start info", lambda: (R.zone, R.mode, R.arena))
+row("see() once started", lambda: type(R.see()).__name__)
+'''
+
+
+def test_setup_then_init_and_start_as_the_library(simulate):
+    # Robot.setup() makes the pins only; see() before init(bus) raises NoCameraPresent (no
+    # `vision` yet), R.zone exists once the start signal has come, and before it see() fails
+    # looking up self.mode (AttributeError), as wrapper.py does.
+    log, _ = simulate({"main.py": SETUP}, duration=3)
+    assert prints(log, 0) == [
+        "see() before init -> raises NoCameraPresent",
+        "zone before the start -> raises AttributeError",
+        "init(1) -> NoneType None",
+        "init(1) again -> raises AlreadyInitialised",
+        "see() before the start -> raises AttributeError",
+        "wait_start() -> NoneType None",
+        "start info -> tuple (0, 'dev', 'A')",
+        "see() once started -> str 'list'",
+    ]

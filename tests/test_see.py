@@ -2,7 +2,7 @@
 
 import pytest
 
-from conftest import prints, see_records
+from conftest import events, prints, see_records
 
 EPOCH = 1_552_730_400
 
@@ -150,3 +150,32 @@ def test_focal_lengths_are_the_librarys_not_the_cameras(simulate):
     assert prints(log, 0) == ["[0.5502]"]
     (_, r0), (_, r1) = see_records(log)
     assert r0["camera"]["fx"] == 463 and r1["camera"]["fx"] == 463    # the camera's own optics
+
+
+# A turn the way the 2019 Blockly blocks wrote it: the sign of the bearing as `t / abs(t)`.
+BLOCKLY_TURN = """
+    import robot
+    R = robot.Robot()
+    power = 20
+    for m in R.see():
+        if m.info.marker_type == robot.MARKER_TOKEN:
+            t = m.rot_y
+            R.motors[1] = power * t / abs(t)
+            R.motors[2] = -power * t / abs(t)
+            print(m.info.code, "turning")
+"""
+
+
+def test_a_blockly_turn_never_divides_by_zero(simulate):
+    # Every zone's robot starts squarely facing a gold token (zone 0: 48 at (-1.625, 0); 53, 42
+    # and 47 for the others). With a true geometry and an exact start, zone 0's bearing came out
+    # exactly 0.0 and the Blockly sign divided by zero; put down by hand and seen through the
+    # 2019 camera's wobbling corners, every robot gets a bearing with a sign, and turns.
+    four = "".join(f'[[robots]]\nprogram = "turn.py"\nzone = {z}\n' for z in range(4))
+    log, _ = simulate({"turn.py": BLOCKLY_TURN}, duration=2, robots=four)
+    assert [r["status"] for r in log.result.to_json()["robots"]] == ["finished"] * 4
+    assert [prints(log, z) for z in range(4)] == [["48 turning"], ["53 turning"], ["42 turning"], ["47 turning"]]
+    for zone in range(4):
+        # The turn, then the stop when the program ends.
+        powers = [e.data["value"] for e in events(log, "motor", zone)]
+        assert powers[2:] == [0.0, 0.0] and abs(powers[0]) == 20.0 and powers[1] == -powers[0]
