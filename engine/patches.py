@@ -383,6 +383,29 @@ class _Environ(MutableMapping):
         return getattr(self._real, name)
 
 
+def _patch_interpreter(replace):
+    """sys.setrecursionlimit() and sys.set_int_max_str_digits() in a robot set its own: they
+    take effect at once, as in a process of its own, and stay in force in its turns only
+    (scheduler.INTERPRETER_SETTINGS), so no robot changes how deep another may recurse or how
+    long an int it may print, nor the engine's."""
+    real_limit, real_digits = sys.setrecursionlimit, sys.set_int_max_str_digits
+
+    def setrecursionlimit(limit, /):
+        real_limit(limit)      # refuses what Python refuses (a limit below the current depth)
+        ctx = _ctx()
+        if ctx is not None:
+            ctx.interpreter["recursionlimit"] = sys.getrecursionlimit()
+
+    def set_int_max_str_digits(maxdigits):
+        real_digits(maxdigits)
+        ctx = _ctx()
+        if ctx is not None:
+            ctx.interpreter["int_max_str_digits"] = sys.get_int_max_str_digits()
+
+    replace(sys, "setrecursionlimit", _Builtin(setrecursionlimit, real_limit))
+    replace(sys, "set_int_max_str_digits", _Builtin(set_int_max_str_digits, real_digits))
+
+
 def _patch_process(replace):
     """The process a robot program sees (engine/process.py): its argv, folder, environment and
     pid, and its folder's files through open(), os and os.path (which call os.stat & co)."""
@@ -798,6 +821,7 @@ def patched():
                               "folder; open files by their path instead")
 
     _patch_process(replace)
+    _patch_interpreter(replace)
     _refuse(replace)
     _patch_sockets(replace)
     _patch_signals(replace)

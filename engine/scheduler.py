@@ -26,6 +26,13 @@ from robocon.robot.context import ContextGreenlet
 # recording that was suspended (Ctrl-Z) or waited for a busy machine's CPU blames no robot.
 _cpu = time.thread_time
 
+# The interpreter's settings a program may make for itself (patches.py keeps what each robot
+# set in its context's `interpreter`): name -> (read, write), bound before any patching.
+INTERPRETER_SETTINGS = {
+    "recursionlimit": (sys.getrecursionlimit, sys.setrecursionlimit),
+    "int_max_str_digits": (sys.get_int_max_str_digits, sys.set_int_max_str_digits),
+}
+
 MAX_LINE = 10_000   # characters of a printed line kept in one log line
 CUT = f" [robocon: line cut at {MAX_LINE} characters]"
 LINE_CAP, BYTE_CAP = 1_000_000, 50_000_000   # per robot; past either, lines are counted, not kept
@@ -110,6 +117,7 @@ class RobotContext:
         self.memory = MemoryShares(None, ())   # the match's memory account (engine/memory.py); none by default
         self.untrusted = False       # its code held to engine/untrusted.py (record --untrusted)
         self.guard = None            # then its engine.untrusted.Guard (made by the sandbox)
+        self.interpreter = {}        # the INTERPRETER_SETTINGS its program set: in force in its turns
 
     # -- time ------------------------------------------------------------------------------
     def charge(self, ns):
@@ -128,7 +136,11 @@ class RobotContext:
         if not self.killed:
             memory = self.memory
             memory.leave(self)
-            self.parent.switch()
+            try:
+                self.parent.switch()
+            finally:
+                if self.interpreter:
+                    _set_interpreter(self.interpreter)
             memory.enter(self)
         if self.killed:
             raise GreenletExit
@@ -292,6 +304,20 @@ def _thread_state(state):
     return before
 
 
+def _get_interpreter():
+    return {name: read() for name, (read, _) in INTERPRETER_SETTINGS.items()}
+
+
+def _set_interpreter(settings):
+    """Put `settings` (a name -> value subset of INTERPRETER_SETTINGS) in force. The recursion
+    limit is set in the greenlet that runs under it: Python refuses a limit below the depth of
+    the greenlet that sets it, and a robot's own depth is below its limit."""
+    for name, value in settings.items():
+        read, write = INTERPRETER_SETTINGS[name]
+        if read() != value:
+            write(value)
+
+
 class Scheduler:
     """Gives each live robot its turn, in zone order, up to a simulated-time horizon."""
 
@@ -327,11 +353,13 @@ class Scheduler:
                 hb[1] = ctx.zone + 1
             started = _cpu()
             outside = _thread_state(ctx.asyncio)
+            settings = _get_interpreter()
             try:
                 ctx.greenlet.switch()
             finally:
                 ctx.memory.leave(ctx)
                 ctx.asyncio = _thread_state(outside)
+                _set_interpreter(settings)
             if hb is not None:
                 hb[1] = 0
             if ctx.greenlet.dead:
@@ -350,9 +378,11 @@ class Scheduler:
             g = ctx.greenlet
             if g is not None and not g.dead:
                 outside = _thread_state(ctx.asyncio)
+                settings = _get_interpreter()
                 try:
                     g.throw(GreenletExit)
                 finally:
                     ctx.memory.leave(ctx)
                     ctx.asyncio = _thread_state(outside)
+                    _set_interpreter(settings)
             ctx.done = True

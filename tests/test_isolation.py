@@ -175,6 +175,53 @@ def test_decimal_context_and_monkeypatches_stay_with_their_robot(simulate):
     assert prints(log, 1) == ["list 0.3333333333333333333333333333"]
 
 
+def test_interpreter_settings_are_each_robots_own(simulate):
+    # A recursion limit and an int-to-text limit set by robot 0 are its own, for the rest of its
+    # program; robot 1 (running between robot 0's turns) and whoever runs the match keep theirs.
+    # numpy's print and error options are per robot too (numpy keeps them per context, and each
+    # robot's greenlet has its own).
+    sets = """
+        import sys, time
+        import numpy
+        sys.setrecursionlimit(200)
+        sys.set_int_max_str_digits(700)
+        numpy.set_printoptions(precision=2)
+        numpy.seterr(all="raise")
+        def down(n):
+            return 0 if n == 0 else 1 + down(n - 1)
+        time.sleep(0.5)
+        try:
+            down(300)
+        except RecursionError:
+            print("too deep", sys.getrecursionlimit(), sys.get_int_max_str_digits())
+        try:
+            str(10 ** 800)
+        except ValueError:
+            print("too long")
+        try:
+            sys.setrecursionlimit(1)
+        except RecursionError:
+            print("too low for where it is")
+        print(numpy.array([1 / 3]), numpy.geterr()["divide"])
+    """
+    plain = """
+        import sys, time
+        import numpy
+        def down(n):
+            return 0 if n == 0 else 1 + down(n - 1)
+        time.sleep(0.25)
+        print(down(300), sys.getrecursionlimit() == LIMIT, sys.get_int_max_str_digits() == DIGITS)
+        time.sleep(0.5)
+        print(len(str(10 ** 800)), numpy.array([1 / 3]), numpy.geterr()["divide"])
+    """
+    limit, digits = sys.getrecursionlimit(), sys.get_int_max_str_digits()
+    plain = plain.replace("LIMIT", str(limit)).replace("DIGITS", str(digits))
+    log, _ = simulate({"a.py": sets, "b.py": plain}, duration=2)
+    assert prints(log, 0) == ["too deep 200 700", "too long", "too low for where it is", "[0.33] raise"]
+    assert prints(log, 1) == ["300 True True", "801 [0.33333333] warn"]
+    assert (sys.getrecursionlimit(), sys.get_int_max_str_digits()) == (limit, digits)
+
+
 # Two different matches whose programs try every way of reaching shared state there is.
 LEAKY = """
     import atexit
