@@ -48,21 +48,28 @@ def wrap_angle(theta: float) -> float:
 WALL_ALLOWANCE = 0.05
 
 
+def zone_frame_rect(arena: ArenaConfig, beyond_wall: float = 0.0) -> tuple[float, float, float, float]:
+    """A zone's floor rectangle ``(xmin, ymin, xmax, ymax)`` in the zone's own frame (x metres into
+    the arena from its wall, y along the wall, as a robot's start): ``zone_depth`` deep by
+    ``zone_width`` along the wall, centred on it, reaching ``beyond_wall`` metres past the wall."""
+    along = arena.zone_width / 2
+    return (-beyond_wall, -along, arena.zone_depth, along)
+
+
 def zone_rect(arena: ArenaConfig, zone: int, beyond_wall: float = 0.0) -> tuple[float, float, float, float]:
-    """The floor rectangle ``(xmin, ymin, xmax, ymax)`` of ``zone``: ``zone_width`` along its
-    wall by ``zone_depth`` deep, centred on the wall, reaching ``beyond_wall`` metres past the
-    wall (WALL_ALLOWANCE for the tokens in it)."""
+    """The floor rectangle ``(xmin, ymin, xmax, ymax)`` of ``zone`` in the world frame: its
+    zone_frame_rect turned to the zone's wall (WALL_ALLOWANCE past the wall for the tokens in
+    it)."""
     _check_zone(zone)
     half = arena.size / 2
-    along = arena.zone_width / 2
-    depth = arena.zone_depth
+    x0, y0, x1, y1 = zone_frame_rect(arena, beyond_wall)
     if zone == 0:
-        return (-half - beyond_wall, -along, -half + depth, along)
+        return (-half + x0, y0, -half + x1, y1)
     if zone == 1:
-        return (-along, half - depth, along, half + beyond_wall)
+        return (y0, half - x1, y1, half - x0)
     if zone == 2:
-        return (half - depth, -along, half + beyond_wall, along)
-    return (-along, -half - beyond_wall, along, -half + depth)
+        return (half - x1, y0, half - x0, y1)
+    return (y0, -half + x0, y1, -half + x1)
 
 
 def start_pose(arena: ArenaConfig, zone: int, start: Start) -> tuple[float, float, float]:

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from robocon.engine.arena import box_corners
+from robocon.engine.arena import box_corners, zone_frame_rect
 from robocon.formats.errors import RoboconError
 from robocon.formats.units import MATCH_SECONDS, TEAMS, TOKEN_CODES, TOKEN_CODES_TEXT
 
@@ -772,8 +772,8 @@ def _check_start(cfg: RobotConfig, meta: dict, arena: ArenaConfig, zone: int, fa
         raise _fail(src, ("start",), f"the robot at {where} is not inside the {_fmt_num(arena.size)} m arena",
                     "allowed: a start pose with the whole body inside the arena "
                     "(x from the zone's wall, y along it)")
-    hw = arena.zone_width / 2
-    if not all(-eps <= x <= arena.zone_depth + eps and -hw - eps <= y <= hw + eps for x, y in corners):
+    x0, y0, x1, y1 = zone_frame_rect(arena)
+    if not all(x0 - eps <= x <= x1 + eps and y0 - eps <= y <= y1 + eps for x, y in corners):
         return (f"{src.rel or src.name}: {src.prefix}[start]: the robot at {where} is not entirely inside "
                 f"zone {zone}; allowed for test set-ups, the match goes ahead")
     return None

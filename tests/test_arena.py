@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from conftest import box_at as rect_corners, fully_inside as inside_rect, overlaps as overlaps_rect
-from robocon.engine.arena import WALL_ALLOWANCE, box_corners, start_pose, wall_markers, wrap_angle, zone_rect
+from robocon.engine.arena import (WALL_ALLOWANCE, box_corners, start_pose, wall_markers, wrap_angle, zone_frame_rect,
+                                zone_rect)
 from robocon.engine.config import ArenaConfig, Start
 
 ARENA = ArenaConfig(
@@ -33,6 +34,24 @@ def test_zone_rect_follows_the_arena_config():
     small = ArenaConfig(**{**ARENA.__dict__, "size": 4.0, "zone_width": 1.0, "zone_depth": 0.3})
     assert zone_rect(small, 0) == approx((-2.0, -0.5, -1.7, 0.5))
     assert zone_rect(small, 3) == approx((-0.5, -2.0, 0.5, -1.7))
+
+
+def test_zone_frame_rect_by_hand():
+    # x into the arena from the wall, y along it: 0.5 m deep, 2 m along, centred.
+    assert zone_frame_rect(ARENA) == approx((0.0, -1.0, 0.5, 1.0))
+    assert zone_frame_rect(ARENA, 0.05) == approx((-0.05, -1.0, 0.5, 1.0))
+
+
+@pytest.mark.parametrize("zone", [0, 1, 2, 3])
+def test_zone_rect_is_the_zone_frame_rect_at_the_zone(zone):
+    # The corners of the zone-frame rectangle, placed as start positions, are the world rectangle's.
+    x0, y0, x1, y1 = zone_frame_rect(ARENA, 0.05)
+    placed = [start_pose(ARENA, zone, Start(x, y, 0.0))[:2] for x in (x0, x1) for y in (y0, y1)]
+    xmin, ymin, xmax, ymax = zone_rect(ARENA, zone, 0.05)
+    def corners(points):
+        return sorted((round(x, 9) + 0.0, round(y, 9) + 0.0) for x, y in points)
+
+    assert corners(placed) == corners((x, y) for x in (xmin, xmax) for y in (ymin, ymax))
 
 
 def test_bad_zone_is_refused():
