@@ -8,6 +8,9 @@ from .reader import MatchLog
 from .records import EventKind, RobotOutcome, RobotStatus
 from .units import MATCH_SECONDS, TEAMS
 
+# The summary's status of a file cut off before its result (else the result's records.Status).
+TRUNCATED = "truncated"
+
 
 def match_seed(log: MatchLog) -> int:
     """The match seed, from the inputs."""
@@ -50,7 +53,7 @@ def summarize(log: MatchLog) -> dict:
     if not log.complete:
         out["recorded_until"] = float(log.recorded_until)
         out["complete"] = False
-    out["status"] = "truncated" if log.truncated or result is None else str(result.status)
+    out["status"] = TRUNCATED if log.truncated or result is None else str(result.status)
     if result is not None and result.abort is not None:
         out["abort"] = result.abort.to_json()
     return out

@@ -56,6 +56,11 @@ def token_owner(code: int) -> int | None:
     return (code - GOLD_CODES.start) // GOLD_PER_TEAM
 
 
+def token_name(code: int) -> str:
+    """What a token is, in words: "ore", or "gold of team 1" (a code no gold has reads as ore)."""
+    return f"gold of team {token_owner(code)}" if code in GOLD_CODES else "ore"
+
+
 def team_name(team: int) -> str:
     """A team as every part of robocon names it: its number and its colour, "2 red"."""
     return f"{team} {TEAM_NAMES[team]}" if team in TEAM_NAMES else str(team)

@@ -3,7 +3,7 @@
 import pytest
 
 from robocon.formats.units import (
-    EPOCH_NS, NS, STEP, STEP_NS, STEPS_PER_SECOND, TEAM_NAMES, TEAMS, token_kind, token_owner)
+    EPOCH_NS, NS, STEP, STEP_NS, STEPS_PER_SECOND, TEAM_NAMES, TEAMS, token_kind, token_name, token_owner)
 
 
 def test_time_units():
@@ -24,6 +24,13 @@ def test_token_kind_and_owner():
     assert [token_owner(c) for c in (32, 41)] == [None, None]
     assert [token_owner(c) for c in range(42, 54)] == [0, 0, 0, 1, 1, 1, 2, 2, 2, 3, 3, 3]
     assert [token_owner(c) for c in (42, 44, 45, 47, 48, 50, 51, 53)] == [0, 0, 1, 1, 2, 2, 3, 3]
+
+
+def test_token_names():
+    # How the viewer and the match's words name a token: gold by its owner (code 47: (47 - 42) // 3).
+    assert [token_name(c) for c in (32, 41, 42, 47, 53)] == ["ore", "ore", "gold of team 0", "gold of team 1",
+                                                             "gold of team 3"]
+    assert token_name(99) == "ore"   # a code a damaged file may hold: no owner
 
 
 @pytest.mark.parametrize("code", [0, 23, 31, 54, 100])

@@ -414,7 +414,6 @@ def test_token_kinds_and_teams():
     from robocon.viewer import geometry as G
 
     assert [G.token_team(c) for c in (32, 41, 42, 44, 45, 50, 53)] == [None, None, 0, 0, 1, 2, 3]
-    assert G.token_kind(47) == "gold of team 1" and G.token_kind(40) == "ore"
 
 
 def test_frustum_corners_by_hand():

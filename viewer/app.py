@@ -652,12 +652,13 @@ class ViewerApp:
     def _console_html(self, v: MatchView, zone: int, t: int, state) -> str:
         lines, n = v.console(zone, t, P.CONSOLE_LINES)
         colour = P.css_rgb(G.team_colour(zone))
-        status_colour = {"crashed": "#e03131", "finished": "#2f9e44"}.get(state.status, "#555")
+        status_colour = {RobotStatus.CRASHED: "#e03131", RobotStatus.FINISHED: "#2f9e44"}.get(state.status, "#555")
+        detail = f" ({html.escape(state.detail)})" if state.status == RobotStatus.FINISHED else ""
         parts = [f"<div style='font-size:0.9em;margin-bottom:4px'>"
                  f"<span style='display:inline-block;width:10px;height:10px;background:{colour};"
                  f"border-radius:2px;margin-right:6px'></span><b>robot {zone}</b> \u00b7 "
                  f"{html.escape(state.program)} \u00b7 <span style='color:{status_colour};font-weight:bold'>"
-                 f"{state.status}</span>{(' (' + html.escape(state.detail) + ')') if state.status == 'finished' else ''}"
+                 f"{state.status}</span>{detail}"
                  f" \u00b7 {n} line{'s' if n != 1 else ''}</div>"]
         if state.status == RobotStatus.CRASHED:
             trace = state.error.traceback if state.error is not None else ""

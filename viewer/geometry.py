@@ -84,11 +84,6 @@ def token_team(code: int) -> int | None:
     return token_owner(code) if code in GOLD_CODES else None
 
 
-def token_kind(code: int) -> str:
-    team = token_team(code)
-    return "ore" if team is None else f"gold of team {team}"
-
-
 def team_colour(zone: int) -> tuple[float, float, float]:
     return units.team_colour(int(zone))
 

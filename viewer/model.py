@@ -16,7 +16,7 @@ from robocon.formats.reader import MatchLog
 from robocon.formats.records import (BreakdownItem, ChangeReason, ErrorRecord, Event, EventKind, LogLine, Result,
                                      RobotStatus, ScoreChange, ScoredFor, SeeRecord, Status, Stream)
 from robocon.formats.summary import match_duration
-from robocon.formats.units import GOLD_CODES, NS, TEAMS, team_name, token_owner
+from robocon.formats.units import NS, TEAMS, team_name, token_name
 
 KINDS = ("print", "see", "error", "score")
 # Where a timeline mark points back to.
@@ -87,8 +87,7 @@ class FinalLine:
 def token_text(code: int) -> str:
     """"token 45 (gold of team 1)", "token 33 (ore)"."""
     code = int(code)
-    kind = f"gold of team {token_owner(code)}" if code in GOLD_CODES else "ore"
-    return f"token {code} ({kind})"
+    return f"token {code} ({token_name(code)})"
 
 
 def _robots(zones) -> str:
@@ -145,7 +144,7 @@ def _where(file: str | None, line: int | None) -> str:
 
 def _error_detail(error: ErrorRecord | None) -> str:
     if error is None:
-        return "crashed"
+        return str(RobotStatus.CRASHED)
     where = _where(error.file, error.line)
     text = error.type or "Error"
     if where:

@@ -271,7 +271,7 @@ class Player {
       if (!link) return;
       e.preventDefault();
       this.pause();
-      this.seek(Math.round(parseFloat(link.dataset.seek) * 1e9));
+      this.seek(Math.round(parseFloat(link.dataset.seek) * NS));
     });
 
     const tabs = $("console-tabs");
