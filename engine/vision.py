@@ -29,8 +29,8 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from robocon.formats.units import (CAMERA_RESOLUTION, MARKER_BLACK_FRACTION, PI_CAMERA_FOCAL_LENGTHS, TEAMS,
-                                   TOKEN_CODES, token_kind, token_owner)
+from robocon.formats.units import (CAMERA_RESOLUTION, MARKER_BLACK_FRACTION, ORE, PI_CAMERA_FOCAL_LENGTHS,
+                                   TEAMS, TOKEN_CODES, token_kind, token_owner)
 from robocon.robot import vision as library
 from robocon.robot.vision import (
     MARKER_ARENA,
@@ -143,7 +143,7 @@ def _square(centre, right, up, half_border: float, half_black: float) -> np.ndar
 
 
 def _token_type(code: int, zone: int) -> str:
-    if token_kind(code) == "ore":
+    if token_kind(code) == ORE:
         return TOKEN_ORE
     return TOKEN_GOLD if token_owner(code) == zone else TOKEN_FOOLS_GOLD
 

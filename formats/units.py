@@ -35,30 +35,31 @@ TOKEN_CODES = range(ORE_CODES.start, GOLD_CODES.stop)
 GOLD_PER_TEAM = 3
 ORE_COLOUR = (0.55, 0.55, 0.58)
 GOLD_COLOUR = (0.95, 0.72, 0.15)
-TOKEN_CODES_TEXT = (f"ore {ORE_CODES.start}-{ORE_CODES.stop - 1}, "
-                    f"gold {GOLD_CODES.start}-{GOLD_CODES.stop - 1}")
+ORE, GOLD = "ore", "gold"            # token_kind's words
+TOKEN_CODES_TEXT = (f"{ORE} {ORE_CODES.start}-{ORE_CODES.stop - 1}, "
+                    f"{GOLD} {GOLD_CODES.start}-{GOLD_CODES.stop - 1}")
 
 
 def token_kind(code: int) -> str:
     """"ore" or "gold" for a token's marker code; ValueError for a code that is not a token's."""
     if code in ORE_CODES:
-        return "ore"
+        return ORE
     if code in GOLD_CODES:
-        return "gold"
+        return GOLD
     raise ValueError(f"not a token code: {code!r} (token codes are {TOKEN_CODES_TEXT})")
 
 
 def token_owner(code: int) -> int | None:
     """The team owning gold token `code` ((code - 42) // 3), None for ore; ValueError for
     a code that is not a token's."""
-    if token_kind(code) == "ore":
+    if token_kind(code) == ORE:
         return None
     return (code - GOLD_CODES.start) // GOLD_PER_TEAM
 
 
 def token_name(code: int) -> str:
     """What a token is, in words: "ore", or "gold of team 1" (a code no gold has reads as ore)."""
-    return f"gold of team {token_owner(code)}" if code in GOLD_CODES else "ore"
+    return f"{GOLD} of team {token_owner(code)}" if code in GOLD_CODES else ORE
 
 
 def team_name(team: int) -> str:
