@@ -14,7 +14,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .records import BodyKind, Status
+from .records import BodyKind, RobotStatus, Status
 from .units import STEPS_PER_SECOND, TEAMS
 
 PROFILE = ""
@@ -187,7 +187,7 @@ _BREAKDOWN_ITEM = _obj({"points": _INT, "for": _STR}, title="robocon.BreakdownIt
 _ERROR = _obj({"type": _STR, "message": _STR, "traceback": _STR}, title="robocon.Error",
               nullable={"file": _STR, "line": _INT})
 _ROBOT_OUTCOME = _obj({"zone": _ZONE, "program": _STR, "status": {"type": "string",
-                                                                  "enum": ["running", "finished", "crashed"]}},
+                                                                  "enum": [s.value for s in RobotStatus]}},
                       ["zone", "program"], "robocon.RobotOutcome", nullable={"exit_code": _INT, "error": _ERROR})
 RESULT_SCHEMA = _obj(
     {"status": {"type": "string", "enum": [s.value for s in Status]}, "recorded_until": _NUM,
