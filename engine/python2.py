@@ -5,8 +5,8 @@ says `python = 2`, or by default (`"auto"`) when it is not valid Python 3 but is
 
 Translation happens in memory, in two stages, and always gives the same result for the same source:
 1. Syntax (python2_syntax.py, with fissix, the maintained fork of lib2to3): print and exec
-   statements, `except E, e`,
-   `raise E, msg`, backticks, `<>`, `0777`, `10L`, `ur""`, tuple parameters, `__metaclass__`...
+   statements, `except E, e`, `raise E, msg`, backticks, `<>`, `0777`, `10L`, `ur""`, tuple
+   parameters, `__metaclass__`...
    Our own print fixer turns a print statement into a call of the runtime's `__py2_print__`, which
    keeps Python 2's softspace rules and its 12-digit `str()` of floats. Each output line is mapped
    back to the line it came from, so tracebacks and log lines name the original lines.
@@ -68,6 +68,20 @@ def _remap(tree: ast.AST, lines: list[int]) -> None:
                 node.end_col_offset = node.col_offset
 
 
+def _code_moved(text: str, lines: list[int]) -> bool:
+    """Whether a line of `text` that holds code comes from another line of the original. A blank
+    or comment line takes the number of the code line before it in the line map, but no node of
+    the tree starts or ends on one: where only those differ, remapping would change nothing."""
+    if "\r" in text:   # a line break of the compiler's that split("\n") would not see
+        return any(n != origin for n, origin in enumerate(lines[1:], 1))
+    for n, row in enumerate(text.split("\n"), 1):
+        if n < len(lines) and lines[n] != n:
+            code = row.lstrip()
+            if code and not code.startswith("#"):
+                return True
+    return False
+
+
 # --------------------------------------------------------------------------------------------------
 # Stage 2: meaning (the Python 3 syntax tree)
 
@@ -95,8 +109,25 @@ def _names(row: str) -> list[str]:
 
 
 
+def _located(node: ast.AST, like: ast.AST) -> ast.AST:
+    """`node`, made here, at the location of `like`, and every node made under it too (the nearest
+    location above each, as ast.fix_missing_locations gives it, but without walking the whole
+    tree: what is under a node that has a location already has one)."""
+    ast.copy_location(node, like)
+    stack = [(node, (node.lineno, node.col_offset, node.end_lineno, node.end_col_offset))]
+    while stack:
+        parent, where = stack.pop()
+        for child in ast.iter_child_nodes(parent):
+            if "lineno" not in child._attributes:
+                stack.append((child, where))          # a node with no location of its own
+            elif not hasattr(child, "lineno"):
+                child.lineno, child.col_offset, child.end_lineno, child.end_col_offset = where
+                stack.append((child, where))
+    return node
+
+
 def _helper(name: str, args: list, like: ast.AST) -> ast.Call:
-    return ast.copy_location(ast.Call(ast.Name(name, ast.Load()), args, []), like)
+    return _located(ast.Call(ast.Name(name, ast.Load()), args, []), like)
 
 
 _LISTED = frozenset({"keys", "values", "items"})
@@ -106,11 +137,37 @@ _ALIASES = (("__nonzero__", "__bool__"), ("__div__", "__truediv__"), ("__rdiv__"
             ("__idiv__", "__itruediv__"), ("next", "__next__"), ("__unicode__", "__str__"))
 
 
+# Nodes with nothing under them that _Meaning changes: a visit would only look at them.
+_BARE = (ast.Name, ast.Constant, ast.expr_context, ast.operator, ast.boolop, ast.unaryop, ast.cmpop)
+
+
 class _Meaning(ast.NodeTransformer):
-    """Python 2's meaning for the parts of Python 3 that look the same but mean otherwise."""
+    """Python 2's meaning for the parts of Python 3 that look the same but mean otherwise.
+
+    visit() and generic_visit() do what NodeTransformer's do (none of the visit_ methods here
+    returns None or a list), faster: the handler found by the node's type, the bare nodes passed
+    over."""
 
     def __init__(self, division: bool):
         self.true_division = division
+        self._handlers = {getattr(ast, name[6:]): getattr(self, name) for name in vars(_Meaning)
+                          if name.startswith("visit_")}
+
+    def visit(self, node):
+        handler = self._handlers.get(type(node))
+        return self.generic_visit(node) if handler is None else handler(node)
+
+    def generic_visit(self, node):
+        visit, bare = self.visit, _BARE
+        for name in node._fields:
+            value = getattr(node, name, None)
+            if isinstance(value, list):
+                for i, item in enumerate(value):
+                    if isinstance(item, ast.AST) and not isinstance(item, bare):
+                        value[i] = visit(item)
+            elif isinstance(value, ast.AST) and not isinstance(value, bare):
+                setattr(node, name, visit(value))
+        return node
 
     def visit_BinOp(self, node):
         self.generic_visit(node)
@@ -126,8 +183,8 @@ class _Meaning(ast.NodeTransformer):
             return node
         target = node.target
         if isinstance(target, ast.Name):
-            load = ast.copy_location(ast.Name(target.id, ast.Load()), target)
-            return ast.copy_location(ast.Assign([target], _helper("__py2_idiv__", [load, node.value], node)), node)
+            load = _located(ast.Name(target.id, ast.Load()), target)
+            return _located(ast.Assign([target], _helper("__py2_idiv__", [load, node.value], node)), node)
         if isinstance(target, ast.Attribute):
             call = _helper("__py2_idiv_attr__", [target.value, ast.Constant(target.attr), node.value], node)
         else:
@@ -137,7 +194,7 @@ class _Meaning(ast.NodeTransformer):
                                  [index.lower or ast.Constant(None), index.upper or ast.Constant(None),
                                   index.step or ast.Constant(None)], [])
             call = _helper("__py2_idiv_item__", [target.value, index, node.value], node)
-        return ast.copy_location(ast.Expr(call), node)
+        return _located(ast.Expr(call), node)
 
     def visit_Call(self, node):
         self.generic_visit(node)
@@ -197,7 +254,7 @@ class _Meaning(ast.NodeTransformer):
             extra.append(ast.Assign([ast.Name("__hash__", ast.Store())],
                                     ast.Attribute(ast.Name("object", ast.Load()), "__hash__", ast.Load())))
         for stmt in extra:
-            ast.copy_location(stmt, end)
+            _located(stmt, end)
             node.body.append(stmt)
         return node
 
@@ -216,10 +273,9 @@ def translate(source: str, filename: str) -> tuple[ast.Module, frozenset]:
         module = ast.parse(out, filename=filename)
     except SyntaxError as exc:
         raise _untranslatable(exc, filename, lines, out) from None
-    if any(n != origin for n, origin in enumerate(lines[1:], 1)):
+    if _code_moved(out, lines):
         _remap(module, lines)     # only where a fixer added or removed lines
     module = _Meaning("division" in features).visit(module)
-    ast.fix_missing_locations(module)
     return module, features
 
 

@@ -2,10 +2,10 @@
 engine/python2.py, imported only when a program needs it.
 
 Stock fissix fixers translate what is only spelled differently (`except E, e`, `raise E, msg`, exec
-and backticks, `<>`, `0777`, `10L`, tuple parameters, `__metaclass__`, `ur""`...); our print fixer
-turns every print statement into a call of the runtime's `__py2_print__`. Tabs in indentation are
-expanded as Python 2 read them. `syntax()` returns the Python 3 text and, for each of its lines, the
-original line it came from.
+and backticks, tuple parameters, `__metaclass__`...), one pass over the tokens what is one token
+(`<>`, `0777`, `10L`, `ur""`, tabs in indentation, expanded as Python 2 read them), and our print
+fixer turns every print statement into a call of the runtime's `__py2_print__`. `syntax()` returns
+the Python 3 text and, for each of its lines, the original line it came from.
 """
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ import operator
 from fissix import fixer_base, pygram, pytree
 from fissix.fixer_util import Comma, Name, find_root
 from fissix.fixes import (fix_apply, fix_except, fix_exec, fix_funcattrs, fix_getcwdu, fix_metaclass,
-                          fix_methodattrs, fix_ne, fix_raise, fix_repr, fix_sys_exc, fix_throw,
-                          fix_tuple_params, fix_xreadlines)
+                          fix_methodattrs, fix_raise, fix_repr, fix_sys_exc, fix_throw, fix_tuple_params,
+                          fix_xreadlines)
 from fissix.pgen2 import parse, token, tokenize
 from fissix.refactor import RefactoringTool, _detect_future_features
 
@@ -78,12 +78,21 @@ def _moves_lines(cls):
 
 _FIXERS = (fix_apply.FixApply, _moves_lines(fix_except.FixExcept), fix_exec.FixExec, fix_funcattrs.FixFuncattrs,
            fix_getcwdu.FixGetcwdu, _moves_lines(fix_metaclass.FixMetaclass), fix_methodattrs.FixMethodattrs,
-           fix_ne.FixNe, fix_raise.FixRaise, fix_repr.FixRepr, fix_sys_exc.FixSysExc, fix_throw.FixThrow,
+           fix_raise.FixRaise, fix_repr.FixRepr, fix_sys_exc.FixSysExc, fix_throw.FixThrow,
            _moves_lines(fix_tuple_params.FixTupleParams), fix_xreadlines.FixXreadlines, _FixPrint)
 
 
 class _Tool(RefactoringTool):
     """A RefactoringTool with our fixer list, in a fixed order."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        # Every fixer here goes through the bottom matcher; with none left over, fissix would
+        # still walk the whole tree twice (its table of them has a key for every node type).
+        if not self.bmi_pre_order:
+            self.bmi_pre_order_heads = {}
+        if not self.bmi_post_order:
+            self.bmi_post_order_heads = {}
 
     def get_fixers(self):
         pre, post = [], []
@@ -130,10 +139,11 @@ def _leaves(tree):
 
 def _literals_and_tabs(tree, tabs: bool) -> None:
     """One pass over the leaves: `0777` -> `0o777` and `10L` -> `10` (Python 2's octal and long
-    literals), `ur"..."` -> `r"..."` (Python 3 has no ur prefix; u alone is fine), and, if the
+    literals), `ur"..."` -> `r"..."` (Python 3 has no ur prefix; u alone is fine), `<>` -> `!=`
+    (what fissix's fix_ne does, without its walk over the whole tree), and, if the
     source has tabs, indentation tabs expanded as Python 2 read them (up to the next multiple of
     8 columns; Python 3 refuses to mix tabs and spaces), never inside strings."""
-    NUMBER, STRING, INDENT = token.NUMBER, token.STRING, token.INDENT
+    NUMBER, STRING, INDENT, NOTEQUAL = token.NUMBER, token.STRING, token.INDENT, token.NOTEQUAL
     line_start = (token.NEWLINE, token.INDENT, token.DEDENT)
     at_line_start = True
     for leaf in _leaves(tree):
@@ -146,6 +156,8 @@ def _literals_and_tabs(tree, tabs: bool) -> None:
             leaf.value = value
         elif kind == STRING and value[:2].lower() == "ur":
             leaf.value = value[1:]
+        elif kind == NOTEQUAL and value == "<>":
+            leaf.value = "!="
         if tabs:
             prefix = leaf.prefix
             if "\t" in prefix:

@@ -319,6 +319,17 @@ def test_translation_is_deterministic_and_keeps_line_numbers():
     assert lines == [1, 2, 4, 5]     # the unpacking fissix inserts belongs to line 1
 
 
+def test_blank_and_comment_lines_need_no_remap():
+    # A blank or comment line takes the number of the code line before it: no node is on it.
+    assert not python2._code_moved("x = 1\n\n# c\ny = 2\n", [0, 1, 1, 1, 4, 4])
+    assert python2._code_moved("x = 1\ny = 2\n", [0, 1, 1, 2])          # line 2 holds line 1's code
+    assert python2._code_moved("x = 1\r\n\r\ny = 2\r\n", [0, 1, 1, 3, 3])  # \r: every line counts
+    source = "import sys\n\n# a comment\ntry:\n    x = 1 / 0\nexcept ZeroDivisionError, e:\n\n    print e\n"
+    tree, _ = python2.translate(source, "t.py")
+    where = {type(n).__name__: n.lineno for n in ast.walk(tree) if isinstance(n, (ast.stmt, ast.excepthandler))}
+    assert where == {"Import": 1, "Try": 4, "Assign": 5, "ExceptHandler": 6, "Expr": 8}
+
+
 def test_tabs_indent_as_python_2_read_them(simulate):
     # Python 2: a tab reaches the next multiple of 8 columns, so these lines are one block.
     program = "if True:\n        x = 1\n\tprint x\n"
