@@ -3,7 +3,8 @@
 The 2019 robot ran Python 2.7. A program (or helper module) runs as Python 2 when its robot config
 says `python = 2`, or by default (`"auto"`) when it is not valid Python 3 but is valid Python 2.
 
-Translation happens in memory, in two stages, and always gives the same result for the same source:
+Translation happens on load, in two stages, and always gives the same result for the same source
+(the first stage, the slow one, is kept on disk: python2_cache.py):
 1. Syntax (python2_syntax.py, with fissix, the maintained fork of lib2to3): print and exec
    statements, `except E, e`, `raise E, msg`, backticks, `<>`, `0777`, `10L`, `ur""`, tuple
    parameters, `__metaclass__`...
@@ -28,6 +29,9 @@ import ast
 import io
 import keyword
 import tokenize as std_tokenize
+
+from robocon.engine import python2_cache
+from robocon.engine.python2_cache import TranslationCache
 
 PRINT = "__py2_print__"
 # Names the translated code calls; python2_runtime.py defines each one.
@@ -263,12 +267,20 @@ class _Meaning(ast.NodeTransformer):
 # Public API
 
 
-def translate(source: str, filename: str) -> tuple[ast.Module, frozenset]:
+def translate(source: str, filename: str, cache: TranslationCache | None = None) -> tuple[ast.Module, frozenset]:
     """The Python 3 syntax tree (original line numbers) of a Python 2 module, and its
-    `from __future__` features. Raises Python2Error."""
-    from robocon.engine.python2_syntax import syntax
+    `from __future__` features. Raises Python2Error.
 
-    out, lines, features = syntax(source, filename)
+    The syntax stage's result comes from `cache` (python2_cache.default() unless given) when it
+    holds this source; fissix is imported only when it does not."""
+    cache = python2_cache.default() if cache is None else cache
+    found = cache.get(source)
+    if found is None:
+        from robocon.engine.python2_syntax import syntax
+
+        found = syntax(source, filename)
+        cache.put(source, found)
+    out, lines, features = found
     try:
         module = ast.parse(out, filename=filename)
     except SyntaxError as exc:
@@ -291,19 +303,20 @@ def is_python2(source: str) -> bool:
     return parses(source)
 
 
-def choose(source: str, filename: str, setting, prefer: int = 3) -> tuple[int, ast.Module, frozenset]:
+def choose(source: str, filename: str, setting, prefer: int = 3,
+           cache: TranslationCache | None = None) -> tuple[int, ast.Module, frozenset]:
     """(2 or 3, syntax tree, future features) for a module, given the robot config's `python`
     setting (2, 3 or "auto"). Raises SyntaxError (with a hint when a Python 3 program looks like
-    Python 2) or Python2Error.
+    Python 2) or Python2Error. `cache`: as for translate.
 
     prefer=2 (a helper module of a program that is Python 2): with "auto", a module that is valid
     in both is read as Python 2, as its program is."""
     if setting == 2:
-        module, features = translate(source, filename)
+        module, features = translate(source, filename, cache)
         return 2, module, features
     if setting == "auto" and prefer == 2:
         try:
-            module, features = translate(source, filename)
+            module, features = translate(source, filename, cache)
             return 2, module, features
         except Python2Error as py2:
             try:
@@ -320,7 +333,7 @@ def choose(source: str, filename: str, setting, prefer: int = 3) -> tuple[int, a
             error.args = (error.msg, *error.args[1:])
         raise error
     try:
-        module, features = translate(source, filename)
+        module, features = translate(source, filename, cache)
     except Python2Error as py2:
         if not _looks_like_python2(error, py2):
             raise error from None

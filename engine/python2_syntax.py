@@ -5,23 +5,51 @@ Stock fissix fixers translate what is only spelled differently (`except E, e`, `
 and backticks, tuple parameters, `__metaclass__`...), one pass over the tokens what is one token
 (`<>`, `0777`, `10L`, `ur""`, tabs in indentation, expanded as Python 2 read them), and our print
 fixer turns every print statement into a call of the runtime's `__py2_print__`. `syntax()` returns
-the Python 3 text and, for each of its lines, the original line it came from.
+the Python 3 text and, for each of its lines, the original line it came from. engine/python2.py
+keeps what it returns in python2_cache, so this module (and fissix) is imported only for a source
+it has not seen.
 """
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import importlib.metadata
 import operator
 
-from fissix import fixer_base, pygram, pytree
-from fissix.fixer_util import Comma, Name, find_root
-from fissix.fixes import (fix_apply, fix_except, fix_exec, fix_funcattrs, fix_getcwdu, fix_metaclass,
+import fissix
+from fissix.pgen2 import driver, pgen
+
+from robocon.engine import python2_cache
+from robocon.engine.python2 import PRINT, Python2Error
+
+
+@contextlib.contextmanager
+def _grammar_tables():
+    """fissix builds its grammar tables on first import and keeps them in ~/.cache/fissix, whose
+    making fails in a read-only home: keep them in robocon's cache folder instead, or, where
+    there is none, build them in memory (some tens of milliseconds) and keep nothing."""
+    folder = python2_cache.folder("fissix-" + importlib.metadata.version("fissix"))
+    if folder is not None:
+        fissix.CACHE_DIR = folder
+        yield
+        return
+    load = driver.load_grammar
+    driver.load_grammar = lambda source, *args, **kwargs: pgen.generate_grammar(source)
+    try:
+        yield
+    finally:
+        driver.load_grammar = load
+
+
+with _grammar_tables():
+    from fissix import fixer_base, pygram, pytree
+from fissix.fixer_util import Comma, Name, find_root  # noqa: E402 (after the grammar tables)
+from fissix.fixes import (fix_apply, fix_except, fix_exec, fix_funcattrs, fix_getcwdu, fix_metaclass,  # noqa: E402
                           fix_methodattrs, fix_raise, fix_repr, fix_sys_exc, fix_throw, fix_tuple_params,
                           fix_xreadlines)
-from fissix.pgen2 import parse, token, tokenize
-from fissix.refactor import RefactoringTool, _detect_future_features
-
-from robocon.engine.python2 import PRINT, Python2Error
+from fissix.pgen2 import parse, token, tokenize  # noqa: E402
+from fissix.refactor import RefactoringTool, _detect_future_features  # noqa: E402
 
 
 class _FixPrint(fixer_base.BaseFix):
