@@ -181,6 +181,8 @@ def test_a_suspended_recording_goes_on_and_blames_nobody(tmp_path):
     assert proc.returncode == 0, err
     assert summary(tmp_path / "m.mcap")["status"] == "complete"
     assert "worked 5" in out
+    finished_whole(tmp_path / "m.mcap", "complete")
+    the_good_robot_went_on(tmp_path / "m.mcap", 8)
 
 
 def test_a_simulation_that_waits_for_the_cpu_blames_nobody(tmp_path):
@@ -269,7 +271,7 @@ def test_ctrl_c_at_any_moment_is_one_line_and_130(tmp_path, delay):
 def test_the_command_killed_still_finishes_the_file(tmp_path):
     # kill -9 of the command line: the recording process ends the match and finishes the file,
     # and nothing is printed after the command is gone.
-    programs = fault_programs(tmp_path, "slow")
+    programs = fault_programs(tmp_path, "good", "slow")
     proc = start(["record", *programs, "-o", "m.mcap"], tmp_path)
     procs = recording_processes(proc.pid)
     wait_for_seconds(tmp_path, "m.mcap", 2)
@@ -278,7 +280,9 @@ def test_the_command_killed_still_finishes_the_file(tmp_path):
     assert gone(*procs.values())
     s = summary(tmp_path / "m.mcap")
     assert s["status"] == "interrupted" and s["recorded_until"] >= 2
-    assert len(s["robots"]) == 1 and s["robots"][0]["status"] == "running"
+    assert [r["status"] for r in s["robots"]] == ["running", "running"]
+    finished_whole(tmp_path / "m.mcap", "interrupted")
+    the_good_robot_went_on(tmp_path / "m.mcap", s["recorded_until"])
     only_files(tmp_path, "m.mcap")
 
 
@@ -299,7 +303,7 @@ def test_the_command_killed_leaves_no_output_on_its_terminal(tmp_path):
 
 
 def test_the_recording_process_killed_is_finished_by_the_command(tmp_path):
-    programs = fault_programs(tmp_path, "slow")
+    programs = fault_programs(tmp_path, "good", "slow")
     proc = start(["record", *programs, "-q", "-o", "m.mcap"], tmp_path)
     procs = recording_processes(proc.pid)
     wait_for_seconds(tmp_path, "m.mcap", 2)
@@ -310,6 +314,8 @@ def test_the_recording_process_killed_is_finished_by_the_command(tmp_path):
     assert gone(procs["simulation"])
     s = summary(tmp_path / "m.mcap")
     assert s["status"] == "aborted" and s["recorded_until"] >= 2
+    finished_whole(tmp_path / "m.mcap", "aborted")
+    the_good_robot_went_on(tmp_path / "m.mcap", s["recorded_until"])
     only_files(tmp_path, "m.mcap")
 
 
@@ -326,7 +332,7 @@ def test_the_simulation_holds_no_descriptor_of_the_file(tmp_path):
 
 
 def test_a_second_recording_to_the_same_file_is_refused_and_the_first_goes_on(tmp_path):
-    programs = fault_programs(tmp_path, "slow")
+    programs = fault_programs(tmp_path, "good", "slow")
     first = start(["record", *programs, "-q", "-o", "m.mcap"], tmp_path)
     wait_for_seconds(tmp_path, "m.mcap", 1)
     second = robocon(["record", *programs, "--duration", "5", "-q", "-o", "m.mcap"], tmp_path)
@@ -342,7 +348,10 @@ def test_a_second_recording_to_the_same_file_is_refused_and_the_first_goes_on(tm
     assert first.returncode == 130, err
     s = summary(tmp_path / "m.mcap")
     assert s["status"] == "interrupted" and s["recorded_until"] >= at + 2
-    assert [r["program"] for r in s["robots"]] == ["slow.py"]
+    assert [r["program"] for r in s["robots"]] == ["good.py", "slow.py"]
+    finished_whole(tmp_path / "m.mcap", "interrupted")
+    the_good_robot_went_on(tmp_path / "m.mcap", s["recorded_until"])
+    only_files(tmp_path, "m.mcap")
 
 
 @pytest.mark.parametrize("planted", ["symlink", "folder"])
@@ -372,15 +381,18 @@ def _tmpfs_available():
 
 def _fill_the_disk(tmp_path, size_kb):
     """Record into a tiny file system of its own (a tmpfs in a private mount namespace), filled by
-    a robot that prints lines that do not compress: (stdout lines, stderr, info of the file)."""
+    a robot that prints lines that do not compress, beside tests/faults/good.py: (stderr, info of
+    the file); the file is copied out as tmp_path/out.mcap."""
+    fault_programs(tmp_path, "good")
     (tmp_path / "noisy.py").write_text("import random, time\nimport robot\nR = robot.Robot()\nwhile True:\n"
                                        "    print('%x' % random.getrandbits(8000))\n    time.sleep(0.02)\n")
-    (tmp_path / "noisy.toml").write_text('duration = 120\n[[robots]]\nprogram = "noisy.py"\n')
+    (tmp_path / "noisy.toml").write_text('duration = 120\n[[robots]]\nprogram = "good.py"\n'
+                                         '[[robots]]\nprogram = "noisy.py"\n')
     disk = tmp_path / "disk"
     disk.mkdir()
     script = (f"mount -t tmpfs -o size={size_kb}k none {disk} && cd {disk} && "
               f"{sys.executable} -m robocon record --match ../noisy.toml -q -o m.mcap; echo status $?; "
-              f"ls -A; {sys.executable} -m robocon info m.mcap --json")
+              f"ls -A; {sys.executable} -m robocon info m.mcap --json; cp m.mcap ../out.mcap")
     done = subprocess.run(["unshare", "-rm", "bash", "-c", script], cwd=tmp_path, capture_output=True, text=True,
                           timeout=300)
     lines = done.stdout.splitlines()
@@ -401,6 +413,8 @@ def test_disk_full_is_one_line_and_the_file_finished_as_far_as_written(tmp_path)
     assert err.strip().splitlines() == [DISK_FULL]
     assert s["status"] == "aborted" and s["recorded_until"] >= 10
     assert s["abort"]["message"] == "the match file could not be written further (No space left on device)"
+    finished_whole(tmp_path / "out.mcap", "aborted")
+    the_good_robot_went_on(tmp_path / "out.mcap", s["recorded_until"])
 
 
 @pytest.mark.skipif(not _tmpfs_available(), reason="needs `unshare -rm` to mount a small tmpfs")
