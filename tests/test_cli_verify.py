@@ -114,3 +114,19 @@ def test_a_fault_only_under_verify_is_contained_and_reported(tmp_path, fault, sa
     assert done.returncode == 1, done.stdout + done.stderr
     assert "DIFFERENT" in done.stdout and f"the re-simulation was aborted: {says}" in done.stdout, done.stdout
     assert "Traceback" not in done.stdout + done.stderr
+
+
+def test_memory_only_under_verify_is_capped(tmp_path):
+    # verify's --memory-limit caps the re-simulation as record's caps a recording: the program
+    # that asks for 4 GB only when re-simulated gets a MemoryError at its own line.
+    flag = tmp_path / "now-verifying"
+    (tmp_path / "stuck.py").write_text(ONLY_UNDER_VERIFY.format(flag=str(flag), fault="hoard = bytearray(4 << 30)"))
+    assert robocon(["record", "stuck.py", "--duration", "3", "-q"], tmp_path).returncode == 0
+    flag.write_text("")
+    done = robocon(["verify", "match.mcap", "--memory-limit", "256"], tmp_path)
+    assert done.returncode == 1, done.stdout + done.stderr
+    first = done.stdout.splitlines()[0]
+    assert first.startswith("match.mcap: DIFFERENT: the re-simulation first diverges in second 2 (1-2 s): "
+                            "robot 0's output differs at line 1"), done.stdout
+    assert "MemoryError" in done.stdout and "stuck.py:8" in done.stdout, done.stdout
+    assert "Traceback" not in done.stderr
