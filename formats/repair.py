@@ -19,7 +19,8 @@ from robocon.formats.reader import MatchFileError, _scan, read_match_bytes
 from robocon.formats.records import Abort, Recording, Result, Status
 from robocon.formats.summary import final_robots, match_duration, match_seed
 from robocon.formats.units import NS, TEAMS
-from robocon.formats.writer import MatchWriter, create_partial, mcap_writer, publish
+from robocon.formats.partial import create_partial, mcap_writer, publish
+from robocon.formats.writer import MatchWriter
 
 
 def finish_partial(partial: str | Path, path: str | Path, status: Status, abort: Abort | None = None, *,

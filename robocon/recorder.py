@@ -44,7 +44,7 @@ from robocon.engine import child as sim
 from robocon.engine.memory import RESERVE
 from robocon.formats.records import Abort, Result, Status
 from robocon.formats.stream import StreamError, StreamReplay
-from robocon.formats.writer import create_partial, mcap_writer, partial_path, publish
+from robocon.formats.partial import create_partial, mcap_writer, partial_path, publish
 from robocon.watchdog import POLL, Probe, TurnWatch, dumps, fatal_dump, robot_frame
 
 DUMP_BYTES = 4 << 20        # the dump file is emptied past this size (between two turns)

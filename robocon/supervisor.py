@@ -62,7 +62,7 @@ def record(match, output: str | Path, *, on_print=None, on_progress=None, wall_l
     changed by another program). Raises OutputRefused or RecordingFailed.
     """
     from robocon.engine.config import to_dict
-    from robocon.formats.writer import partial_path
+    from robocon.formats.partial import partial_path
     from robocon.recorder import main as recorder_main, refusal
 
     output = Path(output).absolute()
@@ -163,7 +163,7 @@ def _recorder_died(recorder, sim_pid, output: Path, interrupted: bool) -> Record
     """The recording process died (killed): end its simulation, finish the file here."""
     from robocon.formats.reader import MatchFileError
     from robocon.formats.repair import finish_partial
-    from robocon.formats.writer import partial_path
+    from robocon.formats.partial import partial_path
 
     recorder.join(5)
     if sim_pid is not None:

@@ -8,7 +8,7 @@ from hypothesis import given, settings, strategies as st
 from robocon.engine.config import load_match
 from robocon.engine.match import run_match
 from robocon.formats.stream import StreamError, StreamReplay, StreamWriter
-from robocon.formats.writer import mcap_writer
+from robocon.formats.partial import mcap_writer
 
 from conftest import write_match
 
