@@ -97,17 +97,25 @@ def record_with(path_dir: Path | None, out: Path) -> dict:
     return json.loads(done.stdout)
 
 
-def command_with(path_dir: Path | None, out: Path) -> float:
-    """Seconds the whole `robocon record` of the demo takes with that code (start-up included)."""
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def command_with(path_dir: Path | None, out: Path) -> tuple[float, float]:
+    """(seconds, CPU seconds) the whole `robocon record` of the demo takes with that code,
+    start-up included. The CPU time is all its processes' (each waits for those it starts): on a
+    loaded machine it says what the processes cost better than the wall clock does."""
     env = dict(os.environ)
     if path_dir is not None:
         env["PYTHONPATH"] = str(path_dir)
+    cpu = _children_cpu()
     start = time.perf_counter()
     subprocess.run([sys.executable, "-P", "-m", "robocon", "record", "-q", "-o", str(out)], env=env, check=True,
                    stdout=subprocess.DEVNULL, cwd=out.parent)
     seconds = time.perf_counter() - start
     out.unlink()
-    return seconds
+    return seconds, _children_cpu() - cpu
 
 
 def compare(rev: str, rounds: int, tmp: Path) -> None:
@@ -133,10 +141,11 @@ def compare(rev: str, rounds: int, tmp: Path) -> None:
     print(f"demo record, {rev:<14} {rev_s:.3f} s   file {rev_b / 1e6:.3f} MB")
     print(f"demo record, this tree     {this_s:.3f} s   file {this_b / 1e6:.3f} MB")
     print(f"this / {rev:<19} time {this_s / rev_s:.3f}x   size {this_b / rev_b:.3f}x   (medians of {rounds})")
-    this_c, rev_c = statistics.median(commands["this"]), statistics.median(commands[rev])
-    print(f"robocon record, {rev:<11} {rev_c:.3f} s   (the whole command, start-up included)")
-    print(f"robocon record, this tree  {this_c:.3f} s")
-    print(f"this / {rev:<19} time {this_c / rev_c:.3f}x")
+    this_c, rev_c = (statistics.median(c[0] for c in commands[k]) for k in ("this", rev))
+    this_u, rev_u = (statistics.median(c[1] for c in commands[k]) for k in ("this", rev))
+    print(f"robocon record, {rev:<11} {rev_c:.3f} s   CPU {rev_u:.3f} s   (the whole command, start-up included)")
+    print(f"robocon record, this tree  {this_c:.3f} s   CPU {this_u:.3f} s")
+    print(f"this / {rev:<19} time {this_c / rev_c:.3f}x   CPU {this_u / rev_u:.3f}x")
 
 
 def record_command(out: Path) -> float:
