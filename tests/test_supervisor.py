@@ -9,6 +9,7 @@ terminal sends it; the command runs in a session of its own so that the test can
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -134,7 +135,7 @@ def test_hard_crash_in_a_turn_names_the_robot(tmp_path, fault, reason):
     done = robocon(["record", *programs, "-q", "-o", "m.mcap"], tmp_path)
     assert done.returncode == 1, done.stderr
     line = f"robot 1 crashed the simulation process ({reason}) at {fault}.py:7"
-    assert done.stderr.strip() == f"robocon: aborted: {line}; m.mcap holds the match up to then"
+    assert said(done.stderr) == [f"robocon: aborted: {line}; m.mcap holds the match up to then"]
     s = summary(tmp_path / "m.mcap")
     assert s["status"] == "aborted" and s["recorded_until"] == 2.0
     assert s["abort"] == {"zone": 1, "file": f"{fault}.py", "line": 7, "message": line}
@@ -205,13 +206,28 @@ def test_a_simulation_that_waits_for_the_cpu_blames_nobody(tmp_path):
 # -- the terminal, the pipe and the processes -----------------------------------------------------------
 
 
+PROGRESS_LINE = re.compile(r"robocon: \d+% \(\d+ of \d+ s simulated, [\d.]+ sim-s/s, ETA \d+:\d\d:\d\d\)")
+
+
+def said(stderr):
+    """stderr's lines without the 10 % progress lines that a recording off a terminal writes
+    (issue 11): what the command said besides its progress."""
+    return [line for line in stderr.strip().splitlines() if not PROGRESS_LINE.fullmatch(line)]
+
+
+def assert_only_progress(stderr):
+    """Off a terminal stderr carries the progress lines and nothing else."""
+    assert stderr.splitlines(), "no progress lines on stderr"
+    assert said(stderr) == [], stderr
+
+
 def test_stdout_closed_by_head_leaves_a_complete_file(tmp_path):
     programs = fault_programs(tmp_path, "good")
     done = subprocess.run(f"{sys.executable} -m robocon record {programs[0]} --duration 6 -o m.mcap | head -2;"
                           " echo status ${PIPESTATUS[0]}", shell=True, executable="/bin/bash", cwd=tmp_path,
                           capture_output=True, text=True, timeout=300)
     assert done.stdout.splitlines() == ["[0   0.000] alive 0", "[0   1.000] alive 1", "status 0"]
-    assert done.stderr == ""
+    assert_only_progress(done.stderr)
     assert summary(tmp_path / "m.mcap")["status"] == "complete"
     only_files(tmp_path, "m.mcap")
 
@@ -222,7 +238,8 @@ def test_sigpipe_does_not_end_a_recording(tmp_path):
     wait_for_seconds(tmp_path, "m.mcap", 1)
     os.killpg(proc.pid, signal.SIGPIPE)
     out, err = proc.communicate(timeout=300)
-    assert proc.returncode == 0 and err == "", err
+    assert proc.returncode == 0, err
+    assert_only_progress(err)
     assert summary(tmp_path / "m.mcap")["status"] == "complete"
 
 
@@ -238,9 +255,9 @@ def test_a_signal_from_the_terminal_finishes_the_file(tmp_path, signame, status)
     assert s["status"] == "interrupted" and s["recorded_until"] >= 2
     no_traceback(out, err)
     if signame == "SIGHUP":
-        assert err == ""        # the terminal is gone: nothing more is said
+        assert said(err) == []  # the terminal is gone: nothing more is said
     else:
-        assert err.strip().splitlines() == [f"robocon: interrupted at {s['recorded_until']:.2f} s; m.mcap holds "
+        assert said(err) == [f"robocon: interrupted at {s['recorded_until']:.2f} s; m.mcap holds "
                                             "the match up to then"]
     only_files(tmp_path, "m.mcap")
 
@@ -256,10 +273,10 @@ def test_ctrl_c_at_any_moment_is_one_line_and_130(tmp_path, delay):
     os.killpg(proc.pid, signal.SIGINT)
     out, err = proc.communicate(timeout=120)
     if delay == 0.0 and proc.returncode == -signal.SIGINT:
-        assert out == err == ""
+        assert out == "" and said(err) == []
     else:
         assert proc.returncode == 130, (out, err)
-        (line,) = err.strip().splitlines()
+        (line,) = said(err)
         assert line == "robocon: interrupted" or line.startswith("robocon: interrupted at "), line
     # Either nothing was started, or the file is finished: never a stray .partial.
     left = [p.name for p in tmp_path.iterdir() if not p.name.endswith(".py")]
@@ -337,7 +354,7 @@ def test_a_second_recording_to_the_same_file_is_refused_and_the_first_goes_on(tm
     wait_for_seconds(tmp_path, "m.mcap", 1)
     second = robocon(["record", *programs, "--duration", "5", "-q", "-o", "m.mcap"], tmp_path)
     assert second.returncode == 2
-    assert second.stderr.strip().splitlines() == [
+    assert said(second.stderr) == [
         "robocon: error: m.mcap: cannot record: m.mcap.partial exists: another recording to it is running, "
         "or one was killed and left it (it opens with robocon info or replay); remove it to record here"]
     assert second.stdout == ""
@@ -367,7 +384,7 @@ def test_a_planted_partial_is_refused_and_left_alone(tmp_path, planted):
         what = "is a folder"
     done = robocon(["record", *programs, "--duration", "2", "-q", "-o", "m.mcap"], tmp_path)
     assert done.returncode == 2
-    assert done.stderr.strip().splitlines() == [f"robocon: error: m.mcap: cannot record: m.mcap.partial {what}"]
+    assert said(done.stderr) == [f"robocon: error: m.mcap: cannot record: m.mcap.partial {what}"]
     assert target.read_text() == "keep me" and not (tmp_path / "m.mcap").exists()
 
 
@@ -410,7 +427,7 @@ def test_disk_full_is_one_line_and_the_file_finished_as_far_as_written(tmp_path)
     # The recording keeps room in reserve beside its file: when the disk fills, the file is
     # finished up to its last whole second, marked aborted, saying why.
     err, s = _fill_the_disk(tmp_path, 2048)
-    assert err.strip().splitlines() == [DISK_FULL]
+    assert said(err) == [DISK_FULL]
     assert s["status"] == "aborted" and s["recorded_until"] >= 10
     assert s["abort"]["message"] == "the match file could not be written further (No space left on device)"
     finished_whole(tmp_path / "out.mcap", "aborted")
@@ -425,7 +442,7 @@ def test_disk_full_without_room_in_reserve_still_leaves_one_file_that_opens(tmp_
     assert s["recorded_until"] >= 1 and s["complete"] is False
     unfinished = ("robocon: error: cannot write m.mcap: No space left on device; m.mcap holds the match up "
                   "to its last whole second, unfinished (no room to finish it)")
-    assert err.strip().splitlines() == [DISK_FULL if s["status"] == "aborted" else unfinished]
+    assert said(err) == [DISK_FULL if s["status"] == "aborted" else unfinished]
     assert s["status"] in ("aborted", "truncated")
 
 
@@ -455,7 +472,7 @@ def test_a_program_that_writes_the_file_by_its_path_changes_nothing(tmp_path, at
     programs = fault_programs(tmp_path, "good", attack)
     done = robocon(["record", *programs, "--duration", "4", "-q", "-o", "m.mcap"], tmp_path)
     assert done.returncode == 0, done.stderr
-    assert done.stderr.strip().splitlines() == [CHANGED]
+    assert said(done.stderr) == [CHANGED]
     log = finished_whole(tmp_path / "m.mcap", "complete")
     assert [line.text for line in log.logs if line.zone == 1] == [
         "wrote over the file" if attack == "overwrite" else "replaced the file"]
@@ -480,7 +497,7 @@ def test_a_file_written_over_then_aborted_is_finished_from_the_copy(tmp_path):
                                            + "time.sleep(0.5)\nimport ctypes\nctypes.string_at(0)\n")
     done = robocon(["record", *programs, "-q", "-o", "m.mcap"], tmp_path)
     assert done.returncode == 1, done.stderr
-    assert done.stderr.strip().splitlines() == [
+    assert said(done.stderr) == [
         CHANGED, "robocon: aborted: robot 1 crashed the simulation process (Segmentation fault) at overwrite.py:26; "
                  "m.mcap holds the match up to then"]
     finished_whole(tmp_path / "m.mcap", "aborted")
