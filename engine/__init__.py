@@ -19,6 +19,7 @@ patches     time, random, os and sys made robot-aware for the length of a match;
 untrusted   what robot code may not reach with --untrusted (imports, attributes, frames), in one place
 match       run_match(): the whole match, writing the file
 child       the simulation process of a supervised recording (robocon.recorder starts it)
+confine     the box a stranger's programs run in under verify (Landlock, seccomp, where there are)
 
 It may import robocon.formats (the records, units and file format it writes) and robocon.robot
 (the module it installs for programs, whose context protocol it implements); nothing of the

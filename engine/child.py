@@ -87,6 +87,18 @@ def quiet() -> None:
     os.close(devnull)
 
 
+def _confine(folder: str) -> None:
+    """Confine this process to `folder` before any program is loaded (engine.confine: verify's box
+    for a stranger's programs), then take what confining imported out of sys.modules again, so
+    that the programs find the interpreter as `record` leaves it."""
+    before = set(sys.modules)
+    from robocon.engine.confine import confine
+
+    confine(folder)
+    for name in set(sys.modules) - before:
+        del sys.modules[name]
+
+
 def _run(conn, heartbeat, dump, job: dict, from_dict, run_match, StreamWriter) -> None:
     from pathlib import Path
 
@@ -103,6 +115,8 @@ def _run(conn, heartbeat, dump, job: dict, from_dict, run_match, StreamWriter) -
 
     arm()
     try:
+        if job.get("confine"):
+            _confine(job["confine"])
         match = from_dict(job["config"], Path(job["base_dir"]))
         # Each robot's share of the limit, in its own turns, under a cap of the whole process
         # with a reserve for the simulator (engine/memory.py); portable: the recorder's watch only.

@@ -8,10 +8,12 @@ writer    MatchWriter: records a match into a crash-safe MCAP file
 partial   NAME.partial: created exclusively, published by rename when whole
 stream    a writer's calls as bytes: the file written by a process that does not simulate
 foxglove  what the file adds for Foxglove Studio (/scene, /tf)
-reader    read_match: a match file, whole or damaged, up to its last whole second
+reader    read_match: a match file, whole or damaged, up to its last whole second, within its budget
+loglines  LogLines: the printed lines as arrays, each decoded only when asked for
 summary   the JSON summary of SPEC 8 (`record --json`, `info`)
 repair    finishing a recording its process could not finish
 diff      two matches compared record by record (the first moment they part)
+text      text from a file made safe to show: terminal escapes and bidi overrides neutralised
 
 It imports nothing of the engine, the robot module, the viewer or the command line.
 """

@@ -14,6 +14,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from . import schema as S
+from .loglines import LogLines
 from .reader import MatchLog
 from .units import NS, STEP_NS
 
@@ -235,6 +236,12 @@ def _by_zone(items, cut):
     return groups
 
 
+def _zone_lines(lines: LogLines, cut) -> dict[int, LogLines]:
+    """Each robot's printed lines before the cut (decoded only when compared)."""
+    before = np.ones(len(lines), bool) if cut is None else lines.t_ns < cut
+    return {int(z): lines.select(np.flatnonzero(before & (lines.zone == z))) for z in np.unique(lines.zone[before])}
+
+
 def _who(zone) -> str:
     return "the match" if zone is None else f"robot {zone}"
 
@@ -250,9 +257,9 @@ def _line_text(line) -> str:
 
 def _compare_logs(diffs: list[Difference], a_lines, b_lines, cut) -> None:
     """Per robot, the first line of its output that differs (text, stream, time or source line)."""
-    a, b = _by_zone(a_lines, cut), _by_zone(b_lines, cut)
+    a, b = _zone_lines(LogLines.of(a_lines), cut), _zone_lines(LogLines.of(b_lines), cut)
     for zone in _zones(a, b):
-        la, lb = a.get(zone, []), b.get(zone, [])
+        la, lb = a.get(zone, LogLines.of([])), b.get(zone, LogLines.of([]))
         i = next((i for i, (x, y) in enumerate(zip(la, lb)) if x != y), None)
         if i is not None:
             x, y = la[i], lb[i]

@@ -14,8 +14,10 @@ from typing import BinaryIO
 
 from mcap.writer import CompressionType, IndexType, Writer
 
-# Chunks end only where flush() (every simulated second) or finish() ends them.
-_CHUNK_SIZE = 1 << 40
+# Chunks end where flush() (every simulated second) or finish() ends them, or where a second's
+# records pass this many bytes (four robots flooding their prints): a reader then never holds
+# more than one such chunk (formats.reader.MAX_CHUNK).
+_CHUNK_SIZE = 16 << 20
 
 
 def partial_path(path: str | Path) -> Path:

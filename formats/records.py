@@ -22,7 +22,7 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from .units import NS, TEAMS
+from .units import MAX_MATCH_SECONDS, NS, TEAMS
 
 # -- the words -------------------------------------------------------------------------------------
 
@@ -117,6 +117,34 @@ def _opt(x: Any, test) -> bool:
     return x is None or test(x)
 
 
+# Ranges every record's numbers keep to (SPEC 7): a file that says otherwise is damaged or
+# crafted, and a number out of them (2**70 points, a zone of -5, a line 10**30) would overflow an
+# array or an index further on.
+SMALL = 1 << 31            # counts, points, line numbers, exit codes, pixels: |x| < 2**31
+MAX_NS = (1 << 63) - 1     # a time in nanoseconds fits int64
+MAX_METRES = 1000.0        # any length or coordinate in the arena
+
+
+def is_small(x: Any) -> bool:
+    """An integer with |x| < 2**31."""
+    return is_int(x) and -SMALL < x < SMALL
+
+
+def is_zone(x: Any) -> bool:
+    """A zone (== team) number: 0-3."""
+    return is_int(x) and x in TEAMS
+
+
+def is_ns(x: Any) -> bool:
+    """A time in nanoseconds: 0 <= t < 2**63."""
+    return is_int(x) and 0 <= x <= MAX_NS
+
+
+def is_metres(x: Any) -> bool:
+    """A finite length or coordinate within the arena's scale."""
+    return is_num(x) and abs(x) <= MAX_METRES
+
+
 def _is_str(x: Any) -> bool:
     return isinstance(x, str)
 
@@ -131,8 +159,9 @@ def _object(obj: Any, what: str) -> Mapping:
     return obj
 
 
-def _nums(x: Any, n: int) -> bool:
-    return isinstance(x, (list, tuple)) and len(x) == n and all(is_num(v) for v in x)
+def _nums(x: Any, n: int, test=None) -> bool:
+    test = is_metres if test is None else test
+    return isinstance(x, (list, tuple)) and len(x) == n and all(test(v) for v in x)
 
 
 def stamp(t_ns: int) -> dict:
@@ -163,7 +192,7 @@ class ErrorRecord:
     def from_json(cls, obj: Any) -> ErrorRecord:
         _require(isinstance(obj, dict) and all(k in obj for k in ("type", "message", "file", "line", "traceback"))
                  and _is_str(obj["type"]) and _is_str(obj["message"]) and _opt(obj["file"], _is_str)
-                 and _opt(obj["line"], is_int) and _is_str(obj["traceback"]), "malformed error record")
+                 and _opt(obj["line"], is_small) and _is_str(obj["traceback"]), "malformed error record")
         return cls(obj["type"], obj["message"], obj["file"], obj["line"], obj["traceback"])
 
 
@@ -184,10 +213,10 @@ class RobotOutcome:
 
     @classmethod
     def from_json(cls, obj: Any) -> RobotOutcome:
-        _require(isinstance(obj, dict) and is_int(obj.get("zone")) and "program" in obj
+        _require(isinstance(obj, dict) and is_zone(obj.get("zone")) and "program" in obj
                  and _opt(obj["program"], _is_str)
                  and obj.get("status", RobotStatus.RUNNING) in tuple(RobotStatus)
-                 and _opt(obj.get("exit_code"), is_int), "malformed robot entry")
+                 and _opt(obj.get("exit_code"), is_small), "malformed robot entry")
         error = obj.get("error")
         return cls(obj["zone"], obj["program"], RobotStatus(obj.get("status", RobotStatus.RUNNING)),
                    obj.get("exit_code"), None if error is None else ErrorRecord.from_json(error))
@@ -216,8 +245,8 @@ class BreakdownItem:
 
     @classmethod
     def from_json(cls, obj: Any) -> BreakdownItem:
-        _require(isinstance(obj, dict) and "code" in obj and "team" in obj and _opt(obj["code"], is_int)
-                 and _opt(obj["team"], is_int) and is_int(obj.get("points")) and _is_str(obj.get("for")),
+        _require(isinstance(obj, dict) and "code" in obj and "team" in obj and _opt(obj["code"], is_small)
+                 and _opt(obj["team"], is_zone) and is_small(obj.get("points")) and _is_str(obj.get("for")),
                  "malformed breakdown item")
         kind = obj["for"]
         return cls(obj["code"], obj["team"], obj["points"], ScoredFor(kind) if kind in tuple(ScoredFor) else kind)
@@ -228,7 +257,7 @@ def _item(obj: Any) -> BreakdownItem | None:
 
 
 def _teams(x: Any) -> bool:
-    return isinstance(x, list) and all(is_int(v) for v in x)
+    return isinstance(x, list) and len(x) <= len(TEAMS) and all(is_zone(v) for v in x)
 
 
 @dataclass(frozen=True)
@@ -264,8 +293,8 @@ class ScoreChange:
 
     @classmethod
     def from_json(cls, t_ns: int, obj: Any) -> ScoreChange:
-        _require(isinstance(obj, dict) and "code" in obj and _opt(obj["code"], is_int)
-                 and _opt(obj.get("zone"), is_int) and _opt(obj.get("was_zone"), is_int)
+        _require(isinstance(obj, dict) and "code" in obj and _opt(obj["code"], is_small)
+                 and _opt(obj.get("zone"), is_zone) and _opt(obj.get("was_zone"), is_zone)
                  and isinstance(obj.get("why", []), list) and all(_is_str(w) for w in obj.get("why", []))
                  and _teams(obj.get("by", [])) and _teams(obj.get("was_by", [])), "malformed score change")
         why = tuple(ChangeReason(w) if w in tuple(ChangeReason) else w for w in obj.get("why", []))
@@ -288,8 +317,8 @@ class Abort:
 
     @classmethod
     def from_json(cls, obj: Any) -> Abort:
-        _require(isinstance(obj, dict) and _opt(obj.get("zone"), is_int) and _opt(obj.get("file"), _is_str)
-                 and _opt(obj.get("line"), is_int) and _is_str(obj.get("message", "")), "malformed abort")
+        _require(isinstance(obj, dict) and _opt(obj.get("zone"), is_zone) and _opt(obj.get("file"), _is_str)
+                 and _opt(obj.get("line"), is_small) and _is_str(obj.get("message", "")), "malformed abort")
         return cls(obj.get("zone"), obj.get("file"), obj.get("line"), obj.get("message", ""))
 
 
@@ -322,13 +351,14 @@ class Result:
     @classmethod
     def from_json(cls, obj: Any) -> Result:
         _require(isinstance(obj, dict) and obj.get("status") in tuple(Status)
-                 and is_num(obj.get("recorded_until")) and obj["recorded_until"] >= 0, "malformed result")
+                 and is_num(obj.get("recorded_until")) and 0 <= obj["recorded_until"] <= MAX_NS / NS, "malformed result")
         scores = obj.get("scores")
-        _require(isinstance(scores, dict) and all(is_int(v) for v in scores.values()), "malformed scores")
+        _require(isinstance(scores, dict) and len(scores) <= len(TEAMS) and all(is_small(v) for v in scores.values()),
+                 "malformed scores")
         by_team = {int(k): v for k, v in scores.items()}  # ValueError for a key that is no number
         breakdown, robots = obj.get("breakdown"), obj.get("robots")
         _require(isinstance(breakdown, list) and isinstance(robots, list), "malformed result")
-        _require(_opt(obj.get("duration"), lambda d: is_num(d) and d > 0), "malformed duration")
+        _require(_opt(obj.get("duration"), lambda d: is_num(d) and 0 < d <= MAX_MATCH_SECONDS), "malformed duration")
         _require(_opt(obj.get("seed"), is_int), "malformed seed")
         abort = obj.get("abort")
         _require(abort is None or isinstance(abort, dict), "malformed abort")
@@ -369,7 +399,7 @@ class DataFile:
 
     @classmethod
     def from_json(cls, obj: Any) -> DataFile:
-        _require(_is_str(obj["path"]) and _opt(obj.get("zone"), is_int), "malformed file record")
+        _require(_is_str(obj["path"]) and _opt(obj.get("zone"), is_zone), "malformed file record")
         if "data" in obj:
             _require(_is_str(obj["data"]), "malformed file record")
             try:
@@ -408,8 +438,8 @@ class Body:
 
     @classmethod
     def from_json(cls, obj: Any) -> Body:
-        _require(isinstance(obj, dict) and _is_str(obj.get("kind")) and is_int(obj.get("ident"))
-                 and all(is_num(obj.get(k)) and obj[k] >= 0 for k in ("length", "width", "height")),
+        _require(isinstance(obj, dict) and _is_str(obj.get("kind")) and is_small(obj.get("ident"))
+                 and all(is_metres(obj.get(k)) and obj[k] >= 0 for k in ("length", "width", "height")),
                  "malformed body")
         kind = obj["kind"]
         return cls(BodyKind(kind) if kind in tuple(BodyKind) else kind, obj["ident"], obj["length"], obj["width"],
@@ -429,7 +459,7 @@ class Zone:
 
     @classmethod
     def from_json(cls, obj: Any) -> Zone:
-        _require(isinstance(obj, dict) and is_int(obj.get("zone")) and _nums(obj.get("rect"), 4)
+        _require(isinstance(obj, dict) and is_zone(obj.get("zone")) and _nums(obj.get("rect"), 4)
                  and _is_str(obj.get("colour", "")), "malformed zone")
         return cls(obj["zone"], tuple(obj["rect"]), obj.get("colour", ""))
 
@@ -449,8 +479,8 @@ class WallMarker:
 
     @classmethod
     def from_json(cls, obj: Any) -> WallMarker:
-        _require(isinstance(obj, dict) and is_int(obj.get("code")) and _nums(obj.get("centre"), 3)
-                 and _nums(obj.get("normal"), 2) and is_num(obj.get("size")) and obj["size"] > 0,
+        _require(isinstance(obj, dict) and is_small(obj.get("code")) and _nums(obj.get("centre"), 3)
+                 and _nums(obj.get("normal"), 2) and is_metres(obj.get("size")) and obj["size"] > 0,
                  "malformed wall marker")
         return cls(obj["code"], tuple(obj["centre"]), tuple(obj["normal"]), obj["size"])
 
@@ -474,10 +504,11 @@ class Arena:
     @classmethod
     def from_json(cls, obj: Any) -> Arena:
         _object(obj, "arena")
-        _require(is_num(obj.get("size")) and obj["size"] > 0, "the arena has no size")
+        _require(is_metres(obj.get("size")) and obj["size"] > 0, "the arena has no size")
         zones, markers = obj.get("zones", []), obj.get("wall_markers", [])
         _require(isinstance(zones, list) and isinstance(markers, list), "malformed arena")
-        _require(_opt(obj.get("token_marker"), is_num), "malformed token_marker")
+        _require(_opt(obj.get("token_marker"), lambda m: is_metres(m) and m >= 0), "malformed token_marker")
+        _require(len(zones) <= len(TEAMS), "more zones than teams")
         return cls(obj["size"], tuple(Zone.from_json(z) for z in zones),
                    tuple(WallMarker.from_json(m) for m in markers), obj.get("token_marker"))
 
@@ -496,8 +527,8 @@ class CameraMount:
 
     @classmethod
     def from_json(cls, obj: Any) -> CameraMount:
-        _require(isinstance(obj, dict) and all(is_num(obj.get(k)) for k in ("height", "forward", "pitch")),
-                 "malformed camera")
+        _require(isinstance(obj, dict) and all(is_metres(obj.get(k)) for k in ("height", "forward"))
+                 and is_num(obj.get("pitch")) and abs(obj["pitch"]) <= 360, "malformed camera")
         return cls(obj["height"], obj["forward"], obj["pitch"])
 
 
@@ -518,13 +549,14 @@ class SceneRobot:
 
     @classmethod
     def from_json(cls, obj: Any) -> SceneRobot:
-        _require(isinstance(obj, dict) and is_int(obj.get("zone")) and "program" in obj
+        _require(isinstance(obj, dict) and is_zone(obj.get("zone")) and "program" in obj
                  and _opt(obj["program"], _is_str), "malformed robot")
         camera = obj.get("camera")
         return cls(obj["zone"], obj["program"], None if camera is None else CameraMount.from_json(camera))
 
 
 MAX_BODIES = 1024  # no match has more than a few dozen bodies; a scene naming more is damaged
+MAX_PIXELS = 1 << 14  # an image side: the 2019 camera's largest is 1920
 
 
 @dataclass(frozen=True)
@@ -549,11 +581,15 @@ class Scene:
         _require(len(obj["bodies"]) <= MAX_BODIES, f"{len(obj['bodies'])} bodies, more than any match has")
         robots = obj.get("robots", [])
         _require(isinstance(robots, list), "robots is not a list")
+        _require(len(robots) <= len(TEAMS), f"{len(robots)} robots; an arena has {len(TEAMS)} zones")
         return cls(Arena.from_json(obj.get("arena")), tuple(Body.from_json(b) for b in obj["bodies"]),
                    tuple(SceneRobot.from_json(r) for r in robots))
 
 
 # -- what happens during the match -----------------------------------------------------------------
+
+
+_ROBOT_NAMES = {f"{BodyKind.ROBOT}{zone}": zone for zone in TEAMS}   # a log line's name: "robot0"..."robot3"
 
 
 @dataclass(frozen=True)
@@ -579,9 +615,10 @@ class LogLine:
     @classmethod
     def from_json(cls, t_ns: int, obj: Any) -> LogLine:
         name, level = obj["name"], obj["level"]
-        _require(_is_str(name) and name.startswith(BodyKind.ROBOT) and is_int(level) and _is_str(obj["message"])
-                 and _is_str(obj["file"]) and is_int(obj["line"]), "malformed log line")
-        return cls(t_ns, int(name[len(BodyKind.ROBOT):]), _STREAM_OF_LEVEL.get(level, Stream.STDOUT), obj["message"],
+        _require(_is_str(name) and name in _ROBOT_NAMES and is_int(level) and 0 <= level <= 5
+                 and _is_str(obj["message"]) and _is_str(obj["file"]) and is_small(obj["line"]) and obj["line"] >= 0,
+                 "malformed log line")
+        return cls(t_ns, _ROBOT_NAMES[name], _STREAM_OF_LEVEL.get(level, Stream.STDOUT), obj["message"],
                    obj["file"] or None, obj["line"] or None)
 
 
@@ -606,12 +643,19 @@ class Event:
 
     @classmethod
     def from_json(cls, t_ns: int, obj: Any) -> Event:
-        _require(isinstance(obj, dict) and _opt(obj["zone"], is_int) and _is_str(obj["kind"]), "malformed event")
+        _require(isinstance(obj, dict) and _opt(obj["zone"], is_zone) and _is_str(obj["kind"]), "malformed event")
         kind = obj["kind"]
         if kind == EventKind.CRASHED:
             ErrorRecord.from_json(obj.get("error"))
         elif kind == EventKind.FINISHED:
-            _require(_opt(obj.get("exit_code"), is_int), "malformed exit code")
+            _require(_opt(obj.get("exit_code"), is_small), "malformed exit code")
+        elif kind == EventKind.DROPPED:
+            _require(_opt(obj.get("lines"), is_small), "malformed dropped count")
+        elif kind in (EventKind.WARNING, EventKind.ABORTED):
+            _require(_opt(obj.get("message"), _is_str) and _opt(obj.get("file"), _is_str)
+                     and _opt(obj.get("line"), is_small), "malformed warning")
+        elif kind == EventKind.STARTED:
+            _require(_opt(obj.get("program"), _is_str), "malformed program")
         data = {k: v for k, v in obj.items() if k not in ("zone", "kind")}
         return cls(t_ns, obj["zone"], EventKind(kind) if kind in tuple(EventKind) else kind, data)
 
@@ -627,8 +671,8 @@ class ScoreSample(NamedTuple):
 
     @classmethod
     def from_json(cls, t_ns: int, obj: Any) -> ScoreSample:
-        _require(isinstance(obj["scores"], dict) and all(is_int(v) for v in obj["scores"].values()),
-                 "malformed score")
+        _require(isinstance(obj["scores"], dict) and len(obj["scores"]) <= len(TEAMS)
+                 and all(is_small(v) for v in obj["scores"].values()), "malformed score")
         return cls(t_ns, {int(k): v for k, v in obj["scores"].items()})
 
 
@@ -644,7 +688,7 @@ class StateHash(NamedTuple):
 
     @classmethod
     def from_json(cls, t_ns: int, obj: Any) -> StateHash:
-        _require(is_int(obj["second"]) and _is_str(obj["sha256"]), "malformed hash")
+        _require(is_small(obj["second"]) and obj["second"] >= 0 and _is_str(obj["sha256"]), "malformed hash")
         return cls(t_ns, obj["second"], obj["sha256"])
 
 
@@ -668,9 +712,10 @@ class SeeCamera:
     @classmethod
     def from_json(cls, obj: Any) -> SeeCamera:
         _require(isinstance(obj, dict) and _nums(obj.get("position"), 3)
-                 and all(is_num(obj.get(k)) for k in ("heading", "pitch", "fx", "fy"))
+                 and all(is_num(obj.get(k)) and abs(obj[k]) < 1e6 for k in ("heading", "pitch", "fx", "fy"))
                  and obj["fx"] > 0 and obj["fy"] > 0
-                 and all(is_int(obj.get(k)) and obj[k] > 0 for k in ("width", "height")), "malformed camera")
+                 and all(is_int(obj.get(k)) and 0 < obj[k] <= MAX_PIXELS for k in ("width", "height")),
+                 "malformed camera")
         return cls(tuple(obj["position"]), obj["heading"], obj["pitch"], obj["fx"], obj["fy"], obj["width"],
                    obj["height"])
 
@@ -679,10 +724,10 @@ def _marker_entry(obj: Any) -> dict:
     """A see() record's marker: code, body (pose index, None for a wall marker), face and world
     centre, plus what its list adds (seen: dist, rot_y, corners_px; rejected: reason and by or
     pixels)."""
-    _require(isinstance(obj, dict) and is_int(obj.get("code")) and _opt(obj.get("body"), is_int)
+    _require(isinstance(obj, dict) and is_small(obj.get("code")) and _opt(obj.get("body"), is_small)
              and "face" in obj and _nums(obj.get("world"), 3)
-             and _opt(obj.get("reason"), _is_str) and _opt(obj.get("by"), is_int)
-             and _opt(obj.get("pixels"), is_num), "malformed marker entry")
+             and _opt(obj.get("reason"), _is_str) and _opt(obj.get("by"), is_small)
+             and _opt(obj.get("pixels"), lambda x: is_num(x) and abs(x) < SMALL), "malformed marker entry")
     return obj
 
 
@@ -706,9 +751,9 @@ class SeeRecord:
 
     @classmethod
     def from_json(cls, obj: Any) -> SeeRecord:
-        _require(isinstance(obj, dict) and is_int(obj.get("zone")) and is_int(obj.get("t_capture"))
-                 and is_int(obj.get("t_return")) and isinstance(obj.get("res"), list) and len(obj["res"]) == 2
-                 and all(is_int(v) for v in obj["res"]) and isinstance(obj.get("seen"), list)
+        _require(isinstance(obj, dict) and is_zone(obj.get("zone")) and is_ns(obj.get("t_capture"))
+                 and is_ns(obj.get("t_return")) and isinstance(obj.get("res"), list) and len(obj["res"]) == 2
+                 and all(is_int(v) and 0 < v <= MAX_PIXELS for v in obj["res"]) and isinstance(obj.get("seen"), list)
                  and isinstance(obj.get("rejected"), list), "malformed see record")
         return cls(obj["zone"], obj["t_capture"], obj["t_return"], tuple(obj["res"]), SeeCamera.from_json(obj["camera"]),
                    tuple(_marker_entry(m) for m in obj["seen"]), tuple(_marker_entry(m) for m in obj["rejected"]))

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from .reader import MatchLog
-from .records import EventKind, RobotOutcome, RobotStatus
+from .records import EventKind, Result, RobotOutcome, RobotStatus, Status
 from .units import MATCH_SECONDS, TEAMS
 
 # The summary's status of a file cut off before its result (else the result's records.Status).
@@ -39,6 +39,22 @@ def final_robots(log: MatchLog) -> tuple[RobotOutcome, ...]:
         elif event.kind == EventKind.CRASHED:
             robots[event.zone] = RobotOutcome(robot.zone, robot.program, RobotStatus.CRASHED, error=event.error)
     return tuple(robots[zone] for zone in sorted(robots))
+
+
+def summarize_result(result: Result, seed: int, duration: float) -> dict:
+    """summarize() of a whole file from its result record alone (what `robocon record` knows
+    once the file is finished, without reading the file back): the same dict."""
+    out: dict[str, Any] = {"seed": int(seed), "duration": float(duration)}
+    out["scores"] = {str(team): int(result.scores.get(team, 0)) for team in TEAMS}
+    out["breakdown"] = [item.to_json() for item in result.breakdown]
+    out["robots"] = [robot.summary() for robot in result.robots]
+    if result.status != Status.COMPLETE:
+        out["recorded_until"] = float(result.recorded_until)
+        out["complete"] = False
+    out["status"] = str(result.status)
+    if result.abort is not None:
+        out["abort"] = result.abort.to_json()
+    return out
 
 
 def summarize(log: MatchLog) -> dict:

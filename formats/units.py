@@ -79,6 +79,14 @@ def token_colour(code: int) -> tuple[float, float, float]:
 # -- matches ---------------------------------------------------------------------------------------
 
 MATCH_SECONDS = 180.0                # a match's length unless its file says otherwise
+MAX_MATCH_SECONDS = 3600.0           # the longest match a config may ask for
+
+# -- what a robot may print (SPEC 6): past either cap, lines are counted, not kept ------------------
+# The engine's caps (engine/scheduler.py) as the reader budgets a file by them; a test keeps the two equal.
+
+PRINT_LINE_CHARS = 10_000            # characters of a printed line kept in one log line
+PRINT_LINE_CAP = 1_000_000           # lines kept per robot
+PRINT_BYTE_CAP = 50_000_000          # bytes (UTF-8) kept per robot
 
 # -- the camera and the markers (SPEC 4) ----------------------------------------------------------
 

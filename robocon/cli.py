@@ -4,6 +4,10 @@ Exit status: 0 success, 1 failure (e.g. the wall-clock backstop), 2 bad usage or
 (one line, no traceback), 130 interrupted. Every error of robocon's own (formats.errors.RoboconError:
 a bad config, a bad match file, a port in use, nothing recorded...) is shown and mapped to its
 exit status in one place, _Commands.invoke.
+
+Every text that comes from a match file or a program (prints, program and file names, error
+messages, notes) passes through terminal_safe before it reaches the terminal: a file from a
+stranger cannot send the terminal an escape sequence (window title, clipboard, clearing...).
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ import click
 import robocon
 from robocon.formats.errors import RoboconError
 from robocon.formats.records import RobotStatus, Status, Stream
+from robocon.formats.text import terminal_safe
 from robocon.console import COLOR_CHOICES, Progress, colour_setting, colours, is_terminal as _is_terminal
 from robocon.formats.units import NS, TEAM_NAMES, TEAMS
 
@@ -59,7 +64,7 @@ class _Commands(click.Group):
         try:
             return super().invoke(ctx)
         except RoboconError as exc:
-            click.echo(f"robocon: error: {exc}", err=True)
+            click.echo(f"robocon: error: {terminal_safe(exc)}", err=True)
             ctx.exit(exc.exit_status)
 
     def add_command(self, cmd, name=None):
@@ -143,6 +148,7 @@ def _print_line(to_stderr: bool, colour: bool, out: _Output, progress: Progress 
     """on_print for a batch of robot prints: each with its zone and time, above the progress bar."""
     def on_print(lines):
         for t_ns, zone, stream, text in lines:
+            text = terminal_safe(text)
             prefix = f"[{zone} {t_ns / NS:7.3f}]"
             if colour:
                 prefix = click.style(prefix, fg=TEAM_NAMES[zone], bold=True)
@@ -169,7 +175,7 @@ def _score_table(summary: dict) -> str:
             elif status == RobotStatus.CRASHED and robot.get("error"):
                 err = robot["error"]
                 status += f": {err['type']} at {err['file']}:{err['line']}"
-            who = f"{robot['program']}  {status}"
+            who = terminal_safe(f"{robot['program']}  {status}")
         rows.append(f"{team} {TEAM_NAMES[team]:<6}{summary['scores'][str(team)]:>6}  {who}")
     return "\n".join(rows)
 
@@ -179,7 +185,7 @@ def _headline(summary: dict, path) -> str:
         state = "complete"
     else:
         state = f"{summary.get('status', 'incomplete')} at {summary.get('recorded_until', 0):.2f} s"
-    return f"{path}: {summary['duration']:g} s match, seed {summary['seed']}, {state}"
+    return terminal_safe(f"{path}: {summary['duration']:g} s match, seed {summary['seed']}, {state}")
 
 
 @click.group(cls=_Commands, context_settings={"help_option_names": ["-h", "--help"]})
@@ -261,7 +267,7 @@ def _record(match, output, as_json, quiet, wall_limit, memory_limit, pace=None, 
     """
     out = _Output()
     for note in match.warnings:
-        out.echo(f"robocon: warning: {note}", err=True)
+        out.echo(f"robocon: warning: {terminal_safe(note)}", err=True)
     setting = click.get_current_context().color
     progress = Progress(colours(setting, sys.stderr), write=lambda text: out.echo(text, err=True, nl=False),
                         stdout_is_terminal=not as_json and _is_terminal(sys.stdout)) if progress_bar else None
@@ -275,7 +281,7 @@ def _record(match, output, as_json, quiet, wall_limit, memory_limit, pace=None, 
             out.lost[False] = out.lost[True] = True    # the terminal is gone: say nothing more
 
     def on_warning(text):
-        line = f"robocon: warning: {text}"
+        line = f"robocon: warning: {terminal_safe(text)}"
         if progress is None or not progress.above(line, True):
             out.echo(line, err=True)
 
@@ -288,30 +294,34 @@ def _record(match, output, as_json, quiet, wall_limit, memory_limit, pace=None, 
                                     on_signal=on_signal, on_warning=on_warning)
     except OutputRefused as exc:
         _clear(progress)
-        out.echo(f"robocon: error: {exc}", err=True)
+        out.echo(f"robocon: error: {terminal_safe(exc)}", err=True)
         return 2
     except RecordingFailed as exc:
         _clear(progress)
-        out.echo(f"robocon: error: {exc}", err=True)
+        out.echo(f"robocon: error: {terminal_safe(exc)}", err=True)
         return SIGNAL_EXIT.get(signals[0], 1) if signals else 1
     finally:
         _clear(progress)
 
-    from robocon.formats.reader import read_match
-    from robocon.formats.summary import summarize
+    from robocon import consent
+    from robocon.formats.summary import summarize_result
 
-    summary = summarize(read_match(outcome.path))
+    result = outcome.result
+    consent.remember(outcome.path)  # your own recording: verify runs it without asking
+    # The summary from the result the recording ended with, not from reading the file back (a
+    # flood of prints makes that file large).
+    summary = summarize_result(result, match.seed if result.seed is None else result.seed,
+                               match.duration if result.duration is None else result.duration)
     if as_json:
         out.echo(json.dumps(summary))
     else:
         out.echo(_headline(summary, output))
         out.echo(_score_table(summary))
-    result = outcome.result
     if result.status == Status.INTERRUPTED:
         out.echo(f"robocon: interrupted at {result.recorded_until:.2f} s; {output} holds the match up to then", err=True)
         return SIGNAL_EXIT.get(signals[0], 130) if signals else 130
     if result.status == Status.ABORTED:
-        out.echo(f"robocon: aborted: {result.abort.message}; {output} holds the match up to then", err=True)
+        out.echo(f"robocon: aborted: {terminal_safe(result.abort.message)}; {output} holds the match up to then", err=True)
         return 1
     return 0
 
@@ -446,20 +456,22 @@ def info(file, as_json):
     click.echo(_headline(summary, file))
     abort = summary.get("abort")
     if isinstance(abort, dict) and abort.get("message"):
-        click.echo(f"aborted: {abort['message']}")
+        click.echo(f"aborted: {terminal_safe(abort['message'])}")
     for note in log.notes:
-        click.echo(f"note: {note}")
+        click.echo(f"note: {terminal_safe(note)}")
     click.echo(_score_table(summary))
     if summary["breakdown"]:
         click.echo("breakdown:")
         for item in summary["breakdown"]:
             what = f"token {item['code']}" if item["code"] is not None else "robot"
             team = "nobody" if item["team"] is None else f"team {item['team']}"
-            click.echo(f"  {what:<10} {item['points']:+d} to {team} ({item['for']})")
+            click.echo(f"  {what:<10} {item['points']:+d} to {team} ({terminal_safe(item['for'])})")
 
 
 @cli.command()
 @click.argument("file", type=click.Path(dir_okay=False))
+@click.option("-y", "--yes", is_flag=True, expose_value=False, callback=lambda ctx, _, value: ctx.meta.update(yes=value),
+              help="Run the file's programs without asking, though you did not record it.")
 @click.option("--wall-limit", default=10.0, show_default=True, type=click.FloatRange(min=0.1),
               help="Seconds one robot turn may take (as for record).")
 @click.option("--memory-limit", default=2048, show_default=True, type=click.IntRange(min=64),
@@ -467,17 +479,31 @@ def info(file, as_json):
 def verify(file, wall_limit, memory_limit):
     """Re-simulate a match from its file's own inputs and compare it, record by record.
 
-    The file's programs run as `record` runs them: in the supervised simulation process, with
-    the same limits. Exit status 0 if identical, 1 if not (naming the first divergent second and
-    what differs).
+    Verifying runs the programs the file holds on this computer, like any script from whoever
+    sent the file: for a file you did not record, verify says so and asks first (--yes: do not
+    ask; with no terminal to ask on it refuses unless --yes). They run as `record` runs them, in
+    the supervised simulation process with the same limits, and confined where the platform
+    allows (Linux: no network, no file outside their temporary folder written, nor read outside it
+    and the Python installation). Exit status 0 if identical, 1 if not (naming the first
+    divergent second and what differs), 2 for a bad file or no consent.
     """
-    from robocon.verify import verify as verify_file
+    from robocon import consent
+    from robocon.engine.confine import available
+    from robocon.verify import programs_of, verify as verify_file
+
+    if not consent.recorded_here(file):
+        programs = programs_of(file)   # MatchFileError (one line) for a file that is none
+        interactive = sys.stdin.isatty() and sys.stderr.isatty()
+        consent.ask(terminal_safe(file), [terminal_safe(p) for p in programs], available(),
+                    yes=click.get_current_context().meta.get("yes", False),
+                    interactive=interactive,
+                    confirm=lambda text: click.confirm(text, default=False, err=True))
 
     notes = []
 
     def on_note(line):  # printed at once: a re-simulation can take minutes
         notes.append(line)
-        click.echo(line)
+        click.echo(terminal_safe(line))
 
     try:
         verdict = verify_file(file, wall_limit=wall_limit, memory_limit=memory_limit * 1024**2, on_note=on_note)
@@ -485,9 +511,10 @@ def verify(file, wall_limit, memory_limit):
         click.echo("robocon: verify interrupted", err=True)
         sys.exit(130)
     lines = verdict.message.splitlines()
-    click.echo("\n".join(lines[len(notes):] if lines[:len(notes)] == notes else lines))
+    for line in lines[len(notes):] if lines[:len(notes)] == notes else lines:
+        click.echo(terminal_safe(line))
     for line in verdict.differences:
-        click.echo(f"  {line}")
+        click.echo(f"  {terminal_safe(line)}")
     sys.exit(0 if verdict.identical else 1)
 
 
@@ -608,7 +635,7 @@ def batch(programs, match_path, batch_file, seeds, rotate, duration, output, job
     out = _Output()
     for match in bases:
         for note in match.warnings:
-            out.echo(f"robocon: warning: {note}", err=True)
+            out.echo(f"robocon: warning: {terminal_safe(note)}", err=True)
     where = f"the cluster at {scheduler}" if pool else f"{min(jobs, len(planned))} local workers"
     out.echo(f"robocon: {len(planned)} matches on {where}, into {output}/", err=True)
     progress = _BatchProgress(len(planned), out, sys.stderr.isatty())

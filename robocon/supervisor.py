@@ -49,7 +49,7 @@ class RecordingFailed(RoboconError):
 def record(match, output: str | Path, *, on_print=None, on_progress=None, wall_limit: float = 10.0,
            memory_limit: int | None = 2 * 1024**3, pace: float | None = None, stop_after: int | None = None,
            recorded_files: dict | None = None, on_signal: Callable[[int], None] | None = None,
-           on_warning: Callable[[str], None] | None = None) -> Recording:
+           on_warning: Callable[[str], None] | None = None, confine: str | Path | None = None) -> Recording:
     """Record `match` into `output` in supervised processes (see the module docstring).
 
     on_print(lines) and on_progress(done, total) as for run_match, called in this process;
@@ -59,7 +59,9 @@ def record(match, output: str | Path, *, on_print=None, on_progress=None, wall_l
     recorded_files: the data files a re-simulation reads (as for run_match). on_signal(signum)
     is told of each Ctrl-C, hang-up or SIGTERM while recording (in the main thread; they end the
     match). on_warning(text): what went wrong without ending the recording (the match file
-    changed by another program). Raises OutputRefused or RecordingFailed.
+    changed by another program). confine: a folder to confine the simulation to before it loads
+    the programs (engine.confine: verify's, for a stranger's programs). Raises OutputRefused or
+    RecordingFailed.
     """
     from robocon.engine.config import to_dict
     from robocon.formats.partial import partial_path
@@ -73,7 +75,8 @@ def record(match, output: str | Path, *, on_print=None, on_progress=None, wall_l
         raise OutputRefused(refusal(output, partial, FileExistsError(partial)))
     job = {"config": to_dict(match), "base_dir": str(match.base_dir), "output": str(output),
            "wall_limit": float(wall_limit), "memory_limit": memory_limit, "prints": on_print is not None,
-           "pace": pace, "stop_after": stop_after, "recorded_files": recorded_files}
+           "pace": pace, "stop_after": stop_after, "recorded_files": recorded_files,
+           "confine": None if confine is None else str(confine)}
     ctx = get_context("spawn")
     with _Signals(on_signal) as signals:
         conn, there = ctx.Pipe(duplex=True)

@@ -10,9 +10,11 @@ The re-simulation runs the file's programs exactly as `robocon record` runs a ma
 supervised simulation process (robocon.supervisor: the backstop, the memory cap, contained
 faults, the fixed hash seed), never in this process, and its file is written by the recording
 process from what the simulation streamed. The comparison runs here, on those bytes, in code the
-programs cannot reach. (The simulation process is where confinement belongs: engine/child.py,
-before it loads the programs; keep the re-simulated file's folder, `out`, outside what it may
-write.)
+programs cannot reach. The simulation process is confined (engine.confine) before it loads the
+programs, where the platform allows: it may write only the folder the sources are laid out in,
+read only that and the Python installation, and open no network connection; the re-simulated
+file's folder and the recorded file are outside its reach. Whether to run a file's programs at
+all is the command line's question (robocon.consent).
 
 A file that ended early (interrupted, aborted, truncated by a crash) is re-simulated only as far
 as it was recorded and compared over that span.
@@ -122,6 +124,7 @@ def verify(path, *, wall_limit: float = 10.0, memory_limit: int | None = 2 * 102
         try:
             outcome = record(match, Path(out_folder) / "verify.mcap", wall_limit=wall_limit,
                              memory_limit=memory_limit, stop_after=span.steps, recorded_files=log.files,
+                             confine=None if log.python2 else tmp,  # Python 2 under the box: not yet
                              on_signal=signals.append, on_warning=lambda text: head.append(f"{name}: re-simulating: {text}"))
         except RecordingFailed as exc:
             return _cannot(name, head, f"the re-simulation failed: {exc}")
@@ -201,6 +204,18 @@ def _ups(rel: Any, name: str, what: str) -> int:
 
 def _windows() -> bool:
     return sys.platform == "win32"
+
+
+def programs_of(path) -> list[str]:
+    """The program paths a match file's inputs name (what verify would run); MatchFileError if
+    it is not a readable match file."""
+    try:
+        with open(path, "rb") as f:
+            log = read_match_bytes(f, str(path), essentials_only=True)
+    except OSError as exc:
+        raise MatchFileError(str(path), f"cannot read: {exc.strerror or exc}") from None
+    config = log.inputs.get("config")
+    return [str(p) for p in _programs(config)] if isinstance(config, dict) else []
 
 
 def _programs(config: dict) -> list:

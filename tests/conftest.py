@@ -1,6 +1,8 @@
 """Shared helpers: write robot programs and a match file into a temporary folder, run it."""
 
 import json
+import os
+import tempfile
 import textwrap
 from pathlib import Path
 
@@ -10,6 +12,10 @@ from mcap.reader import make_reader
 from robocon.engine.config import load_match
 from robocon.engine.match import run_match
 from robocon.formats.reader import read_match
+
+# `robocon record` remembers the files it finished, so that `verify` runs them without asking
+# (robocon.consent): the tests keep their own list, never the user's.
+os.environ["ROBOCON_STATE_DIR"] = tempfile.mkdtemp(prefix="robocon-test-state-")
 
 
 # The standard layout of SPEC 2, transcribed by hand: token code -> (x, y).

@@ -297,7 +297,7 @@ def test_verify_says_first_when_the_file_was_recorded_under_another_runtime(matc
     here = runtime_versions()
     other = rewrite(match_file, tmp_path / "py313.mcap",
                     edit_json(S.INPUTS, lambda t, o: True, lambda o: o["runtime"].update(python="3.13.1")))
-    result = invoke(["verify", str(other)], tmp_path)
+    result = invoke(["verify", str(other), "--yes"], tmp_path)  # not recorded here: --yes runs it
     assert result.exit_code == 0, result.output
     lines = result.stdout.splitlines()
     assert lines[0] == (f"{other}: recorded under Python 3.13.1; this is Python {here['python']}: the numbers "

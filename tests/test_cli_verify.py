@@ -38,7 +38,7 @@ def test_verify_exit_statuses(tmp_path):
                 payload = payload.replace(b"step 1", b"step 9")
             writer.raw(topic, t_ns, payload)
     writer.finish()
-    done = robocon(["verify", "forged.mcap"], tmp_path)
+    done = robocon(["verify", "forged.mcap", "--yes"], tmp_path)  # not recorded here: --yes to run it
     assert done.returncode == 1, done.stdout
     assert "second 2" in done.stdout and "step 9" in done.stdout
 
@@ -95,7 +95,7 @@ def test_a_program_cannot_reach_the_comparison(tmp_path):
     done = robocon(["verify", "match.mcap"], tmp_path)
     assert done.returncode == 0 and "identical" in done.stdout, done.stdout + done.stderr
     forged = _forged(tmp_path, "match.mcap", b"here: False", b"here: Nope!")
-    done = robocon(["verify", str(forged)], tmp_path)
+    done = robocon(["verify", str(forged), "--yes"], tmp_path)
     assert done.returncode == 1 and "DIFFERENT" in done.stdout and "Nope!" in done.stdout, done.stdout
 
 

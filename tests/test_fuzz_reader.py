@@ -556,5 +556,5 @@ def test_too_many_bodies(tmp_path):
     assert len(raw) < 300_000
     peak = measured(lambda: open_or_refuse(raw))
     assert peak < 60_000_000, peak
-    with pytest.raises(MatchFileError, match="bodies"):
+    with pytest.raises(MatchFileError, match="bodies|/robocon/scene record of"):
         read_match_bytes(raw, NAME)

@@ -19,6 +19,7 @@ from pathlib import Path
 import psutil
 import pytest
 
+from robocon.engine import confine
 from robocon.engine.config import load_match, match_from_programs, with_overrides
 from robocon.engine.match import run_match
 from robocon.formats.reader import read_match
@@ -484,7 +485,9 @@ def test_a_program_that_writes_the_file_by_its_path_changes_nothing(tmp_path, at
     again = robocon(["verify", "m.mcap"], tmp_path)
     assert again.returncode == 1, again.stdout + again.stderr
     lines = again.stdout.strip().splitlines()
-    if attack == "overwrite":
+    # Where verify confines the simulation (engine.confine: Landlock), the overwriter cannot open
+    # the recording process's descriptors at all, so nothing is changed and nothing said.
+    if attack == "overwrite" and not confine.available():
         assert lines.pop(0) == ("m.mcap: re-simulating: verify.mcap.partial was changed by another program while "
                                 "it was recorded (a robot?); verify.mcap is finished from robocon's own copy")
     assert lines[0].startswith("m.mcap: DIFFERENT: the re-simulation first diverges in second 3 (2-3 s): "

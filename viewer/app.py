@@ -8,7 +8,7 @@ when what they show changed. Seeks never rebuild anything.
 
 from __future__ import annotations
 
-import html
+from robocon.formats import text as html  # html.escape: markup escaped and bidi overrides neutralised
 import math
 import threading
 import time

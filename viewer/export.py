@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import base64
 import contextlib
-import html
+from robocon.formats import text as html  # html.escape: markup escaped and bidi overrides neutralised
 import json
 import math
 import os
@@ -33,9 +33,11 @@ from pathlib import Path
 import numpy as np
 
 import robocon
+from robocon.formats.loglines import STREAMS, LogLines
 from robocon.formats.reader import MatchLog, read_match
 from robocon.formats.records import BodyKind, Stream
 from robocon.formats.summary import summarize
+from robocon.formats.text import bidi_safe
 from robocon.formats.units import NS, team_name
 
 from . import geometry as G
@@ -98,20 +100,19 @@ class Gap:
 def thin_logs(log: MatchLog, limit: int = MAX_PRINTED_LINES) -> tuple[MatchLog, list[Gap]]:
     """The log with at most `limit` printed lines per robot, its first and last limit / 2
     (tracebacks are always kept), and what was left out."""
-    printed: dict[int, list[int]] = {}
-    for i, line in enumerate(log.logs):
-        if line.stream != Stream.TRACEBACK:
-            printed.setdefault(line.zone, []).append(i)
-    drop: set[int] = set()
+    lines = LogLines.of(log.logs)
+    keep = np.ones(len(lines), bool)
     gaps = []
-    for zone, idx in sorted(printed.items()):
+    printed = lines.stream != STREAMS.index(Stream.TRACEBACK)
+    for zone in np.unique(lines.zone).tolist():
+        idx = np.flatnonzero(printed & (lines.zone == zone))
         if len(idx) > limit:
             cut = idx[limit // 2:len(idx) - limit // 2]
-            drop.update(cut)
-            gaps.append(Gap(zone, len(cut), log.logs[cut[0]].t_ns, log.logs[cut[-1]].t_ns))
-    if not drop:
+            keep[cut] = False
+            gaps.append(Gap(zone, len(cut), int(lines.t_ns[cut[0]]), int(lines.t_ns[cut[-1]])))
+    if not gaps:
         return log, []
-    return replace(log, logs=[line for i, line in enumerate(log.logs) if i not in drop]), gaps
+    return replace(log, logs=list(lines.select(np.flatnonzero(keep)))), gaps
 
 
 def _round(values, digits: int = 4) -> list:
@@ -297,13 +298,24 @@ def page_data(view: MatchView, title: str, gaps: list[Gap] = ()) -> tuple[dict, 
     return data, blob
 
 
+def _bidi_safe_texts(obj):
+    """obj with every text in it bidi_safe: the player shows texts as they are (textContent)."""
+    if isinstance(obj, str):
+        return bidi_safe(obj)
+    if isinstance(obj, dict):
+        return {k: _bidi_safe_texts(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_bidi_safe_texts(v) for v in obj]
+    return obj
+
+
 def export_html(log: MatchLog, title: str) -> str:
     """The whole page for a match file's log, titled `title` (the file's name)."""
     log, gaps = thin_logs(log)
     view = MatchView(log)
     data, blob = page_data(view, title, gaps)
     # ASCII with escapes: a lone surrogate (undecodable output a program printed) stays exact.
-    text = json.dumps(data, sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
+    text = json.dumps(_bidi_safe_texts(data), sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
     parts = {
         "title": html.escape(title),
         "generator": html.escape(f"robocon {robocon.__version__}"),

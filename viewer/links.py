@@ -11,7 +11,7 @@ the panels, and the only values it reads are the numbers the panels wrote.
 
 from __future__ import annotations
 
-import html
+from robocon.formats import text as html  # html.escape: markup escaped and bidi overrides neutralised
 
 from robocon.formats.units import NS
 

@@ -12,10 +12,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from robocon.formats.loglines import STREAMS, LogLines
 from robocon.formats.reader import MatchLog
 from robocon.formats.records import (BreakdownItem, ChangeReason, ErrorRecord, Event, EventKind, LogLine, Result,
-                                     RobotStatus, ScoreChange, ScoredFor, SeeRecord, Status, Stream)
+                                     RobotStatus, SceneRobot, ScoreChange, ScoredFor, SeeRecord, Status, Stream)
 from robocon.formats.summary import match_duration
+from robocon.formats.text import bidi_safe
 from robocon.formats.units import NS, TEAMS, team_name, token_name
 
 KINDS = ("print", "see", "error", "score")
@@ -159,14 +161,40 @@ def _short(text: str, limit: int = 80) -> str:
     return text if len(text) <= limit else text[: limit - 1] + "\u2026"
 
 
+def _shown_see(rec: SeeRecord) -> SeeRecord:
+    """A see() record with the texts of its markers (reasons, faces) bidi_safe: they become labels."""
+    def shown(m: dict) -> dict:
+        return {k: bidi_safe(v) if isinstance(v, str) else v for k, v in m.items()}
+
+    seen, rejected = tuple(shown(m) for m in rec.seen), tuple(shown(m) for m in rec.rejected)
+    if (seen, rejected) == (rec.seen, rec.rejected):
+        return rec
+    return SeeRecord(rec.zone, rec.t_capture, rec.t_return, rec.res, rec.camera, seen, rejected)
+
+
+def _merged(t_a: np.ndarray, a: np.ndarray, t_b: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(times, values) of two time-ordered series merged in time order, a's before b's at equal
+    times (a may have millions of entries, b a few: b is inserted)."""
+    if len(t_a) > 1 and (t_a[1:] < t_a[:-1]).any() or len(t_b) > 1 and (t_b[1:] < t_b[:-1]).any():
+        times, values = np.concatenate([t_a, t_b]), np.concatenate([a, b])
+        order = np.lexsort((np.arange(len(times)) >= len(t_a), times))
+        return times[order], values[order]
+    at = np.searchsorted(t_a, t_b, "right")
+    return np.insert(t_a, at, t_b), np.insert(a, at, b)
+
+
 class MatchView:
     """A MatchLog indexed for playback. Build once per (re-)read of the file; read-only after."""
 
     def __init__(self, log: MatchLog):
         self.log = log
+        self.lines = LogLines.of(log.logs)  # printed lines, decoded when shown
         self.scene = log.scene
         self.bodies = list(log.scene.bodies)
-        self.robots = sorted(log.scene.robots, key=lambda r: r.zone)
+        # Texts that reach the page unescaped (labels, menus) with their bidi overrides shown.
+        self.robots = [r if not r.program or bidi_safe(r.program) == r.program
+                       else SceneRobot(r.zone, bidi_safe(r.program), r.camera)
+                       for r in sorted(log.scene.robots, key=lambda r: r.zone)]
         self.zones = [r.zone for r in self.robots]
         self.times = np.asarray(log.pose_times, np.int64)
         self.poses = log.poses
@@ -271,7 +299,7 @@ class MatchView:
     # -- vision records ----------------------------------------------------------------------
 
     def _index_sees(self) -> None:
-        self.sees: list[SeeRecord] = sorted(self.log.sees, key=lambda rec: rec.t_capture)
+        self.sees: list[SeeRecord] = [_shown_see(rec) for rec in sorted(self.log.sees, key=lambda rec: rec.t_capture)]
         self.see_times = np.asarray([rec.t_capture for rec in self.sees], np.int64)
         self.see_zones = np.asarray([rec.zone for rec in self.sees], np.int64)
         self._see_by_zone = {z: np.flatnonzero(self.see_zones == z) for z in set(self.see_zones.tolist())}
@@ -304,10 +332,12 @@ class MatchView:
     # -- consoles and robot state ------------------------------------------------------------
 
     def _index_console(self) -> None:
-        per_zone: dict[int, list[tuple[int, int, ConsoleLine]]] = {z: [] for z in self.zones}
-        for line in self.log.logs:
-            per_zone.setdefault(line.zone, []).append(
-                (line.t_ns, 0, ConsoleLine(line.t_ns, line.stream, line.text, _where(line.file, line.line))))
+        # A robot's console is its printed lines (decoded only when shown) and its lifecycle notes,
+        # in time order; per robot an array of times and one of entries: k >= 0 is printed line k,
+        # k < 0 is note -k - 1 of self._notes.
+        lines = self.lines
+        self._notes: list[ConsoleLine] = []
+        note_zone, note_t = [], []
         self._crashes: dict[int, Event] = {}
         self._finishes: dict[int, Event] = {}
         self.warnings: list[Event] = []
@@ -331,14 +361,24 @@ class MatchView:
                                     _where(e.data.get("file"), e.data.get("line")))
             else:
                 entry = ConsoleLine(e.t_ns, "status", f"program started: {e.data.get('program', '')}", "")
-            # Lifecycle notes come after the lines printed at the same time (e.g. a traceback).
-            per_zone.setdefault(e.zone, []).append((e.t_ns, 1, entry))
-        self._console: dict[int, list[ConsoleLine]] = {}
+            self._notes.append(entry)
+            note_zone.append(e.zone)
+            note_t.append(e.t_ns)
+        note_zone, note_t = np.asarray(note_zone, np.int64), np.asarray(note_t, np.int64)
         self._console_times: dict[int, np.ndarray] = {}
-        for zone, entries in per_zone.items():
-            entries.sort(key=lambda x: (x[0], x[1]))
-            self._console[zone] = [c for _, _, c in entries]
-            self._console_times[zone] = np.asarray([t for t, _, _ in entries], np.int64)
+        self._console_entries: dict[int, np.ndarray] = {}
+        for zone in sorted(set(self.zones) | set(np.unique(lines.zone).tolist()) | set(note_zone.tolist())):
+            mine = np.flatnonzero(lines.zone == zone).astype(np.int32)
+            notes = np.flatnonzero(note_zone == zone).astype(np.int32)
+            # Lifecycle notes come after the lines printed at the same time (e.g. a traceback).
+            self._console_times[zone], self._console_entries[zone] = _merged(
+                lines.t_ns[mine], mine, note_t[notes], -notes - 1)
+
+    def _console_line(self, k: int) -> ConsoleLine:
+        if k < 0:
+            return self._notes[-k - 1]
+        line = self.lines[k]
+        return ConsoleLine(line.t_ns, line.stream, line.text, _where(line.file, line.line))
 
     def console_count(self, zone: int, t_ns: int) -> int:
         """How many console lines robot `zone` has at time t (those at or before t)."""
@@ -347,13 +387,13 @@ class MatchView:
 
     def console_lines(self, zone: int) -> list[ConsoleLine]:
         """Every console line of robot `zone`, in time order."""
-        return list(self._console.get(zone, []))
+        return [self._console_line(int(k)) for k in self._console_entries.get(zone, ())]
 
     def console(self, zone: int, t_ns: int, limit: int = 200) -> tuple[list[ConsoleLine], int]:
         """(the last `limit` console lines of robot `zone` at or before t, how many there are)."""
         n = self.console_count(zone, t_ns)
-        lines = self._console.get(zone, [])
-        return lines[max(0, n - limit):n], n
+        entries = self._console_entries.get(zone, np.zeros(0, np.int64))[max(0, n - limit):n]
+        return [self._console_line(int(k)) for k in entries], n
 
     def robot_state(self, zone: int, t_ns: int) -> RobotState:
         program = next((r.program or "" for r in self.robots if r.zone == zone), "")
@@ -389,8 +429,6 @@ class MatchView:
             t.append(int(t_ns)), zone.append(-1 if z is None else int(z)), kind.append(KINDS.index(k))
             src.append(s), idx.append(i)
 
-        for i, line in enumerate(self.log.logs):
-            add(line.t_ns, line.zone, "error" if line.stream == Stream.TRACEBACK else "print", _SRC_LOG, i)
         for i, e in enumerate(self.log.events):
             if e.kind in (EventKind.CRASHED, EventKind.ABORTED):
                 add(e.t_ns, e.zone, "error", _SRC_EVENT, i)
@@ -401,12 +439,27 @@ class MatchView:
             for team in np.flatnonzero(self.score_values[k] != previous).tolist():
                 add(self.score_times[k], team, "score", _SRC_SCORE, k)
             previous = self.score_values[k]
-        order = np.lexsort((np.asarray(src, np.int64), np.asarray(t, np.int64))) if t else np.zeros(0, np.int64)
-        self._mark_t = np.asarray(t, np.int64)[order]
-        self._mark_zone = np.asarray(zone, np.int64)[order]
-        self._mark_kind = np.asarray(kind, np.int64)[order]
-        self._mark_src = np.asarray(src, np.int64)[order]
-        self._mark_idx = np.asarray(idx, np.int64)[order]
+        # The printed lines, one mark each, straight from their arrays (millions, in a flood).
+        lines = self.lines
+        traceback = np.int8(STREAMS.index(Stream.TRACEBACK))
+        line_kinds = np.where(lines.stream == traceback, KINDS.index("error"), KINDS.index("print")).astype(np.int8)
+        other = np.lexsort((np.asarray(src, np.int64), np.asarray(t, np.int64))) if t else np.zeros(0, np.int64)
+        t_other = np.asarray(t, np.int64)[other]
+        self._mark_t, where = _merged(lines.t_ns, np.arange(len(lines), dtype=np.int32), t_other,
+                                      -np.arange(len(other), dtype=np.int32) - 1)
+        is_line = where >= 0
+        line_at, other_at = where[is_line], other[-where[~is_line] - 1]
+
+        def column(line_values, other_values, dtype):
+            out = np.empty(len(where), dtype)
+            out[is_line] = line_values[line_at]
+            out[~is_line] = np.asarray(other_values, dtype)[other_at]
+            return out
+
+        self._mark_src = column(np.full(len(lines), _SRC_LOG, np.int8), src, np.int8)
+        self._mark_zone = column(lines.zone.astype(np.int8), zone, np.int8)
+        self._mark_kind = column(line_kinds, kind, np.int8)
+        self._mark_idx = column(np.arange(len(lines), dtype=np.int32), idx, np.int32)
 
     def _mark_mask(self, zone: int | None, kind: str | None) -> np.ndarray:
         mask = np.ones(len(self._mark_t), bool)
@@ -454,7 +507,7 @@ class MatchView:
         src, i = int(self._mark_src[j]), int(self._mark_idx[j])
         zone = None if z < 0 else z
         if src == _SRC_LOG:
-            line: LogLine = self.log.logs[i]
+            line: LogLine = self.lines[i]
             where = _where(line.file, line.line)
             text = f"robot {z} {'printed' if line.stream != Stream.TRACEBACK else 'traceback'}: " \
                    f"{_short(line.text)}" + (f" ({where})" if where else "")

@@ -5,7 +5,7 @@ the same final-result table.
 
 from __future__ import annotations
 
-import html
+from robocon.formats import text as html  # html.escape: markup escaped and bidi overrides neutralised
 
 from robocon.formats.units import NS, team_name
 

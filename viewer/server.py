@@ -2,6 +2,11 @@
 
 The port is checked with a plain socket bind before viser starts, because viser would otherwise
 move silently to the next free port; the URL handed to `ready` is always the one listening.
+
+Only the viewer's own page may connect to its WebSocket (which carries the whole match): a
+browser sends every page's origin with the handshake, so a connection whose Origin is not the
+address it came to (another web site the mentor has open, or one that re-binds its name to this
+machine) is closed before anything is sent. Clients that are not browsers send no Origin.
 """
 
 from __future__ import annotations
@@ -14,6 +19,7 @@ import socket
 import threading
 from pathlib import Path
 from typing import Callable
+from urllib.parse import urlsplit
 
 import viser
 
@@ -75,7 +81,43 @@ def _start_viser(host: str, port: int) -> viser.ViserServer:
     if port and server.get_port() != port:  # taken between our check and viser's bind
         _stop_viser(server)
         raise _in_use(host, port)
+    _same_origin_only(server, host)
     return server
+
+
+_LOOPBACK_NAMES = ("localhost", "127.0.0.1", "::1")
+
+
+def origin_allowed(origin: str | None, host_header: str | None, listen_host: str) -> bool:
+    """Whether a WebSocket handshake may proceed: no Origin (not a browser), or an Origin that
+    is the address the request came to (the page this server served), under a name of this
+    machine when it listens on loopback only (a foreign name re-bound to 127.0.0.1 is refused)."""
+    if origin is None:
+        return True
+    if not host_header:
+        return False
+    parts = urlsplit(origin)
+    if parts.scheme != "http" or parts.netloc.lower() != host_header.lower():
+        return False
+    loopback = listen_host in _LOOPBACK_NAMES or listen_host.startswith("127.")
+    name = (parts.hostname or "").lower()
+    return not loopback or name in _LOOPBACK_NAMES or name.startswith("127.")
+
+
+def _same_origin_only(server: viser.ViserServer, listen_host: str) -> None:
+    """Close, before anything is sent, every WebSocket connection origin_allowed refuses."""
+    websock = server._websock_server
+
+    async def check(client) -> None:
+        connection = websock._live_connections.get(client.client_id)
+        if connection is None or connection.request is None:
+            return
+        headers = connection.request.headers
+        if not origin_allowed(headers.get("Origin"), headers.get("Host"), listen_host):
+            await connection.close(1008, "cross-origin connections are refused")
+
+    # First, so that no other callback sees the connection; producers start only after these.
+    websock._client_connect_cb.insert(0, check)
 
 
 def _stop_viser(server: viser.ViserServer) -> None:
