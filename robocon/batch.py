@@ -48,12 +48,14 @@ class Planned(NamedTuple):
 class BatchSpec:
     """A batch as given: base matches (already loaded and checked), seeds (None: each match
     file's own), the rotation ("none", "rotations": the 4 turns of the line-up round the arena,
-    "all": every assignment of the robots to zones) and an optional duration."""
+    "all": every assignment of the robots to zones), an optional duration, and untrusted (as
+    `record --untrusted`)."""
 
     matches: tuple[MatchConfig, ...]
     seeds: tuple[int, ...] | None = None
     rotate: str = "none"
     duration: float | None = None
+    untrusted: bool = False
 
 
 def parse_seeds(text: str, where: str = "--seeds") -> tuple[int, ...]:
@@ -113,7 +115,7 @@ def load_bases(programs, match_path, base_dir: Path) -> tuple[MatchConfig, ...]:
 def load_batch_file(path: str | Path) -> dict:
     """A batch file (TOML): programs = [...] or match = "FILE or FOLDER" (relative to the batch
     file), seeds = "0-99", rotate = "none" | "rotations" | "all", duration, output, jobs,
-    scheduler, wall_limit, memory_limit (MB). Returns those keys, paths made absolute."""
+    scheduler, wall_limit, memory_limit (MB), untrusted. Returns those keys, paths made absolute."""
     name = str(path)
     try:
         text = Path(path).read_text(encoding="utf-8")
@@ -124,7 +126,7 @@ def load_batch_file(path: str | Path) -> dict:
     except tomllib.TOMLDecodeError as exc:
         raise BatchInputError(f"{name}: not valid TOML: {exc}") from None
     known = {"programs", "match", "seeds", "rotate", "duration", "output", "jobs", "scheduler",
-             "wall_limit", "memory_limit"}
+             "wall_limit", "memory_limit", "untrusted"}
     for key in data:
         if key not in known:
             raise BatchInputError(f"{name}: unknown key {key!r}; allowed: {', '.join(sorted(known))}")
@@ -151,8 +153,8 @@ def load_batch_file(path: str | Path) -> dict:
             raise BatchInputError(f"{name}: rotate: {rotate!r}; allowed: {', '.join(ROTATIONS)}")
         out["rotate"] = rotate
     for key, kind in (("duration", (int, float)), ("jobs", int), ("scheduler", str), ("wall_limit", (int, float)),
-                      ("memory_limit", int)):
-        if key in out and (not isinstance(out[key], kind) or isinstance(out[key], bool)):
+                      ("memory_limit", int), ("untrusted", bool)):
+        if key in out and (not isinstance(out[key], kind) or (kind is not bool and isinstance(out[key], bool))):
             raise BatchInputError(f"{name}: {key}: {out[key]!r} is not allowed here")
     return out
 
@@ -196,7 +198,7 @@ def plan(spec: BatchSpec) -> list[Planned]:
     for base in spec.matches:
         seeds = spec.seeds if spec.seeds is not None else (base.seed,)
         for seed in seeds:
-            with_seed = with_overrides(base, seed=seed, duration=spec.duration)
+            with_seed = with_overrides(base, seed=seed, duration=spec.duration, untrusted=spec.untrusted)
             for match in lineups(with_seed, spec.rotate):
                 key = inputs_key(match)
                 if key in seen:
@@ -234,13 +236,14 @@ class Ran(NamedTuple):
 
 def run_batch(planned: list[Planned], output: Path, *, jobs: int = 1, pool=None, wall_limit: float = 10.0,
               memory_limit: int | None = 2 * 1024**3, resume: bool = False, on_done=None,
-              on_signal=None) -> Ran:
+              on_signal=None, on_file=None) -> Ran:
     """Run the planned matches into the folder `output`, writing results.csv and results.json
     there (also when interrupted: for the matches finished). pool: a robocon.cluster.DaskPool,
     or None for `jobs` local recording processes. on_done(row, done, kept): after each match (done: of all, kept: of those from before)
     (row["status"] "failed" if it recorded nothing). Matches interrupted by Ctrl-C get no row;
-    their files (marked interrupted) are recorded again by --resume."""
-    from robocon.results import failed_row, resumable, row_from_file, write_table
+    their files (marked interrupted) are recorded again by --resume. on_file(path): each finished
+    match file and then the table, once written (a RemoteFolder's put)."""
+    from robocon.results import CSV_NAME, JSON_NAME, failed_row, resumable, row_from_file, write_table
     from robocon.supervisor import _Signals
     from robocon.workers import job_for, run_local
 
@@ -266,6 +269,8 @@ def run_batch(planned: list[Planned], output: Path, *, jobs: int = 1, pool=None,
         else:
             row = row_from_file(p.name, outcome.path.read_bytes())
         rows[p.name] = row
+        if on_file is not None and outcome.path is not None:
+            on_file(outcome.path)
         done[0] += 1
         if on_done is not None:
             on_done(row, done[0], kept)
@@ -280,4 +285,39 @@ def run_batch(planned: list[Planned], output: Path, *, jobs: int = 1, pool=None,
         interrupted = signals.count > 0
     ordered = [rows[p.name] for p in planned if p.name in rows]
     write_table(output, ordered)
+    if on_file is not None:
+        for name in (CSV_NAME, JSON_NAME):
+            on_file(output / name)
     return Ran(ordered, kept, interrupted)
+
+
+class RemoteFolder:
+    """An output folder given as an fsspec URL (s3://bucket/runs/night, gcs://..., file://...):
+    the batch runs into a local staging folder and each finished file, then the table, is put
+    there as soon as it is written. --resume first fetches the planned files already there."""
+
+    def __init__(self, url: str):
+        try:
+            import fsspec
+        except ImportError:
+            raise BatchInputError(f"{url}: an output URL needs fsspec: pip install 'robocon[cluster]'") from None
+        try:
+            self.fs, self.root = fsspec.core.url_to_fs(url)
+            self.fs.makedirs(self.root, exist_ok=True)
+        except (ValueError, ImportError, OSError) as exc:
+            raise BatchInputError(f"{url}: cannot write the batch there: {exc}") from None
+        self.url = url
+
+    def _path(self, name: str) -> str:
+        return f"{self.root.rstrip('/')}/{name}"
+
+    def holding(self, names: list[str]) -> list[str]:
+        """Which of `names` are already there."""
+        return [n for n in names if self.fs.exists(self._path(n))]
+
+    def fetch(self, names: list[str], staging: Path) -> None:
+        for name in self.holding(names):
+            self.fs.get_file(self._path(name), str(staging / name))
+
+    def put(self, path: Path) -> None:
+        self.fs.put_file(str(path), self._path(path.name))

@@ -576,7 +576,8 @@ def _scheduler_pool(address: str):
               help="Move the robots round the zones: --rotate (the 4 rotations) or --rotate=all "
                    "(every assignment of the robots to zones).")
 @click.option("--duration", type=click.FloatRange(min=0, min_open=True), help="Match length in seconds.")
-@click.option("-o", "--output", help="The folder for the match files and the table [default: batch].")
+@click.option("-o", "--output", help="The folder for the match files and the table, or an fsspec URL "
+                                     "(s3://bucket/night) [default: batch].")
 @click.option("-j", "--jobs", type=click.IntRange(min=1), help="Matches at once [default: the number of cores].")
 @click.option("--scheduler", help="Run on the Dask cluster whose scheduler is at tcp://HOST:PORT "
                                   "(pip install 'robocon[cluster]').")
@@ -584,9 +585,10 @@ def _scheduler_pool(address: str):
 @click.option("--wall-limit", type=click.FloatRange(min=0.1),
               help="Seconds one robot turn may take, as for record [default: 10].")
 @click.option("--memory-limit", type=click.IntRange(min=64),
-              help="Megabytes each match may allocate, as for record [default: 2048].")
+              help="Megabytes the robots of each match may allocate, as for record [default: 2048].")
+@click.option("--untrusted", is_flag=True, help="Every match as `record --untrusted` makes it.")
 def batch(programs, match_path, batch_file, seeds, rotate, duration, output, jobs, scheduler, resume,
-          wall_limit, memory_limit):
+          wall_limit, memory_limit, untrusted):
     """Run many matches (seeds x line-ups) on all cores or a Dask cluster, with a results table.
 
     \b
@@ -608,52 +610,73 @@ def batch(programs, match_path, batch_file, seeds, rotate, duration, output, job
     seed_list = parse_seeds(seeds) if seeds is not None else given.get("seeds")
     rotate = rotate or given.get("rotate", "none")
     duration = duration if duration is not None else given.get("duration")
-    output = Path(output or given.get("output", "batch"))
+    output = str(output or given.get("output", "batch"))
     jobs = jobs or given.get("jobs") or os.cpu_count() or 1
     scheduler = scheduler or given.get("scheduler")
     wall_limit = wall_limit or given.get("wall_limit", 10.0)
     memory_limit = (memory_limit or given.get("memory_limit", 2048)) * 1024**2
 
     bases = load_bases(programs, match_path, Path.cwd())
-    planned = plan(BatchSpec(bases, seed_list, rotate, duration))
-    if output.exists() and not output.is_dir():
-        raise BadInput(f"{output}: cannot write the batch there: it is not a folder")
-    if output.is_dir() and not resume:
-        there = [p.name for p in planned if (output / p.name).exists()]
-        if there:
-            more = f" (and {len(there) - 1} more)" if len(there) > 1 else ""
-            raise BadInput(f"{output}: already holds {there[0]}{more}; --resume keeps the finished ones, "
-                           "or choose another folder with -o")
+    untrusted = untrusted or given.get("untrusted", False)
+    planned = plan(BatchSpec(bases, seed_list, rotate, duration, untrusted))
+    remote, staging = None, None
+    if "://" in output:
+        import tempfile
+
+        from robocon.batch import RemoteFolder
+
+        remote = RemoteFolder(output)
+        there = remote.holding([p.name for p in planned])
+        staging = tempfile.mkdtemp(prefix="robocon-batch-")
+        folder = Path(staging)
+    else:
+        folder = Path(output)
+        if folder.exists() and not folder.is_dir():
+            raise BadInput(f"{output}: cannot write the batch there: it is not a folder")
+        there = [p.name for p in planned if (folder / p.name).exists()] if folder.is_dir() else []
+    if there and not resume:
+        more = f" (and {len(there) - 1} more)" if len(there) > 1 else ""
+        raise BadInput(f"{output}: already holds {there[0]}{more}; --resume keeps the finished ones, "
+                       "or choose another folder with -o")
     try:
-        output.mkdir(parents=True, exist_ok=True)
+        folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise BadInput(f"{output}: cannot make the folder: {exc.strerror or exc}") from None
-    if not os.access(output, os.W_OK):
+    if not os.access(folder, os.W_OK):
         raise BadInput(f"{output}: cannot write the batch there: the folder is not writable")
     pool = _scheduler_pool(scheduler) if scheduler else None
+    if remote is not None and resume:
+        remote.fetch(there, folder)
 
     out = _Output()
     for match in bases:
         for note in match.warnings:
             out.echo(f"robocon: warning: {terminal_safe(note)}", err=True)
     where = f"the cluster at {scheduler}" if pool else f"{min(jobs, len(planned))} local workers"
-    out.echo(f"robocon: {len(planned)} matches on {where}, into {output}/", err=True)
+    out.echo(f"robocon: {len(planned)} matches on {where}, into {output.rstrip('/')}/", err=True)
+    signals = []
     progress = _BatchProgress(len(planned), out, sys.stderr.isatty())
     try:
-        ran = run_batch(planned, output, jobs=jobs, pool=pool, wall_limit=wall_limit, memory_limit=memory_limit,
-                        resume=resume, on_done=progress.update)
+        ran = run_batch(planned, folder, jobs=jobs, pool=pool, wall_limit=wall_limit, memory_limit=memory_limit,
+                        resume=resume, on_done=progress.update, on_signal=signals.append,
+                        on_file=remote.put if remote is not None else None)
     finally:
         progress.clear()
         if pool is not None:
             pool.close()
+        if staging is not None:
+            import shutil
+
+            shutil.rmtree(staging, ignore_errors=True)
     if ran.kept:
         out.echo(f"robocon: kept {ran.kept} finished matches from before (--resume)", err=True)
     out.echo(summary_text(ran.rows))
-    out.echo(f"{output / 'results.csv'}, {output / 'results.json'}: {len(ran.rows)} of {len(planned)} matches")
+    table = output.rstrip("/")
+    out.echo(f"{table}/results.csv, {table}/results.json: {len(ran.rows)} of {len(planned)} matches")
     if ran.interrupted:
         out.echo(f"robocon: interrupted: {len(ran.rows)} of {len(planned)} matches finished, in the table; "
                  "run the same command with --resume for the rest", err=True)
-        sys.exit(130)
+        sys.exit(SIGNAL_EXIT.get(signals[0], 130) if signals else 130)
     failed = [row for row in ran.rows if row["status"] == "failed"]
     for row in failed:
         out.echo(f"robocon: error: {row['name']}: {row['error']}", err=True)

@@ -291,3 +291,35 @@ def test_a_batch_file_gives_the_options_and_the_command_line_wins(tmp_path):
     assert [(m["seed"], m["duration"], sorted(m["zones"])) for m in table] == [
         (4, 2.0, ["0", "1"]), (4, 2.0, ["1", "2"]), (4, 2.0, ["2", "3"]), (4, 2.0, ["0", "3"])]
     assert all(set(m["zones"].values()) == {"bots/a.py"} for m in table)
+
+
+def test_output_to_an_fsspec_url_and_resume_from_it(tmp_path):
+    (tmp_path / "a.py").write_text(STAYER)
+    remote = tmp_path / "remote" / "night"
+    args = ["a.py", "--seeds", "0-1", "--duration", "2", "-o", remote.as_uri()]
+    done = robocon("batch", *args, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert sorted(p.name for p in remote.iterdir()) == ["results.csv", "results.json", "s000_z0-a.mcap",
+                                                         "s001_z0-a.mcap"]
+    assert not (tmp_path / "batch").exists()
+    import hashlib
+
+    table = json.loads((remote / "results.json").read_text())["matches"]
+    assert [m["sha256"] for m in table] == [hashlib.sha256((remote / m["file"]).read_bytes()).hexdigest()
+                                            for m in table]
+    refused = robocon("batch", *args, cwd=tmp_path)
+    assert refused.returncode == 2 and "already holds s000_z0-a.mcap (and 1 more)" in refused.stderr
+    again = robocon("batch", *args, "--resume", cwd=tmp_path)
+    assert again.returncode == 0 and "kept 2 finished matches" in again.stderr, again.stderr
+    assert json.loads((remote / "results.json").read_text())["matches"] == table
+
+
+def test_untrusted_batch_is_record_untrusted(tmp_path):
+    (tmp_path / "a.py").write_text(STAYER)
+    done = robocon("batch", "a.py", "--seeds", "3", "--duration", "2", "--untrusted", "-o", "out", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    for flags, name in ((["--untrusted"], "u.mcap"), ([], "t.mcap")):
+        rec = robocon("record", "a.py", "--seed", "3", "--duration", "2", "-q", *flags, "-o", name, cwd=tmp_path)
+        assert rec.returncode == 0, rec.stderr
+    batch = (tmp_path / "out" / "s003_z0-a.mcap").read_bytes()
+    assert batch == (tmp_path / "u.mcap").read_bytes() != (tmp_path / "t.mcap").read_bytes()

@@ -1,0 +1,103 @@
+"""Benchmark: `robocon batch` of demo matches, -j 1 against -j 2, against `robocon record` and the floor.
+
+    python benchmarks/bench_batch.py [--matches 16] [--rounds 4]
+
+In one run, side by side (these machines are shared: only the ratios mean anything):
+- `robocon batch` of MATCHES demo matches (seeds 0..MATCHES-1, 180 s each) with -j 1 and -j 2,
+  each the whole command: the speed-up of -j 2 (on a 2-core machine; target >= 1.8x);
+- the per-match cost of the -j 1 batch against one `robocon record` of the demo as a whole
+  process (start-up included; target within 10 %);
+- both against the physics floor as a whole process: a fresh interpreter that builds the bare
+  pymunk scene of the demo (standard arena, four robots driving) and steps it for 180 s at
+  1/64 s, with no programs, no vision and no log (bench_record.physics_floor; target < 4x).
+The matches are split into ROUNDS rounds, each running its seeds as a -j 1 batch, then as a -j 2
+batch, then one record and one floor, so that all four see the same machine load; batch times
+are summed over the rounds (each batch's start-up included), record and floor are medians.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+
+_FLOOR = f"""
+import sys
+sys.path.insert(0, {str(HERE)!r})
+from bench_record import physics_floor
+from robocon import examples
+from robocon.engine.config import load_match
+physics_floor(load_match(examples.path("demo.toml")))
+"""
+
+
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def timed(args, cwd: Path) -> tuple[float, float]:
+    """(wall seconds, CPU seconds) of the command, its processes' children included (each
+    robocon process waits for those it starts, so their CPU time is counted)."""
+    cpu, start = _children_cpu(), time.perf_counter()
+    subprocess.run(args, cwd=cwd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return time.perf_counter() - start, _children_cpu() - cpu
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--matches", type=int, default=16)
+    parser.add_argument("--rounds", type=int, default=4, help="rounds the matches are split into (default 4)")
+    args = parser.parse_args()
+    from robocon import examples
+
+    demo = str(examples.path("demo.toml"))
+    robocon = [sys.executable, "-m", "robocon"]
+    per_round = -(-args.matches // args.rounds)
+    records, floors, batches, cpus = [], [], {1: 0.0, 2: 0.0}, {1: 0.0, 2: 0.0}
+    with tempfile.TemporaryDirectory(prefix="bench-batch-") as tmp:
+        tmp = Path(tmp)
+        for n in range(args.rounds):
+            first, last = n * per_round, min(args.matches, (n + 1) * per_round) - 1
+            if first > last:
+                break
+            for jobs in (1, 2):
+                wall, cpu = timed([*robocon, "batch", "--match", demo, "--seeds", f"{first}-{last}", "-j",
+                                   str(jobs), "-o", f"j{jobs}-{n}"], tmp)
+                batches[jobs] += wall
+                cpus[jobs] += cpu
+            records.append(timed([*robocon, "record", "--match", demo, "--seed", str(first), "-q", "-o",
+                                  f"r{n}.mcap"], tmp))
+            floors.append(timed([sys.executable, "-c", _FLOOR], tmp))
+        same = all((tmp / p.parent.name.replace("j2", "j1") / p.name).read_bytes() == p.read_bytes()
+                   for p in tmp.glob("j2-*/*.mcap"))
+        same = same and (tmp / "r0.mcap").read_bytes() == next(tmp.glob("j1-0/s000_*.mcap")).read_bytes()
+    record, floor = (statistics.median(w for w, _ in records), statistics.median(w for w, _ in floors))
+    record_cpu, floor_cpu = (statistics.median(c for _, c in records), statistics.median(c for _, c in floors))
+    per1, per2 = batches[1] / args.matches, batches[2] / args.matches
+    cpu1, cpu2 = cpus[1] / args.matches, cpus[2] / args.matches
+    print(f"{args.matches} demo matches (180 s, 4 robots each) in {args.rounds} rounds, each round: batch -j 1, "
+          "batch -j 2, record, floor")
+    print(f"files identical (-j 1, -j 2, record): {same}; load average {os.getloadavg()[0]:.1f} on "
+          f"{os.cpu_count()} cores (the speed-up needs free cores; CPU seconds do not)")
+    print(f"{'':24}{'wall s':>9}{'CPU s':>9}")
+    print(f"{'batch -j 1, per match':24}{per1:9.3f}{cpu1:9.3f}")
+    print(f"{'batch -j 2, per match':24}{per2:9.3f}{cpu2:9.3f}")
+    print(f"{'robocon record':24}{record:9.3f}{record_cpu:9.3f}   (one demo match, whole process, median)")
+    print(f"{'physics floor process':24}{floor:9.3f}{floor_cpu:9.3f}   (median)")
+    print(f"speed-up -j 2 / -j 1     {batches[1] / batches[2]:6.2f}x wall                  target >= 1.8x")
+    print(f"per match -j 1 / record  {per1 / record:6.2f}x wall  {cpu1 / record_cpu:6.2f}x CPU      target <= 1.10x")
+    print(f"record / floor           {record / floor:6.2f}x wall  {record_cpu / floor_cpu:6.2f}x CPU")
+    print(f"per match -j 1 / floor   {per1 / floor:6.2f}x wall  {cpu1 / floor_cpu:6.2f}x CPU      target < 4x")
+
+
+if __name__ == "__main__":
+    main()
