@@ -655,7 +655,7 @@ def batch(programs, match_path, batch_file, seeds, rotate, duration, output, job
     where = f"the cluster at {scheduler}" if pool else f"{min(jobs, len(planned))} local workers"
     out.echo(f"robocon: {len(planned)} matches on {where}, into {output.rstrip('/')}/", err=True)
     signals = []
-    progress = _BatchProgress(len(planned), out, sys.stderr.isatty())
+    progress = _BatchProgress(len(planned), out, _is_terminal(sys.stderr))
     try:
         ran = run_batch(planned, folder, jobs=jobs, pool=pool, wall_limit=wall_limit, memory_limit=memory_limit,
                         resume=resume, on_done=progress.update, on_signal=signals.append,
