@@ -11,8 +11,9 @@ In one run, side by side (these machines are shared: only the ratios mean anythi
   pymunk scene of the demo (standard arena, four robots driving) and steps it for 180 s at
   1/64 s, with no programs, no vision and no log (bench_record.physics_floor; target < 4x).
 The matches are split into ROUNDS rounds, each running its seeds as a -j 1 batch, then as a -j 2
-batch, then one record and one floor, so that all four see the same machine load; batch times
-are summed over the rounds (each batch's start-up included), record and floor are medians.
+batch, then each of them as a `robocon record` beside a floor run, so that all see the same
+machine load; batch times are summed over the rounds (each batch's start-up included), the
+records' averaged (the same matches), the floor's the median.
 """
 
 from __future__ import annotations
@@ -74,24 +75,26 @@ def main() -> None:
                                    str(jobs), "-o", f"j{jobs}-{n}"], tmp)
                 batches[jobs] += wall
                 cpus[jobs] += cpu
-            records.append(timed([*robocon, "record", "--match", demo, "--seed", str(first), "-q", "-o",
-                                  f"r{n}.mcap"], tmp))
-            floors.append(timed([sys.executable, "-c", _FLOOR], tmp))
+            for seed in range(first, last + 1):     # the same matches, one `robocon record` each
+                records.append(timed([*robocon, "record", "--match", demo, "--seed", str(seed), "-q", "-o",
+                                      f"r{seed}.mcap"], tmp))
+                floors.append(timed([sys.executable, "-c", _FLOOR], tmp))
         same = all((tmp / p.parent.name.replace("j2", "j1") / p.name).read_bytes() == p.read_bytes()
                    for p in tmp.glob("j2-*/*.mcap"))
-        same = same and (tmp / "r0.mcap").read_bytes() == next(tmp.glob("j1-0/s000_*.mcap")).read_bytes()
-    record, floor = (statistics.median(w for w, _ in records), statistics.median(w for w, _ in floors))
-    record_cpu, floor_cpu = (statistics.median(c for _, c in records), statistics.median(c for _, c in floors))
+        same = same and all(p.read_bytes() == (tmp / f"r{int(p.name[1:4])}.mcap").read_bytes()
+                            for p in tmp.glob("j1-*/*.mcap"))
+    record, floor = (statistics.fmean(w for w, _ in records), statistics.median(w for w, _ in floors))
+    record_cpu, floor_cpu = (statistics.fmean(c for _, c in records), statistics.median(c for _, c in floors))
     per1, per2 = batches[1] / args.matches, batches[2] / args.matches
     cpu1, cpu2 = cpus[1] / args.matches, cpus[2] / args.matches
     print(f"{args.matches} demo matches (180 s, 4 robots each) in {args.rounds} rounds, each round: batch -j 1, "
-          "batch -j 2, record, floor")
+          "batch -j 2, then each match's record and a floor")
     print(f"files identical (-j 1, -j 2, record): {same}; load average {os.getloadavg()[0]:.1f} on "
           f"{os.cpu_count()} cores (the speed-up needs free cores; CPU seconds do not)")
     print(f"{'':24}{'wall s':>9}{'CPU s':>9}")
     print(f"{'batch -j 1, per match':24}{per1:9.3f}{cpu1:9.3f}")
     print(f"{'batch -j 2, per match':24}{per2:9.3f}{cpu2:9.3f}")
-    print(f"{'robocon record':24}{record:9.3f}{record_cpu:9.3f}   (one demo match, whole process, median)")
+    print(f"{'robocon record':24}{record:9.3f}{record_cpu:9.3f}   (each of the matches alone, whole process, mean)")
     print(f"{'physics floor process':24}{floor:9.3f}{floor_cpu:9.3f}   (median)")
     print(f"speed-up -j 2 / -j 1     {batches[1] / batches[2]:6.2f}x wall                  target >= 1.8x")
     print(f"per match -j 1 / record  {per1 / record:6.2f}x wall  {cpu1 / record_cpu:6.2f}x CPU      target <= 1.10x")
