@@ -109,7 +109,8 @@ class Progress:
             return
         self._tenths = tenths
         eta = (total - done) / rate if rate > 0 else 0.0
-        self.write(f"robocon: {10 * tenths}% ({done:.0f} of {total:.0f} s simulated, "
+        percent = 100 * done / total if total > 0 else 100
+        self.write(f"robocon: {percent:.0f}% ({done:.0f} of {total:.0f} s simulated, "
                    f"{rate:.1f} sim-s/s, ETA {_clock(eta)})\n")
 
     def _rate(self, done: float) -> float:

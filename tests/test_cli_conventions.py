@@ -27,6 +27,7 @@ HELLO = "import robot\nR = robot.Robot()\nprint('hello from', R.zone)\n"
 TICKER = "import time\nimport robot\nR = robot.Robot()\nwhile True:\n    print('tick')\n    time.sleep(1)\n"
 ANSI = "\x1b["
 README = Path(__file__).resolve().parent.parent / "README.md"
+PROGRESS_LINE = re.compile(r"robocon: (\d+)% \((\d+) of (\d+) s simulated, (\d+\.\d) sim-s/s, ETA (\d+:\d\d:\d\d)\)")
 
 
 def invoke(args, cwd, env=None):
@@ -94,20 +95,18 @@ def test_progress_off_a_terminal_is_a_line_every_ten_percent(tmp_path):
     lines = [line for line in result.stderr.splitlines() if "% (" in line]
     assert len(lines) == 10 and result.stderr.splitlines() == lines
     for k, line in enumerate(lines, 1):
-        found = re.fullmatch(r"robocon: (\d+)% \((\d+) of 10 s simulated, (\d+\.\d) sim-s/s, ETA (\d:\d\d:\d\d)\)",
-                             line)
+        found = PROGRESS_LINE.fullmatch(line)
         assert found, line
-        assert int(found.group(1)) == 10 * k and int(found.group(2)) == k
-        assert float(found.group(3)) > 0
+        assert found.group(1, 2, 3) == (str(10 * k), str(k), "10") and float(found.group(4)) > 0
     assert lines[-1].endswith("ETA 0:00:00)")
     assert ANSI not in result.stderr
 
 
-def test_progress_lines_name_the_tenth_reached_when_a_second_covers_several(tmp_path):
+def test_progress_lines_say_the_percentage_reached_when_a_second_covers_several_tenths(tmp_path):
     (tmp_path / "bot.py").write_text(HELLO)
     result = invoke(["record", "bot.py", "--duration", "3", "-q"], tmp_path)
     assert [line.split("%")[0] for line in result.stderr.splitlines()] == [
-        "robocon: 30", "robocon: 60", "robocon: 100"]  # 1 s, 2 s and 3 s of a 3 s match
+        "robocon: 33", "robocon: 67", "robocon: 100"]  # 1 s, 2 s and 3 s of a 3 s match
 
 
 def run_on_a_terminal(args, cwd, env=None):
