@@ -5,7 +5,6 @@ installs and tests (.ci/lowest_versions.py)."""
 from __future__ import annotations
 
 import importlib.metadata
-import subprocess
 import sys
 import tomllib
 from pathlib import Path
@@ -50,9 +49,12 @@ def test_the_version_is_written_once():
     assert "version" not in PROJECT and PROJECT["dynamic"] == ["version"]
     assert PYPROJECT["tool"]["setuptools"]["dynamic"]["version"] == {"attr": "robocon.__version__"}
     assert importlib.metadata.version("robocon") == robocon.__version__  # the installed metadata agrees
-    hits = subprocess.run(["git", "grep", "-n", "-F", f'"{robocon.__version__}"', "--", "*.py", "*.toml"],
-                          cwd=ROOT, capture_output=True, text=True).stdout.splitlines()
-    assert [h for h in hits if not h.startswith("tests/")] == [f'robocon/__init__.py:3:__version__ = "{robocon.__version__}"']
+    written = f'"{robocon.__version__}"'
+    hits = [str(path.relative_to(ROOT)) for path in sorted(ROOT.rglob("*"))
+            if path.suffix in (".py", ".toml", ".cfg") and path.is_file()
+            and not {"tests", "build", "node_modules", ".git"} & set(path.relative_to(ROOT).parts)
+            and written in path.read_text(errors="replace")]
+    assert hits == ["robocon/__init__.py"]
 
 
 def test_every_dependency_has_a_lower_bound_that_ci_installs():
@@ -64,3 +66,7 @@ def test_every_dependency_has_a_lower_bound_that_ci_installs():
         lowest_versions.lowest(["numpy<3"])
     with pytest.raises(ValueError, match="lower bound"):
         lowest_versions.lowest(["numpy"])
+    run = (ROOT / ".ci" / "run").read_text()
+    assert 'python .ci/lowest_versions.py > "$lowest/constraints.txt"' in run  # CI installs them...
+    assert 'pip install --quiet -c "$lowest/constraints.txt" -e ".[test]"' in run
+    assert run.rstrip().endswith("pytest -q")  # ...and runs the tests there
