@@ -26,6 +26,7 @@ from robocon.formats.reader import MatchLog, read_match
 from robocon.formats.records import (Arena, BreakdownItem, Event, LogLine, Result, Scene, ScoreChange, SeeCamera,
                                      SeeRecord)
 from robocon.formats.writer import MatchWriter
+from robocon.viewer import geometry as G
 
 STEP = 15_625_000
 SEC = 1_000_000_000
@@ -226,6 +227,54 @@ def test_next_and_previous_event_for_all_and_per_robot():
     assert "team 0 yellow +5 (0 \u2192 5)" in [m.text for m in old.marks_at(SEC)]
     assert [m.kind for m in v.marks_at(3 * SEC, zone=0, kind="error")] == ["error", "error", "error"]
     assert v.marks_at(2_500_000_000)[0].text == "robot 1 see(): 1 marker (3)"
+
+
+def test_the_event_strip_marks_each_kind_in_its_robots_colour():
+    from robocon.viewer import panels as P
+    from robocon.viewer.model import MatchView
+
+    v = MatchView(make_log(seconds=5, sees=[see_record(1, 2_500_000_000, [SEEN_WALL])]))
+    times, zones, kinds = v.mark_arrays()
+    assert times.tolist() == sorted(times.tolist()) and len(times) == 9
+    assert v.mark_arrays(zone=1)[0].tolist() == [2 * SEC, 2_500_000_000]
+    assert v.mark_arrays(kind="score")[1].tolist() == [2, 0]
+    html = P.strip_html(v, 0, 5 * SEC)
+    assert "data-lo='0.000000' data-hi='5.000000'" in html
+    rects = re.findall(r"<rect x='([\d.]+)' y='([\d.]+)' width='([\d.]+)' height='([\d.]+)' fill='(#\w+)' "
+                       r"data-t='([\d.]+)'>", html)
+    # 500 bins over 5 s (2 units of the 1000-wide strip per bin): print row 0 (hello at 20 us and
+    # tick at 1 s in robot 0's lane, robot 1's line at 2 s in its lane), see() row 1, error row 2
+    # (the traceback's two lines and the crash, at 3 s: one bar), score row 3 (team 2, team 0).
+    yellow, green, red = (P.css_rgb(G.team_colour(z)) for z in (0, 1, 2))
+    assert [(float(x), float(y), colour, float(t)) for x, y, _, _, colour, t in rects] == [
+        (0.0, 0.0, yellow, 0.00002), (200.0, 0.0, yellow, 1.0), (400.0, 2.5, green, 2.0),
+        (500.0, 14.5, green, 2.5), (600.0, 24.0, yellow, 3.0), (200.0, 36.0, yellow, 1.0), (100.0, 41.0, red, 0.5)]
+    assert {(w, h) for _, _, w, h, _, _ in rects} == {("4.0", "2.50")}  # at least 4 units wide; 4 lanes
+    assert "<title>0.500 s: team 2 red +1 (0 \u2192 1): robot 2 has been entirely outside its zone" in html
+    # One robot: its lane fills each row; another kind chosen: the others are dimmed.
+    one = P.strip_html(v, 0, 5 * SEC, zone=1, kind="see")
+    assert re.findall(r"height='([\d.]+)' fill='#\w+' data-t='([\d.]+)'", one) == [("10.00", "2.000000"),
+                                                                                  ("10.00", "2.500000")]
+    assert re.findall(r"<g opacity='([\d.]+)'>", one) == ["0.25", "1", "0.25", "0.25"]
+    # Where two matches part: a red bar across every row.
+    assert "class='divergence' x='397.0' y='0' width='6' height='46'" in P.strip_html(v, 0, 5 * SEC,
+                                                                                       divergence_ns=2 * SEC)
+
+
+def test_the_score_plot_arrays_and_its_cursor():
+    from robocon.viewer import panels as P
+    from robocon.viewer.model import MatchView
+
+    v = MatchView(make_log(seconds=2))
+    plot = P.ScorePlot([v])
+    assert plot.x_range == (0.0, 2.0) and plot.y_range == (-1.0, 6.0)
+    x, *teams, cursor = plot.data(600_000_000)
+    # 0 s (all 0), the samples at 0.25 and 0.5 s, the cursor (three points at 0.6 s), 0.75 and 1 s.
+    assert x.tolist() == [0.0, 0.25, 0.5, 0.6, 0.6, 0.6, 0.75, 1.0]
+    assert teams[2].tolist() == [0, 0, 1, 1, 1, 1, 1, 1] and teams[0].tolist() == [0] * 7 + [5]
+    assert cursor.tolist() == [-1, -1, -1, -1, 6, -1, -1, -1]
+    x, *_, cursor = plot.data(0)
+    assert x.tolist()[:4] == [0.0, 0.0, 0.0, 0.0] and cursor.tolist()[:4] == [-1, -1, 6, -1]
 
 
 def test_console_lines_up_to_a_time_with_file_and_line():
@@ -628,6 +677,27 @@ def test_go_to_field_reads_times():
     assert seek_link(93_250_000_000).startswith("<span data-seek='93.250000'")
     assert ">93.25 s</span>" in seek_link(93_250_000_000)
     assert "&lt;b&gt;" in seek_link(0, "<b>")
+
+
+def test_app_event_strip_and_score_plot_follow_the_cursor_and_the_filters(viser_server):
+    app = make_app(viser_server, make_log(seconds=5))
+    try:
+        assert app.strip_html.content.count("data-t=") == 6  # bars: 3 print, 1 error, 2 score
+        assert [s.get("label") for s in app.plot.series] == [None, "0 yellow", "1 green", "2 red", "3 blue", "now"]
+        assert app.plot.scales["x"]["range"] == (0.0, 5.0)
+        app.seek(2 * SEC)
+        x, *_, cursor = app.plot.data
+        assert x[int(np.argmax(cursor))] == 2.0
+        before = app.plot.data
+        app.seek(2 * SEC + 1_000_000)  # less than 1/400 of the timeline on: the plot is not resent
+        assert app.plot.data is before
+        app.seek(4 * SEC)
+        assert app.plot.data is not before
+        app.robot_dropdown.value = next(k for k, z in app._robot_options.items() if z == 1)
+        app._on_event_filter(type("E", (), {"client": object()})())
+        assert app.strip_html.content.count("data-t=") == 1  # robot 1's print (no team 1 score change)
+    finally:
+        app.close()
 
 
 def test_app_truncated_notice_and_final_result(viser_server):

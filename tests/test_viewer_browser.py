@@ -111,11 +111,11 @@ def test_page_connects_renders_and_scrubbing_changes_the_robots(served):
             client = wait_for(lambda: next(iter(app.server.get_clients().values()), None), what="a client")
             # The GUI controls are in the page.
             for text in ("Time (s)", "Speed", "Loop", "Vision beams", "Robot 0", "Robot 1", "3 blue", "match.mcap"):
-                page.get_by_text(text, exact=True).first.wait_for(timeout=20_000)
+                page.get_by_text(text, exact=True).first.wait_for(timeout=60_000)  # a loaded machine
             assert page.get_by_role("button", name="Play").count() == 1
             assert page.get_by_role("button", name="+1 frame").count() == 1
             assert page.get_by_role("button", name="next \u25b6").count() == 1
-            assert page.get_by_text("hello").count() == 0  # printed at 20 us; the cursor is at 0
+            assert page.get_by_text("hello").filter(visible=True).count() == 0  # printed at 20 us; the cursor is at 0
             canvas = max((c.bounding_box() for c in page.locator("canvas").all()),
                          key=lambda b: b["width"] * b["height"])
             assert canvas["width"] > 300 and canvas["height"] > 300
@@ -131,7 +131,7 @@ def test_page_connects_renders_and_scrubbing_changes_the_robots(served):
             track = page.locator(".mantine-Slider-root").first.bounding_box()
             page.mouse.click(track["x"] + 0.9 * track["width"], track["y"] + track["height"] / 2)
             wait_for(lambda: abs(app.cursor - 9 * SEC) < 0.3 * SEC, what="the slider to seek")
-            page.get_by_text("hello").first.wait_for(timeout=10_000)  # robot 0's console caught up
+            page.get_by_text("hello").filter(visible=True).first.wait_for(timeout=10_000)  # robot 0's console
             second = settled_screenshot(page)
 
             cam = client.camera

@@ -18,7 +18,7 @@ import viser
 from viser._messages import RunJavascriptMessage
 
 from robocon.formats.records import BodyKind, RobotStatus
-from robocon.formats.units import NS
+from robocon.formats.units import NS, team_name
 
 from . import geometry as G
 from . import links as L
@@ -26,6 +26,8 @@ from . import panels as P
 from .model import MatchView
 
 FPS = 30.0
+PLOT_STEPS = 400  # the score plot's cursor moves in steps of 1/400 of the timeline
+PLOT_HEIGHT = 130
 LIVE_LAG_NS = 2 * NS  # a following cursor further behind the newest data catches up
 DEFAULT_FOV = G.VIEW_FOV
 
@@ -102,6 +104,7 @@ class ViewerApp:
         self._console_key: dict[int, tuple] = {}
         self._score_key = None
         self._time_key = None
+        self._plot_key = None
         self._beam_key = None
         self._highlight_key = None
         if not keep_scene:
@@ -114,9 +117,13 @@ class ViewerApp:
         gui = self.server.gui
         gui.configure_theme(control_width="large", show_share_button=False)
         self.header = gui.add_html(self._header_html())
-        with gui.add_folder("Playback"):
+        with gui.add_folder("Timeline"):
             self.time_html = gui.add_html("")
             self.slider = gui.add_slider("Time (s)", min=0.0, max=1.0, step=0.01, initial_value=0.0)
+            self.strip_html = gui.add_html("")
+            self.plot = gui.add_uplot((np.zeros(2), np.zeros(2)), ({}, {"label": "score"}), title=L.PLOT_TITLE,
+                                      height=PLOT_HEIGHT, padding=P.PLOT_PADDING, legend={"show": False},
+                                      cursor={"drag": {"x": False, "y": False}})
             self.play_button = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY, hint="Space")
             self.step_buttons = gui.add_button_group("Step", ("\u22121 s", "\u22121 frame", "+1 frame", "+1 s"),
                                                      hint="\u2190 \u2192 one frame; Shift+\u2190 \u2192 one second")
@@ -151,6 +158,8 @@ class ViewerApp:
         self.follow_checkbox.on_update(self._on_follow)
         self.goto_text.on_update(self._on_goto)
         self.event_buttons.on_click(self._on_event_button)
+        self.robot_dropdown.on_update(self._on_event_filter)
+        self.kind_dropdown.on_update(self._on_event_filter)
         self.beams_checkbox.on_update(lambda e: self._user(e) and self.redraw())
         self.labels_checkbox.on_update(self._on_labels)
         self.camera_dropdown.on_update(self._on_camera)
@@ -253,6 +262,16 @@ class ViewerApp:
         with self._lock:
             self._pause()
             self.seek(round(seconds * NS))
+
+    def _on_event_filter(self, event) -> None:
+        if self._user(event):
+            with self._lock:
+                self._update_strip()
+
+    def _event_filter(self) -> tuple[int | None, str | None]:
+        """(robot zone or None, kind or None) chosen in the Events folder."""
+        zone = self._robot_options.get(self.robot_dropdown.value) if hasattr(self, "_robot_options") else None
+        return zone, P.KIND_LABELS.get(self.kind_dropdown.value)
 
     def _on_event_button(self, event) -> None:
         self.jump_event(-1 if "previous" in event.target.value else 1)
@@ -388,8 +407,7 @@ class ViewerApp:
         with self._lock:
             if self.view is None:
                 return
-            zone = self._robot_options.get(self.robot_dropdown.value) if hasattr(self, "_robot_options") else None
-            kind = P.KIND_LABELS.get(self.kind_dropdown.value)
+            zone, kind = self._event_filter()
             t = (self.view.next_mark if direction > 0 else self.view.prev_mark)(self.cursor, zone, kind)
             if t is None:
                 self.event_html.content = "<div style='color:#888'>no %s event%s</div>" % (
@@ -619,6 +637,15 @@ class ViewerApp:
             f" &nbsp;<span style='color:#888'>frame {v.frame_at(t)} \u00b7 {state} \u00b7 "
             f"{P.speed_label(self.speed)}</span>{live}</div>")
         self.slider.value = round(t / NS, 2)
+        self._render_plot_cursor(v, t)
+
+    def _render_plot_cursor(self, v: MatchView, t: int) -> None:
+        lo, hi = self._score_plot.x_range
+        step = max(round((hi - lo) * NS / PLOT_STEPS), 1)
+        key = (id(self._score_plot), (t - round(lo * NS)) // step)
+        if key != self._plot_key:
+            self._plot_key = key
+            self.plot.data = self._score_plot.data(t)
 
     def _update_timeline_range(self, v: MatchView) -> None:
         lo, hi = v.start_ns / NS, max(v.end_ns / NS, v.start_ns / NS + 0.01)
@@ -627,6 +654,27 @@ class ViewerApp:
         step = 30 if hi > 60 else 10 if hi > 20 else 1 if hi > 1 else 0.1
         marks = [round(s, 2) for s in np.arange(math.ceil(lo / step) * step, hi + 1e-9, step).tolist()]
         self.slider.marks = tuple((m, f"{m:g}") for m in marks)
+        self._update_strip()
+        self._score_plot = P.ScorePlot([v])
+        self._plot_key = None
+        series = [{}]
+        for team in range(len(self._score_plot.columns)):
+            series.append({"label": team_name(team), "stroke": P.css_rgb(G.team_colour(team)), "width": 2,
+                           "points": {"show": False}})
+        series.append({"label": "now", "stroke": "#e03131", "width": 1.5, "points": {"show": False}})
+        with self.server.atomic():
+            self.plot.series = tuple(series)
+            self.plot.scales = {"x": {"time": False, "range": self._score_plot.x_range},
+                                "y": {"range": self._score_plot.y_range}}
+            self.plot.axes = ({"size": 22}, {"size": P.PLOT_AXIS})
+            self.plot.data = self._score_plot.data(self.cursor)
+
+    def _update_strip(self) -> None:
+        v = self.view
+        if v is None:
+            return
+        zone, kind = self._event_filter()
+        self.strip_html.content = P.strip_html(v, v.start_ns, max(v.end_ns, v.start_ns + 1), zone, kind)
 
     def _render_consoles(self, v: MatchView, t: int) -> None:
         crashes = v.crashes_upto(t)

@@ -262,6 +262,14 @@ class MatchView:
             previous = self.score_values[k]
         self._score_event_times = np.asarray([e.t_ns for e in self.score_events], np.int64)
 
+    def score_series(self) -> tuple[np.ndarray, np.ndarray]:
+        """(times ns (n + 1,), scores (n + 1, 4)): every team's score from the start of the match
+        (all 0) through every sample, for a plot of the score over time."""
+        times = np.concatenate([[min(self.start_ns, int(self.score_times[0]) if len(self.score_times) else 0)],
+                                self.score_times]).astype(np.int64)
+        values = np.concatenate([np.zeros((1, len(TEAMS)), np.int64), self.score_values])
+        return times, values
+
     def score_events_upto(self, t_ns: int, limit: int = 4) -> list[ScoreEvent]:
         """The last `limit` score events at or before t, the newest first."""
         n = int(np.searchsorted(self._score_event_times, int(t_ns), "right"))
@@ -489,6 +497,13 @@ class MatchView:
         times = self._mark_times(zone, kind)
         k = int(np.searchsorted(times, int(t_ns), "left")) - 1
         return int(times[k]) if k >= 0 else None
+
+    def mark_arrays(self, zone: int | None = None, kind: str | None = None
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(times, zones (-1: the match's own), kinds (indices into KINDS)) of every timeline mark
+        in time order, filtered as next_mark filters them: what the event strip draws."""
+        mask = self._mark_mask(zone, kind)
+        return self._mark_t[mask], self._mark_zone[mask], self._mark_kind[mask]
 
     def marks_at(self, t_ns: int, zone: int | None = None, kind: str | None = None) -> list[Mark]:
         """The events at exactly t (same filters as next_mark), described."""

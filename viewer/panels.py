@@ -7,11 +7,13 @@ from __future__ import annotations
 
 from robocon.formats import text as html  # html.escape: markup escaped and bidi overrides neutralised
 
-from robocon.formats.units import NS, team_name
+import numpy as np
+
+from robocon.formats.units import NS, TEAMS, team_name
 
 from . import geometry as G
-from .links import seek_link
-from .model import MatchView, ScoreEvent
+from .links import STRIP_ATTRIBUTE, seek_link
+from .model import KINDS, MatchView, ScoreEvent
 
 SPEEDS = (0.1, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
 CONSOLE_LINES = 200  # the last lines of a robot's console shown at a time
@@ -42,6 +44,114 @@ def notice_html(notice: str) -> str:
     """A notice about the file as a whole (cut off, aborted...), in a yellow box."""
     return ("<div class='notice' style='background:#fff3bf;border:1px solid #f08c00;border-radius:4px;"
             f"padding:4px 6px;margin-top:4px;color:#7a4100'>\u26a0 {html.escape(notice)}</div>")
+
+
+# The event strip: a row per kind of mark, a lane per robot in each row, marks binned into
+# STRIP_BINS columns (runs of neighbouring columns drawn as one bar), drawn in an SVG stretched to
+# the width of the timeline. Its margins match the score plot's drawing area (PLOT_*), so a mark
+# stands over the plot's moment.
+STRIP_BINS = 500
+STRIP_ROW, STRIP_GAP = 10, 2
+STRIP_TITLES = 150  # rows with more runs than this get no tooltips (a print flood)
+STRIP_ROW_NAMES = {"print": "print", "see": "see()", "error": "error", "score": "score"}
+PLOT_AXIS = 34          # px: the score plot's y axis, left of its drawing area
+PLOT_PADDING = (6, 10, 0, 0)  # px: its top, right, bottom, left padding
+NO_ZONE_COLOUR = "#868e96"
+
+
+def _strip_runs(bins: np.ndarray) -> list[tuple[int, int, int]]:
+    """(first bin, last bin, index of its first mark) of every run of neighbouring occupied bins;
+    `bins` ascending."""
+    if not len(bins):
+        return []
+    breaks = np.flatnonzero(np.diff(bins) > 1) + 1
+    starts = np.concatenate([[0], breaks])
+    ends = np.concatenate([breaks, [len(bins)]]) - 1
+    return [(int(bins[a]), int(bins[b]), int(a)) for a, b in zip(starts.tolist(), ends.tolist())]
+
+
+def strip_html(v: MatchView, lo_ns: int, hi_ns: int, zone: int | None = None, kind: str | None = None,
+               divergence_ns: int | None = None, divergence_text: str = "") -> str:
+    """The event strip under the time slider: prints, see() calls, errors and score changes, each in
+    its robot's (or team's) colour, for the robot `zone` (None: all) and of `kind` (None: all; the
+    other kinds are dimmed). A click on it goes to the nearest mark (links.py); `divergence_ns`
+    marks where two matches part."""
+    span = max(int(hi_ns) - int(lo_ns), 1)
+    unit = 1000 / STRIP_BINS
+    times, zones, kinds = v.mark_arrays(zone)
+    bins = np.clip(((times - int(lo_ns)) * STRIP_BINS) // span, 0, STRIP_BINS - 1)
+    lanes = [zone] if zone is not None else list(TEAMS)
+    lane_h = STRIP_ROW / len(lanes)
+    height = len(KINDS) * (STRIP_ROW + STRIP_GAP) - STRIP_GAP
+    parts = [f"<svg {STRIP_ATTRIBUTE} data-lo='{lo_ns / NS:.6f}' data-hi='{hi_ns / NS:.6f}' viewBox='0 0 1000 {height}' "
+             f"preserveAspectRatio='none' shape-rendering='crispEdges' "
+             f"style='flex:1;height:{height + 6}px;cursor:pointer;display:block'>"]
+    for r, name in enumerate(KINDS):
+        y0 = r * (STRIP_ROW + STRIP_GAP)
+        dim = kind is not None and kind != name
+        parts.append(f"<g opacity='{0.25 if dim else 1}'><rect x='0' y='{y0}' width='1000' height='{STRIP_ROW}' "
+                     "fill='#f1f3f5'/>")
+        in_row = kinds == KINDS.index(name)
+        for lane, z in enumerate(lanes + [-1]):
+            sel = np.flatnonzero(in_row & (zones == (z if z is not None else -1)))
+            if not len(sel):
+                continue
+            colour = css_rgb(G.team_colour(z)) if z >= 0 else NO_ZONE_COLOUR
+            y, h = (y0, STRIP_ROW) if z < 0 else (y0 + lane * lane_h, lane_h)
+            runs = _strip_runs(np.unique(bins[sel]))
+            # The first mark of each run: the sorted marks' first index in that run's first bin.
+            first = np.searchsorted(bins[sel], [a for a, _, _ in runs], "left")
+            titled = len(runs) <= STRIP_TITLES
+            for (a, b, _), k in zip(runs, first.tolist()):
+                t = int(times[sel[k]])
+                title = ""
+                if titled:
+                    texts = [m.text for m in v.marks_at(t, None if z < 0 else z, name)]
+                    title = f"<title>{html.escape(seconds(t))} s: {html.escape(texts[0] if texts else name)}</title>"
+                parts.append(f"<rect x='{a * unit:.1f}' y='{y:.2f}' width='{max((b - a + 1) * unit, 4):.1f}' "
+                             f"height='{h:.2f}' fill='{colour}' data-t='{t / NS:.6f}'>{title}</rect>")
+        parts.append("</g>")
+    if divergence_ns is not None:
+        x = (int(divergence_ns) - int(lo_ns)) * 1000 / span
+        parts.append(f"<rect class='divergence' x='{x - 3:.1f}' y='0' width='6' height='{height}' fill='#e03131' "
+                     f"data-t='{divergence_ns / NS:.6f}'><title>{html.escape(divergence_text)}</title></rect>")
+    parts.append("</svg>")
+    labels = "".join(f"<div style='height:{STRIP_ROW + STRIP_GAP}px'>{STRIP_ROW_NAMES[k]}</div>" for k in KINDS)
+    return (f"<div style='display:flex;align-items:flex-start;margin:0 calc(var(--mantine-spacing-xs) + 1px)'>"
+            f"<div style='width:{PLOT_AXIS}px;font-size:8px;line-height:{STRIP_ROW + STRIP_GAP}px;color:#868e96;"
+            f"text-align:right;padding-right:3px;box-sizing:border-box'>{labels}</div>"
+            + "".join(parts) + f"<div style='width:{PLOT_PADDING[1]}px'></div></div>")
+
+
+class ScorePlot:
+    """The score over time of one or two matches as the score plot's arrays, with a cursor: a line
+    from the bottom of the plot up to its top and back down at the current time (the cursor
+    series runs along the plot's bottom edge elsewhere, where the axis hides it)."""
+
+    def __init__(self, views: list[MatchView]):
+        series = [v.score_series() for v in views]
+        self.times = np.unique(np.concatenate([t for t, _ in series]))
+        columns = []
+        for t, values in series:
+            idx = np.searchsorted(t, self.times, "right") - 1
+            column = np.where(idx[:, None] >= 0, values[np.maximum(idx, 0)], 0).astype(np.float64)
+            columns += [column[:, team] for team in TEAMS]
+        self.columns = np.stack(columns) if columns else np.zeros((0, len(self.times)))
+        top = float(self.columns.max()) if self.columns.size else 0.0
+        bottom = float(self.columns.min()) if self.columns.size else 0.0
+        self.y_range = (min(bottom, 0.0) - 1.0, top + 1.0)
+        self.x_range = (float(min(v.start_ns for v in views)) / NS, float(max(v.end_ns for v in views)) / NS)
+
+    def data(self, t_ns: int) -> tuple[np.ndarray, ...]:
+        """(x seconds, a column per team per match, the cursor) with the cursor at t."""
+        k = int(np.searchsorted(self.times, int(t_ns), "right"))
+        x = np.concatenate([self.times[:k], [t_ns] * 3, self.times[k:]]).astype(np.float64) / NS
+        at = self.columns[:, max(k - 1, 0)] if k else np.zeros(len(self.columns))
+        cols = np.concatenate([self.columns[:, :k], np.repeat(at[:, None], 3, axis=1), self.columns[:, k:]], axis=1)
+        lo, hi = self.y_range
+        cursor = np.full(len(x), lo)
+        cursor[k + 1] = hi
+        return (x, *cols, cursor)
 
 
 def swatch(team: int) -> str:
