@@ -121,7 +121,7 @@ def test_the_page_holds_each_see_with_its_beams_reasons_and_what_it_saw():
     segs, cols = G.beam_segments([rec])
     np.testing.assert_array_equal(arrays["beam_segments"], segs)
     assert arrays["beam_colours"][8].tolist() == [51, 255, 89]  # a seen line: SEEN_COLOUR
-    assert see["labels"] == [["\u2717 45: occluded by token 32", 1.0, -0.945, 0.105]]
+    assert see["labels"] == [["\u2717 45 side: occluded by token 32", 1.0, -0.945, 0.105]]
     assert see["codes"] == [3] and see["bodies"] == [2]
     assert see["fov"] == pytest.approx(2 * math.atan(240 / 463))
 

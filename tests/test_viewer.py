@@ -95,9 +95,10 @@ def see_record(zone, t_capture, seen=(), rejected=()):
         "seen": list(seen), "rejected": list(rejected)})
 
 
-SEEN_WALL = {"code": 3, "body": None, "face": 0, "dist": 3.0, "rot_y": 0.0, "world": [-3.0, 0.5, 0.175]}
-SEEN_TOKEN = {"code": 32, "body": 2, "face": 1, "dist": 1.8, "rot_y": 0.0, "world": [0.0, 0.055, 0.055]}
-REJECTED = {"code": 45, "body": 3, "face": 2, "dist": 3.0, "rot_y": 10.0, "world": [1.0, -0.945, 0.055],
+SEEN_WALL = {"code": 3, "body": None, "face": "wall", "dist": 3.0, "rot_y": 0.0, "world": [-3.0, 0.5, 0.175],
+             "corners_px": [[100.0, 200.0], [140.0, 200.0], [140.0, 240.0], [100.0, 240.0]]}
+SEEN_TOKEN = {"code": 32, "body": 2, "face": "+y", "dist": 1.8, "rot_y": 0.0, "world": [0.0, 0.055, 0.055]}
+REJECTED = {"code": 45, "body": 3, "face": "+y", "dist": 3.0, "rot_y": 10.0, "world": [1.0, -0.945, 0.055],
             "reason": "occluded", "by": 2}
 
 
@@ -495,13 +496,76 @@ def test_beams_for_seen_and_rejected_markers():
     assert tuple(cols[10, 0]) == (255, 64, 51)  # the rejected marker's X
     np.testing.assert_allclose(segs[10:].reshape(-1, 3).mean(axis=0), [1.0, -0.945, 0.055], atol=1e-6)
     [(text, at)] = G.rejected_labels([rec], scene().bodies)
-    assert text == "45: occluded by token 32"
+    assert text == "45 side: occluded by token 32"
     np.testing.assert_allclose(at, (1.0, -0.945, 0.105))
-    assert G.rejected_labels([rec])[0][0] == "45: occluded by body 2"
+    assert G.rejected_labels([rec])[0][0] == "45 side: occluded by body 2"
     too_small = dict(REJECTED, reason="too small", pixels=12.4, by=None)
-    assert G.rejected_labels([see_record(1, 0, [], [too_small])])[0][0] == "45: too small (12 px)"
+    assert G.rejected_labels([see_record(1, 0, [], [too_small])])[0][0] == "45 side: too small (12 px)"
     empty = G.beam_segments([])
     assert empty[0].shape == (0, 2, 3)
+
+
+def test_one_label_per_token_naming_its_faces_and_neighbours_share_one():
+    from robocon.viewer import geometry as G
+
+    # Token 45: its side face blurred (the real reason) and its top too small; token 46 5 cm
+    # away, occluded; token 40 far off, partly outside the image; wall marker 3 too small.
+    side = dict(REJECTED, reason="blurred", by=None)
+    top = dict(REJECTED, face="top", reason="too small", pixels=12.4, by=None, world=[1.0, -1.0, 0.11])
+    near = dict(REJECTED, code=46, body=4, face="-x", world=[1.05, -1.0, 0.055])
+    # Two of token 47's side faces too small: the larger speaks for both.
+    sides = [dict(REJECTED, code=47, body=6, face=f, reason="too small", pixels=px, by=None, world=[0.0, 2.0, 0.055])
+             for f, px in (("+x", 29.4), ("-y", 15.0))]
+    far = dict(REJECTED, code=40, body=5, face="top", reason="outside image", by=None, world=[-1.0, 1.0, 0.11])
+    wall = dict(SEEN_WALL, reason="too small", pixels=33.2)
+    labels = G.rejected_labels([see_record(1, 0, [], [side, top, near, far, wall, *sides])], scene().bodies,
+                               {1: 40.0})
+    assert [text for text, _ in labels] == [
+        "3: too small (33 px, needs 40)",
+        "40 top: partly outside the image",
+        "47 side: too small (29 px, needs 40)",
+        "45 side: blurred; top: too small (12 px, needs 40)\n46 side: occluded by token 32",
+    ]
+    np.testing.assert_allclose([at for _, at in labels], [(-3.0, 0.5, 0.225), (-1.0, 1.0, 0.16), (0.0, 2.0, 0.105),
+                                                          (1.0, -0.945, 0.105)])
+    # A token one of whose faces was returned gets no label; all robots' labels name the robot.
+    seen = dict(SEEN_TOKEN, body=3, code=45)
+    assert G.rejected_labels([see_record(1, 0, [seen], [side])]) == []
+    both = G.rejected_labels([see_record(1, 0, [], [far]), see_record(0, 0, [], [far])], robot_names=True)
+    assert [text for text, _ in both] == ["robot 0: 40 top: partly outside the image\n"
+                                          "robot 1: 40 top: partly outside the image"]
+
+
+def test_robot_camera_view_geometry_by_hand():
+    from robocon.viewer import geometry as G
+
+    intr = G.DEFAULT_INTRINSICS  # 640 x 480, f = 463 px
+    v43 = 2 * math.atan(240 / 463)
+    # A canvas wider than 4:3 fits the image's height; a square one its width.
+    assert G.camera_view_fov(intr, 16 / 9) == pytest.approx(v43)
+    assert G.camera_view_fov(intr, 4 / 3) == pytest.approx(v43)
+    assert G.camera_view_fov(intr, 1.0) == pytest.approx(2 * math.atan(320 / 463))
+    # Pixel (0, 0) is up and to the left; the image centre straight ahead.
+    assert G.image_point(intr, 0, 0, 1.0) == pytest.approx((1.0, 320 / 463, 240 / 463))
+    assert G.image_point(intr, 320, 240, 0.1) == pytest.approx((0.1, 0.0, 0.0))
+    segs, verts, faces = G.image_frame(intr, depth=1.0, margin=10)
+    assert segs.shape == (4, 2, 3) and verts.shape == (16, 3) and faces.shape == (8, 3)
+    np.testing.assert_allclose(segs[0], [[1, 320 / 463, 240 / 463], [1, -320 / 463, 240 / 463]], rtol=1e-6)
+    # The shade covers the 10x margin around the frame but not the image itself.
+    tri = verts[faces]
+    inside = [(abs(t[:, 1]).max() <= 320 / 463 + 1e-6 and abs(t[:, 2]).max() <= 240 / 463 + 1e-6) for t in tri]
+    assert not any(inside) and np.abs(verts[:, 1]).max() == pytest.approx(3200 / 463, rel=1e-6)
+    # Camera orientations: facing +y (heading 90 deg) turns x into y; pitch up tilts x up.
+    w, x, y, z = G.camera_wxyz(math.pi / 2, 0.0)
+    assert (w, x, y, z) == pytest.approx((math.cos(math.pi / 4), 0, 0, math.sin(math.pi / 4)))
+    w, x, y, z = G.camera_wxyz(0.0, 90.0)  # looking straight up: x -> z
+    rot_x = (1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y))
+    assert rot_x == pytest.approx((0.0, 0.0, 1.0), abs=1e-9)
+    # The outline of a returned marker, from its corners in pixels.
+    outline = G.image_outlines(see_record(1, 0, [SEEN_WALL, SEEN_TOKEN]))
+    assert outline.shape == (4, 2, 3)  # the token has no corners in this record
+    np.testing.assert_allclose(outline[0, 0], np.array(G.image_point(intr, 100, 200, G.IMAGE_DEPTH * 0.999)),
+                               rtol=1e-6)
 
 
 def test_wall_markers_face_into_the_arena_and_light_up():
@@ -628,13 +692,19 @@ def test_app_beams_and_highlights(viser_server):
     rec = see_record(1, 2_500_000_000, [SEEN_WALL, SEEN_TOKEN], [REJECTED])
     app = make_app(viser_server, make_log(seconds=5, sees=[rec]))
     try:
+        # The first robot's beams by default: robot 0 has no see(); robot 1's are not shown.
+        assert app.beams_dropdown.options == ("robot 0", "robot 1", "all robots")
+        app.seek(3 * SEC)
+        assert app._beams is None and not app._reject_labels
         app.seek(2 * SEC)
+        app.beams_dropdown.value = "all robots"
+        app.redraw()
         assert app._beams is None and app._bodies_mesh.batched_scales[12].tolist() == [0, 0, 0]
         app.seek(3 * SEC)
         assert app._beams is not None and app._beams.visible and app._beams.points.shape == (12, 2, 3)
         assert app._bodies_mesh.batched_scales[12][0] > 0  # token 32's halo
         assert app._markers.batched_colors[1].tolist() == [51, 255, 89]  # wall marker 3
-        assert app._reject_labels[0].visible and app._reject_labels[0].text == "\u2717 45: occluded by token 32"
+        assert app._reject_labels[0].visible and app._reject_labels[0].text == "\u2717 45 side: occluded by token 32"
         app.beams_checkbox.value = False
         app.redraw()
         assert not app._beams.visible and not app._reject_labels[0].visible
@@ -652,8 +722,9 @@ def test_app_scoreboard_says_why_and_the_final_breakdown_links_to_when(viser_ser
         board = app.score_html.content
         assert re.findall(r"</span> (\d \w+)</td>", board) == ["0 yellow", "1 green", "2 red", "3 blue"]
         # The latest changes, the newest first, each with a link to its moment.
-        assert re.findall(r"data-seek='([\d.]+)'", board) == ["1.000000", "0.500000"]
-        assert "team 0 yellow +5 (0 \u2192 5): token 32 (ore) now in zone 0" in board
+        recent = board
+        assert re.findall(r"data-seek='([\d.]+)'", recent) == ["1.000000", "0.500000"]
+        assert "team 0 yellow +5 (0 \u2192 5): token 32 (ore) now in zone 0" in recent
         final = app.final_html.content
         assert "team 0 yellow" in final and "team 3 blue" in final
         assert "data-seek='1.000000'" in final and "token 32 (ore) in zone 0: +5 to team 0 yellow" in final
@@ -696,6 +767,32 @@ def test_app_event_strip_and_score_plot_follow_the_cursor_and_the_filters(viser_
         app.robot_dropdown.value = next(k for k, z in app._robot_options.items() if z == 1)
         app._on_event_filter(type("E", (), {"client": object()})())
         assert app.strip_html.content.count("data-t=") == 1  # robot 1's print (no team 1 score change)
+    finally:
+        app.close()
+
+
+def test_app_beams_follow_the_chosen_robot_and_its_camera_view_has_an_image_frame(viser_server):
+    from types import SimpleNamespace
+
+    rec = see_record(1, 2_500_000_000, [SEEN_WALL, SEEN_TOKEN], [REJECTED])
+    app = make_app(viser_server, make_log(seconds=5, sees=[rec]))
+    try:
+        app.seek(3 * SEC)
+        assert app._beams is None
+        # Choosing robot 1 under Events shows its beams.
+        app.robot_dropdown.value = next(k for k, z in app._robot_options.items() if z == 1)
+        app._on_event_filter(SimpleNamespace(client=object()))
+        assert app.beams_dropdown.value == "robot 1" and app._beams.visible
+        assert app._beams.points.shape == (12, 2, 3)
+        # Robot 1's own camera: no frustum or lines from the eye (the X of the rejected marker
+        # stays), the image frame at the camera, and the wall marker outlined in the image.
+        app._on_camera(SimpleNamespace(client=object(), target=SimpleNamespace(value="robot 1's camera")))
+        assert app._beams.points.shape == (2, 2, 3)
+        assert app._camera_view is not None and app._camera_view.visible
+        np.testing.assert_allclose(app._camera_view.position, [0.0, 2 - 0.2 * 3 - 0.2, 0.2], atol=1e-5)
+        assert app._camera_view_outlines is not None and app._camera_view_outlines.points.shape == (4, 2, 3)
+        app._on_camera(SimpleNamespace(client=object(), target=SimpleNamespace(value="overview")))
+        assert not app._camera_view.visible
     finally:
         app.close()
 

@@ -28,6 +28,7 @@ from .model import MatchView
 FPS = 30.0
 PLOT_STEPS = 400  # the score plot's cursor moves in steps of 1/400 of the timeline
 PLOT_HEIGHT = 130
+ALL_ROBOTS = "all robots"
 LIVE_LAG_NS = 2 * NS  # a following cursor further behind the newest data catches up
 DEFAULT_FOV = G.VIEW_FOV
 
@@ -142,6 +143,9 @@ class ViewerApp:
             self.event_html = gui.add_html("")
         with gui.add_folder("View"):
             self.beams_checkbox = gui.add_checkbox("Vision beams", True, hint="B")
+            self.beams_dropdown = gui.add_dropdown("Beams of", ["no robot"], initial_value="no robot",
+                                                   hint="One robot's see() (the robot chosen under Events or "
+                                                        "for the camera), or every robot's")
             self.labels_checkbox = gui.add_checkbox("Labels", True)
             self.camera_dropdown = gui.add_dropdown("Camera", ["overview"], initial_value="overview")
             self.reset_button = gui.add_button("Reset view", icon=viser.Icon.HOME)
@@ -161,6 +165,7 @@ class ViewerApp:
         self.robot_dropdown.on_update(self._on_event_filter)
         self.kind_dropdown.on_update(self._on_event_filter)
         self.beams_checkbox.on_update(lambda e: self._user(e) and self.redraw())
+        self.beams_dropdown.on_update(lambda e: self._user(e) and self.redraw())
         self.labels_checkbox.on_update(self._on_labels)
         self.camera_dropdown.on_update(self._on_camera)
         self.reset_button.on_click(lambda e: self._overview(e.client))
@@ -204,6 +209,9 @@ class ViewerApp:
         for z in view.zones:
             self._camera_options[f"robot {z}'s camera"] = ("robot", z)
         self.camera_dropdown.options = list(self._camera_options)
+        self.beams_dropdown.options = [f"robot {z}" for z in view.zones] + [ALL_ROBOTS]
+        if self.beams_dropdown.value not in self.beams_dropdown.options:
+            self.beams_dropdown.value = self.beams_dropdown.options[0]
         if getattr(self, "console_panel", None) is not None:
             self.console_panel.remove()
         self.console_panel = self.server.gui.add_panel()
@@ -266,7 +274,21 @@ class ViewerApp:
     def _on_event_filter(self, event) -> None:
         if self._user(event):
             with self._lock:
+                zone, _ = self._event_filter()
+                if zone is not None:
+                    self._select_beams(zone)
                 self._update_strip()
+                self.redraw()
+
+    def _select_beams(self, zone: int) -> None:
+        """Show robot `zone`'s beams, unless every robot's are asked for."""
+        if self.beams_dropdown.value != ALL_ROBOTS and f"robot {zone}" in self.beams_dropdown.options:
+            self.beams_dropdown.value = f"robot {zone}"
+
+    def _beams_zone(self) -> int | None:
+        """The robot whose beams are shown (None: every robot's)."""
+        value = self.beams_dropdown.value
+        return None if value == ALL_ROBOTS else int(value.split()[-1])
 
     def _event_filter(self) -> tuple[int | None, str | None]:
         """(robot zone or None, kind or None) chosen in the Events folder."""
@@ -294,6 +316,10 @@ class ViewerApp:
             self._camera_mode = mode
             self._shown_frame = None  # place the camera now, even when paused
             self._beam_key = None
+            if mode[1] is not None:
+                self._select_beams(mode[1])
+            if mode[0] != "robot" and self._camera_view is not None:
+                self._camera_view.visible = False
             if mode[0] == "overview":
                 for client in self.server.get_clients().values():
                     self._overview(client)
@@ -513,6 +539,7 @@ class ViewerApp:
         self._label_pos = None
         # Vision beams: one line-segment node, rebuilt when the see() records shown change.
         self._beams = None
+        self._camera_view = self._camera_view_outlines = self._camera_view_key = None
         self._reject_labels: list = []
         self._reject_shown: list = []  # (text, position) each label shows, None when hidden
 
@@ -570,38 +597,76 @@ class ViewerApp:
             forward, _, _ = G.camera_axes(heading, pitch)
             rec = v.latest_see(zone, self.cursor, window_ns=1 << 62)
             intr = rec.camera if rec is not None else G.DEFAULT_INTRINSICS
-            position, look_at, fov = tuple(pos), tuple(pos + forward), G.vertical_fov(intr)
+            position, look_at, fov = tuple(pos), tuple(pos + forward), None
+            self._show_camera_view(intr, pos, G.camera_wxyz(heading, pitch))
         for client in self.server.get_clients().values():
             cam = client.camera
             cam.up_direction = (0.0, 0.0, 1.0)
-            cam.fov = fov
+            if fov is None:  # the whole image, at its own aspect, whatever the canvas's shape
+                try:
+                    aspect = cam.aspect
+                except (AssertionError, ZeroDivisionError):
+                    aspect = 4 / 3
+                cam.fov = G.camera_view_fov(intr, aspect)
+            else:
+                cam.fov = fov
             cam.position = position
             cam.look_at = look_at
 
+    def _show_camera_view(self, intr, position, wxyz) -> None:
+        """The robot-camera view's image frame (its border, and a shade over what lies outside it)
+        at the camera's pose; rebuilt when the image's size or focal lengths change."""
+        key = (int(intr.width), int(intr.height), float(intr.fx), float(intr.fy))
+        scene = self.server.scene
+        if key != self._camera_view_key:
+            self._camera_view_key = key
+            segs, verts, faces = G.image_frame(intr)
+            self._camera_view = scene.add_frame("/camera_view", show_axes=False, position=tuple(position),
+                                                wxyz=wxyz)
+            scene.add_line_segments("/camera_view/frame", segs, G.FRAME_COLOUR, thickness=2.0,
+                                    thickness_units="screen")
+            scene.add_mesh_simple("/camera_view/mask", verts, faces, color=G.MASK_COLOUR, opacity=G.MASK_OPACITY,
+                                  side="double", cast_shadow=False, receive_shadow=False)
+            self._camera_view_outlines = None
+        else:
+            self._camera_view.position = tuple(position)
+            self._camera_view.wxyz = wxyz
+            self._camera_view.visible = True
+
     def _render_vision(self, v: MatchView, t: int) -> None:
         on = bool(self.beams_checkbox.value)
-        # In a robot's own camera view its own beams would start at the eye: leave them out.
+        chosen = self._beams_zone()
+        zones = v.zones if chosen is None else [chosen]
+        # In a robot's own camera view its beams would start at the eye: its frustum and lines are
+        # left out, and the markers it returned are outlined in its image instead.
         own = self._camera_mode[1] if self._camera_mode[0] == "robot" else None
-        recs = [r for r in (v.latest_see(z, t) for z in v.zones if z != own) if r is not None] if on else []
+        recs = [r for r in (v.latest_see(z, t) for z in zones if z != own) if r is not None] if on else []
+        own_rec = v.latest_see(own, t) if on and own is not None and own in zones else None
         # Playing faster than 2x, a robot's see() records follow each other faster than anyone can
         # read their rejection labels: show the beams and crosses, and the labels when slow or paused.
         readable = not (self.playing and self.speed > 2)
-        key = (tuple(id(r) for r in recs), readable)
+        key = (tuple(id(r) for r in recs), id(own_rec), readable)
         if key != self._beam_key:
             self._beam_key = key
             segs, cols = G.beam_segments(recs)
+            if own_rec is not None:
+                own_segs, own_cols = G.beam_segments([own_rec], from_camera=False)
+                segs, cols = np.concatenate([segs, own_segs]), np.concatenate([cols, own_cols])
             if len(segs):
                 self._beams = self.server.scene.add_line_segments("/beams/lines", segs, cols, thickness=0.008)
             elif self._beams is not None:
                 self._beams.visible = False
-            labels = G.rejected_labels(recs, v.bodies) if readable else []
+            self._render_outlines(own_rec)
+            shown_recs = recs + ([own_rec] if own_rec is not None else [])
+            labels = G.rejected_labels(shown_recs, v.bodies, v.min_pixels,
+                                       robot_names=len({r.zone for r in shown_recs}) > 1) if readable else []
             while len(self._reject_labels) < len(labels):
                 self._reject_labels.append(self.server.scene.add_label(
                     f"/beams/rejected/{len(self._reject_labels)}", "", font_screen_scale=0.6,
                     anchor="bottom-center", visible=False))
                 self._reject_shown.append(None)
             for k, (text, pos) in enumerate(labels):
-                shown = ("\u2717 " + text, tuple(pos))
+                shown = ("\n".join("\u2717 " + line for line in text.split("\n")), tuple(pos))
                 if self._reject_shown[k] != shown:
                     handle = self._reject_labels[k]
                     if self._reject_shown[k] is None or self._reject_shown[k][0] != shown[0]:
@@ -621,6 +686,17 @@ class ViewerApp:
             if self._markers is not None:
                 self._markers.batched_colors = G.wall_marker_colours(self._marker_codes, codes)
             self._bodies_mesh.batched_scales = self._inst.scales_with_halos(bodies)
+
+    def _render_outlines(self, rec) -> None:
+        """Outline in the robot-camera view's image every marker its see() returned."""
+        if self._camera_view is None:
+            return
+        segs = G.image_outlines(rec) if rec is not None else np.zeros((0, 2, 3), np.float32)
+        if len(segs):
+            self._camera_view_outlines = self.server.scene.add_line_segments(
+                "/camera_view/outlines", segs, G._rgb8(G.SEEN_COLOUR), thickness=2.0, thickness_units="screen")
+        elif self._camera_view_outlines is not None:
+            self._camera_view_outlines.visible = False
 
     def _render_time(self, v: MatchView, t: int) -> None:
         key = (t, self.playing, self.speed, self.live, self.following, v.end_ns)

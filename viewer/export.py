@@ -198,7 +198,8 @@ def _sees(view: MatchView, blob: Blob) -> list[dict]:
         segs, cols = G.beam_segments([rec])
         out.append({
             "t": int(t), "zone": rec.zone, "segments": [sum(len(x) for x in segments), len(segs)],
-            "labels": [["\u2717 " + text, *_round(pos)] for text, pos in G.rejected_labels([rec], view.bodies)],
+            "labels": [["\n".join("\u2717 " + line for line in text.split("\n")), *_round(pos)]
+                       for text, pos in G.rejected_labels([rec], view.bodies, view.min_pixels)],
             "codes": sorted({int(m["code"]) for m in rec.seen if m.get("body") is None}),
             "bodies": sorted({int(m["body"]) for m in rec.seen if m.get("body") is not None}),
             "fov": G.vertical_fov(rec.camera),

@@ -274,6 +274,68 @@ def vertical_fov(intrinsics) -> float:
     return 2.0 * math.atan(float(intrinsics.height) / 2.0 / float(intrinsics.fy))
 
 
+IMAGE_DEPTH = 0.1  # m in front of the lens where the robot-camera view draws its image frame
+MASK_COLOUR = (16, 18, 20)
+MASK_OPACITY = 0.85
+FRAME_COLOUR = (255, 255, 255)
+
+
+def camera_view_fov(intrinsics, aspect: float) -> float:
+    """The vertical field of view (radians) that shows a camera's whole image, and no more along
+    its tighter side, in a canvas of width/height `aspect`: the camera's own where the canvas is
+    wider than the image (4:3), more where it is narrower, so the sides fit."""
+    w, h = float(intrinsics.width), float(intrinsics.height)
+    tan_v, tan_h = h / 2 / float(intrinsics.fy), w / 2 / float(intrinsics.fx)
+    return 2.0 * math.atan(max(tan_v, tan_h / max(float(aspect), 1e-3)))
+
+
+def camera_wxyz(heading: float, pitch_deg: float) -> tuple[float, float, float, float]:
+    """The orientation (w, x, y, z) of a camera frame (x forward, y left, z up) looking along
+    `heading` (radians) tilted up by `pitch_deg`: a turn about z, then about the new y."""
+    h, a = float(heading) / 2, -math.radians(float(pitch_deg)) / 2
+    c1, s1, c2, s2 = math.cos(h), math.sin(h), math.cos(a), math.sin(a)
+    return (c1 * c2, -s1 * s2, c1 * s2, s1 * c2)
+
+
+def image_point(intrinsics, u: float, v: float, depth: float = IMAGE_DEPTH) -> tuple[float, float, float]:
+    """Where pixel (u, v) of a camera's image lies, `depth` metres in front of the lens, in the
+    camera frame (x forward, y left, z up)."""
+    w, h = float(intrinsics.width), float(intrinsics.height)
+    return (depth, -depth * (u - w / 2) / float(intrinsics.fx), -depth * (v - h / 2) / float(intrinsics.fy))
+
+
+def image_frame(intrinsics, depth: float = IMAGE_DEPTH, margin: float = 30.0
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(frame segments (4, 2, 3), mask vertices (16, 3), mask faces (8, 3)) in the camera frame:
+    the border of the image, and four dark bands around it reaching `margin` times its size
+    beyond it, so what the camera did not see is shaded."""
+    w, h = float(intrinsics.width), float(intrinsics.height)
+    corners = [image_point(intrinsics, u, v, depth) for u, v in ((0, 0), (w, 0), (w, h), (0, h))]
+    segs = np.asarray([(corners[k], corners[(k + 1) % 4]) for k in range(4)], np.float32)
+    _, y0, z0 = corners[0]  # top-left: +y (left), +z (up)
+    Y, Z = margin * abs(y0), margin * abs(z0)
+    bands = [(y0, Y, -Z, Z), (-Y, -y0, -Z, Z), (-y0, y0, z0, Z), (-y0, y0, -Z, -z0)]  # left, right, top, bottom
+    verts, faces = [], []
+    for ya, yb, za, zb in bands:
+        k = len(verts)
+        verts += [(depth, ya, za), (depth, yb, za), (depth, yb, zb), (depth, ya, zb)]
+        faces += [(k, k + 1, k + 2), (k, k + 2, k + 3)]
+    return segs, np.asarray(verts, np.float32), np.asarray(faces, np.uint32)
+
+
+def image_outlines(record: SeeRecord, depth: float = IMAGE_DEPTH) -> np.ndarray:
+    """(N, 2, 3) segments in the camera frame of the outline in the image of every marker a see()
+    returned (its corners in pixels, as the camera saw them)."""
+    segs = []
+    for m in record.seen:
+        corners = m.get("corners_px") or []
+        if len(corners) != 4:
+            continue
+        pts = [image_point(record.camera, float(u), float(v), depth * 0.999) for u, v in corners]
+        segs += [(pts[k], pts[(k + 1) % 4]) for k in range(4)]
+    return np.asarray(segs, np.float32).reshape(-1, 2, 3)
+
+
 def frustum_segments(camera: SeeCamera, depth: float = FRUSTUM_DEPTH) -> np.ndarray:
     """(8, 2, 3) line segments of a camera's field of view: four edges from the lens to the image
     corners at `depth` metres along the view, and the rectangle joining them."""
@@ -289,19 +351,21 @@ def frustum_segments(camera: SeeCamera, depth: float = FRUSTUM_DEPTH) -> np.ndar
     return np.asarray(segs, np.float32)
 
 
-def beam_segments(records: list[SeeRecord]) -> tuple[np.ndarray, np.ndarray]:
+def beam_segments(records: list[SeeRecord], *, from_camera: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """(segments (N, 2, 3) float32, colours (N, 2, 3) uint8) for see() records: each camera's
     frustum in its team colour, a green line to every marker returned, a red X on every rejected
-    one."""
+    one. from_camera=False leaves out what starts at the lens (the frustum and the lines): the
+    view from that camera itself."""
     segs, cols = [], []
     for rec in records:
         cam = rec.camera
         colour = _rgb8(team_colour(rec.zone))
         f = frustum_segments(cam)
-        segs.append(f)
-        cols.append(np.tile(np.array(colour, np.uint8), (len(f), 2, 1)))
+        if from_camera:
+            segs.append(f)
+            cols.append(np.tile(np.array(colour, np.uint8), (len(f), 2, 1)))
         pos = np.asarray(cam.position, np.float32)
-        seen = [m["world"] for m in rec.seen]
+        seen = [m["world"] for m in rec.seen] if from_camera else []
         if seen:
             ends = np.asarray(seen, np.float32).reshape(-1, 1, 3)
             segs.append(np.concatenate([np.broadcast_to(pos, ends.shape), ends], axis=1))
@@ -320,24 +384,73 @@ def beam_segments(records: list[SeeRecord]) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate(segs).astype(np.float32), np.concatenate(cols).astype(np.uint8)
 
 
-def rejected_labels(records: list[SeeRecord], bodies: list[Body] = ()) -> list[tuple[str, tuple[float, float, float]]]:
-    """(text, world position) of a label for every rejected marker in see() records; `bodies`
-    (the scene's) names what occluded it."""
-    out = []
+LABEL_CLUSTER = 0.5  # m: labels of markers closer than this on the floor are one label, a line each
+FACE_WORDS = {"top": "top", "+x": "side", "-x": "side", "+y": "side", "-y": "side", "wall": ""}
+REASON_WORDS = {"outside image": "partly outside the image"}
+
+
+def reason_text(m: dict, bodies=(), min_pixels: float | None = None) -> str:
+    """Why a marker was not returned, in words: "occluded by robot 1", "too small (33 px, needs
+    40)", "blurred", "partly outside the image"."""
+    reason = str(m.get("reason") or "rejected")
+    by = m.get("by")
+    text = REASON_WORDS.get(reason, reason)
+    if reason == "occluded" and by is not None:
+        if 0 <= int(by) < len(bodies):
+            text += f" by {bodies[int(by)].kind} {bodies[int(by)].ident}"
+        else:
+            text += f" by body {by}"
+    elif reason == "too small" and m.get("pixels") is not None:
+        need = f", needs {min_pixels:g}" if min_pixels is not None else ""
+        text += f" ({float(m['pixels']):.0f} px{need})"
+    return text
+
+
+def rejected_labels(records: list[SeeRecord], bodies: list[Body] = (), min_pixels=None, *,
+                    robot_names: bool = False) -> list[tuple[str, tuple[float, float, float]]]:
+    """(text, world position) of the labels of the markers see() records did not return: one per
+    token, naming each of its faces that was rejected and why ("45 side: blurred; top: too small
+    (12 px, needs 40)"), one per wall marker; none for a token one of whose faces was returned.
+    Markers closer together than LABEL_CLUSTER share one label, a line each, so labels do not lie
+    on top of each other. `bodies` (the scene's) name occluders; `min_pixels` (zone -> the
+    camera's threshold) completes "too small"; robot_names puts "robot N:" before each line."""
+    min_pixels = min_pixels or {}
+    items: dict[tuple, dict] = {}  # (zone, body or wall code) -> faces, position
     for rec in records:
+        seen = {m.get("body") for m in rec.seen if m.get("body") is not None}
         for m in rec.rejected:
-            reason = str(m.get("reason") or "rejected")
-            by = m.get("by")
-            if reason == "occluded" and by is not None:
-                if 0 <= int(by) < len(bodies):
-                    reason += f" by {bodies[int(by)].kind} {bodies[int(by)].ident}"
-                else:
-                    reason += f" by body {by}"
-            elif reason == "too small" and m.get("pixels") is not None:
-                reason += f" ({float(m['pixels']):.0f} px)"
-            x, y, z = (float(v) for v in m["world"])
-            out.append((f"{m.get('code')}: {reason}", (x, y, z + 0.05)))
-    return out
+            body = m.get("body")
+            if body is not None and body in seen:
+                continue
+            key = (rec.zone, "token", body) if body is not None else (rec.zone, "wall", m.get("code"))
+            item = items.setdefault(key, {"code": m.get("code"), "faces": {}, "world": m["world"]})
+            face = FACE_WORDS.get(str(m.get("face")), str(m.get("face") or ""))
+            # Of two side faces rejected for the same reason, the one nearest to passing speaks.
+            reasons = item["faces"].setdefault(face, {})
+            pixels = float(m.get("pixels") or 0.0)
+            reason = str(m.get("reason"))
+            if reason not in reasons or reasons[reason][0] < pixels:
+                reasons[reason] = (pixels, reason_text(m, bodies, min_pixels.get(rec.zone)))
+    lines = []
+    for (zone, _, _), item in items.items():
+        by_face = {face: [text for _, text in reasons.values()] for face, reasons in item["faces"].items()}
+        faces = sorted(by_face, key=lambda f: (f != "side", f))
+        head = f"robot {zone}: " if robot_names else ""
+        if faces == [""]:
+            text = f"{head}{item['code']}: " + ", ".join(by_face[""])
+        else:
+            text = f"{head}{item['code']} " + "; ".join(f"{f}: {', '.join(by_face[f])}" for f in faces)
+        lines.append((text, tuple(float(v) for v in item["world"])))
+    # Collapse neighbours: greedily, in order of position, into the first label within reach.
+    clusters: list[tuple[list[str], tuple]] = []
+    for text, (x, y, z) in sorted(lines, key=lambda l: (l[1][0], l[1][1], l[0])):
+        for texts, (cx, cy, cz) in clusters:
+            if math.hypot(x - cx, y - cy) < LABEL_CLUSTER:
+                texts.append(text)
+                break
+        else:
+            clusters.append(([text], (x, y, z)))
+    return [("\n".join(sorted(texts)), (x, y, z + 0.05)) for texts, (x, y, z) in clusters]
 
 
 def wall_marker_instances(arena: Arena) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

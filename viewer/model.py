@@ -138,6 +138,22 @@ def item_text(item: BreakdownItem) -> str:
     return f"{what} {how}: {item.points:+d} to {team}"
 
 
+def camera_thresholds(inputs: dict) -> dict[int, float]:
+    """zone -> the camera's min_pixels (a marker's black square needs that many pixels on its
+    shortest side to be found), from a match file's inputs; robots whose config does not say are
+    left out."""
+    out = {}
+    robots = (inputs.get("config") or {}).get("robots") if isinstance(inputs, dict) else None
+    for robot in robots if isinstance(robots, list) else []:
+        try:
+            value = robot["config"]["camera"]["min_pixels"]
+            if isinstance(robot["zone"], int) and isinstance(value, (int, float)):
+                out[robot["zone"]] = float(value)
+        except (KeyError, TypeError):
+            continue
+    return out
+
+
 def _where(file: str | None, line: int | None) -> str:
     if not file:
         return ""
@@ -202,6 +218,7 @@ class MatchView:
         self.start_ns = int(self.times[0]) if self.n_frames else 0
         self.end_ns = int(self.times[-1]) if self.n_frames else 0
         self.duration = match_duration(log)
+        self.min_pixels = camera_thresholds(log.inputs)
         self._index_scores()
         self._index_sees()
         self._index_console()
