@@ -722,7 +722,7 @@ def test_app_scoreboard_says_why_and_the_final_breakdown_links_to_when(viser_ser
         board = app.score_html.content
         assert re.findall(r"</span> (\d \w+)</td>", board) == ["0 yellow", "1 green", "2 red", "3 blue"]
         # The latest changes, the newest first, each with a link to its moment.
-        recent = board
+        recent = app.recent_html.content
         assert re.findall(r"data-seek='([\d.]+)'", recent) == ["1.000000", "0.500000"]
         assert "team 0 yellow +5 (0 \u2192 5): token 32 (ore) now in zone 0" in recent
         final = app.final_html.content
@@ -795,6 +795,41 @@ def test_app_beams_follow_the_chosen_robot_and_its_camera_view_has_an_image_fram
         assert not app._camera_view.visible
     finally:
         app.close()
+
+
+@pytest.mark.parametrize("scores, text", [
+    ({0: 18, 1: 14, 2: 24, 3: 18}, "2 red wins with 24"),
+    ({0: 18, 1: 18, 2: 18, 3: 18}, "a tie at 18 between 0 yellow, 1 green, 2 red and 3 blue"),
+    ({0: -1, 1: 0, 2: -1, 3: 0}, "a tie at 0 between 1 green and 3 blue"),
+])
+def test_who_won_in_words(scores, text):
+    from robocon.viewer.model import outcome_text, scores_text
+
+    assert outcome_text(scores) == text
+    assert scores_text({0: 18, 1: 14, 2: 24, 3: 18}) == "0 yellow 18 \u00b7 1 green 14 \u00b7 2 red 24 \u00b7 3 blue 18"
+
+
+def test_app_end_banner_and_console_wrapping(viser_server):
+    app = make_app(viser_server, make_log(seconds=5))
+    try:
+        assert not app.banner_html.visible
+        app.seek(5 * SEC)  # the end: the match is over
+        assert app.banner_html.visible
+        assert "Match over: 0 yellow wins with 5" in app.banner_html.content
+        assert "0 yellow 5 \u00b7 1 green 0 \u00b7 2 red 1 \u00b7 3 blue 0" in app.banner_html.content
+        app.seek(4 * SEC)
+        assert not app.banner_html.visible
+        # Console lines break at spaces, not inside numbers.
+        assert "overflow-wrap:break-word" in app.console_html[0].content
+        assert "break-all" not in app.console_html[0].content
+    finally:
+        app.close()
+    cut = make_app(viser_server, make_log(seconds=3, truncated=True, result=False))
+    try:
+        cut.seek(3 * SEC)
+        assert cut.banner_html.visible and "The file ends at 3.00 s" in cut.banner_html.content
+    finally:
+        cut.close()
 
 
 def test_app_truncated_notice_and_final_result(viser_server):

@@ -104,6 +104,7 @@ class ViewerApp:
         self._shown_frame = None
         self._console_key: dict[int, tuple] = {}
         self._score_key = None
+        self._banner_key = None
         self._time_key = None
         self._plot_key = None
         self._beam_key = None
@@ -118,13 +119,11 @@ class ViewerApp:
         gui = self.server.gui
         gui.configure_theme(control_width="large", show_share_button=False)
         self.header = gui.add_html(self._header_html())
+        self.banner_html = gui.add_html("", visible=False)
         with gui.add_folder("Timeline"):
             self.time_html = gui.add_html("")
             self.slider = gui.add_slider("Time (s)", min=0.0, max=1.0, step=0.01, initial_value=0.0)
             self.strip_html = gui.add_html("")
-            self.plot = gui.add_uplot((np.zeros(2), np.zeros(2)), ({}, {"label": "score"}), title=L.PLOT_TITLE,
-                                      height=PLOT_HEIGHT, padding=P.PLOT_PADDING, legend={"show": False},
-                                      cursor={"drag": {"x": False, "y": False}})
             self.play_button = gui.add_button("Play", icon=viser.Icon.PLAYER_PLAY, hint="Space")
             self.step_buttons = gui.add_button_group("Step", ("\u22121 s", "\u22121 frame", "+1 frame", "+1 s"),
                                                      hint="\u2190 \u2192 one frame; Shift+\u2190 \u2192 one second")
@@ -135,6 +134,12 @@ class ViewerApp:
                                                     hint="Show the newest time of a match being recorded (L)")
             self.goto_text = gui.add_text(L.GOTO_LABEL, "", hint="Type a time to go there; a click on a time in "
                                           "a list, on the event strip or on the score plot fills it in")
+        with gui.add_folder("Score"):
+            self.score_html = gui.add_html("")
+            self.plot = gui.add_uplot((np.zeros(2), np.zeros(2)), ({}, {"label": "score"}), title=L.PLOT_TITLE,
+                                      height=PLOT_HEIGHT, padding=P.PLOT_PADDING, legend={"show": False},
+                                      cursor={"drag": {"x": False, "y": False}})
+            self.recent_html = gui.add_html("")
         with gui.add_folder("Events"):
             self.robot_dropdown = gui.add_dropdown("Robot", ["all robots"], initial_value="all robots")
             self.kind_dropdown = gui.add_dropdown("Kind", list(P.KIND_LABELS), initial_value="any event")
@@ -149,9 +154,10 @@ class ViewerApp:
             self.labels_checkbox = gui.add_checkbox("Labels", True)
             self.camera_dropdown = gui.add_dropdown("Camera", ["overview"], initial_value="overview")
             self.reset_button = gui.add_button("Reset view", icon=viser.Icon.HOME)
-        with gui.add_folder("Score"):
-            self.score_html = gui.add_html("")
-        with gui.add_folder("Final result", expand_by_default=False):
+        # The final result has a panel of its own under the consoles, so that it is in sight
+        # without scrolling, even on a laptop's screen.
+        self.result_panel = gui.add_panel()
+        with self.result_panel.add_tab("Final result", viser.Icon.TROPHY):
             self.final_html = gui.add_html("")
 
         self.slider.on_update(self._on_slider)
@@ -221,6 +227,7 @@ class ViewerApp:
                 self.console_html[z] = self.server.gui.add_html("")
         self.server.gui.main_panel.dock_right()
         self.console_panel.dock_left()
+        self.result_panel.dock_below(self.console_panel)
         self.console_panel.set_width(340)
 
     # -- callbacks ---------------------------------------------------------------------------
@@ -565,6 +572,7 @@ class ViewerApp:
             self._render_time(v, t)
             self._render_consoles(v, t)
             self._render_score(v, t)
+            self._render_banner(v, t)
 
     def _place_labels(self, poses: np.ndarray) -> None:
         if not self.labels_checkbox.value:
@@ -804,11 +812,21 @@ class ViewerApp:
             rows.append("<div style='color:#7d8590'>(nothing printed yet)</div>")
         parts.append(
             "<div style='display:flex;flex-direction:column-reverse;"
-            f"height:calc(100vh - {'330' if state.status == RobotStatus.CRASHED else '150'}px);min-height:140px;"
+            f"height:calc(50vh - {'270' if state.status == RobotStatus.CRASHED else '110'}px);min-height:120px;"
             "overflow-y:auto;background:#15181c;border-radius:4px;padding:6px;font-family:ui-monospace,"
             "Menlo,Consolas,monospace;font-size:11.5px;line-height:1.35;white-space:pre-wrap;"
-            "word-break:break-all'><div>" + "".join(rows) + "</div></div>")
+            "overflow-wrap:break-word'><div>" + "".join(rows) + "</div></div>")
         return "".join(parts)
+
+    def _render_banner(self, v: MatchView, t: int) -> None:
+        over = t >= v.end_ns and not self.live and v.n_frames > 0
+        key = (over, id(v))
+        if key == self._banner_key:
+            return
+        self._banner_key = key
+        if over:
+            self.banner_html.content = P.banner_html(v)
+        self.banner_html.visible = over
 
     def _render_score(self, v: MatchView, t: int) -> None:
         scores = v.score_at(t)
@@ -817,7 +835,8 @@ class ViewerApp:
         if key == self._score_key:
             return
         self._score_key = key
-        self.score_html.content = P.score_html(v, scores, recent)
+        self.score_html.content = P.score_html(v, scores)
+        self.recent_html.content = P.recent_html(recent)
 
     # -- header ------------------------------------------------------------------------------
 

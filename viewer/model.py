@@ -8,6 +8,7 @@ the vision records around a time. Times are int64 nanoseconds of match time thro
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -123,6 +124,24 @@ def change_text(change: ScoreChange) -> str:
         after = change.after
         parts.append("scores nothing now" if after is None else f"scores {after.points:+d} ({after.kind})")
     return f"{token_text(change.code)} " + ", ".join(parts)
+
+
+def outcome_text(scores: Mapping[int, int]) -> str:
+    """Who won, in words: "2 red wins with 24" or "a tie at 18 between 0 yellow, 1 green, 2 red
+    and 3 blue" (every team in `scores` counts, those without a robot too)."""
+    if not scores:
+        return "nobody scored"
+    best = max(scores.values())
+    top = [team_name(team) for team in sorted(scores) if scores[team] == best]
+    if len(top) == 1:
+        return f"{top[0]} wins with {best}"
+    names = ", ".join(top[:-1]) + " and " + top[-1]
+    return f"a tie at {best} between {names}"
+
+
+def scores_text(scores: Mapping[int, int]) -> str:
+    """"0 yellow 18 \u00b7 1 green 14 \u00b7 2 red 24 \u00b7 3 blue 18"."""
+    return " \u00b7 ".join(f"{team_name(team)} {scores[team]}" for team in sorted(scores))
 
 
 def item_text(item: BreakdownItem) -> str:

@@ -13,7 +13,7 @@ from robocon.formats.units import NS, TEAMS, team_name
 
 from . import geometry as G
 from .links import STRIP_ATTRIBUTE, seek_link
-from .model import KINDS, MatchView, ScoreEvent
+from .model import KINDS, MatchView, ScoreEvent, outcome_text, scores_text
 
 SPEEDS = (0.1, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
 CONSOLE_LINES = 200  # the last lines of a robot's console shown at a time
@@ -160,21 +160,42 @@ def swatch(team: int) -> str:
             "border-radius:2px'></span>")
 
 
-def score_html(v: MatchView, scores: dict[int, int], recent: list[ScoreEvent]) -> str:
-    """The live scoreboard: every team (number and colour), its robot's program and score, then the
-    latest score changes with why, each linked to its moment."""
+def score_html(v: MatchView, scores: dict[int, int]) -> str:
+    """The live scoreboard: every team (number and colour), its robot's program and score."""
     programs = {r.zone: r.program or "" for r in v.robots}
     rows = []
     for team in sorted(scores):
         rows.append(f"<tr><td style='white-space:nowrap'>{swatch(team)} {html.escape(team_name(team))}</td>"
                     f"<td style='color:#666'>{html.escape(programs.get(team, '-'))}</td>"
                     f"<td style='text-align:right;font-weight:bold;font-size:1.15em'>{scores[team]}</td></tr>")
-    parts = ["<table style='width:100%;border-collapse:collapse'>" + "".join(rows) + "</table>"]
-    if recent:
-        parts.append("<div style='margin-top:4px;font-size:0.8em;line-height:1.35'>")
-        parts += [f"<div>{seek_link(e.t_ns)} {html.escape(e.text)}</div>" for e in recent]
-        parts.append("</div>")
-    return "".join(parts)
+    return "<table style='width:100%;border-collapse:collapse'>" + "".join(rows) + "</table>"
+
+
+def recent_html(recent: list[ScoreEvent]) -> str:
+    """The latest score changes, the newest first, with why, each linked to its moment."""
+    if not recent:
+        return "<div style='font-size:0.8em;color:#868e96'>no score change yet</div>"
+    rows = "".join(f"<div>{seek_link(e.t_ns)} {html.escape(e.text)}</div>" for e in recent)
+    return f"<div style='font-size:0.8em;line-height:1.35'>{rows}</div>"
+
+
+def banner_html(v: MatchView) -> str:
+    """The end of the match: who won (or that it is a tie) and every team's score, in the
+    winner's colour; for a file that ends early, where and why."""
+    result = v.final
+    if result is None:
+        return ("<div style='background:#fff3bf;border:1px solid #f08c00;border-radius:6px;padding:6px 8px;"
+                f"color:#7a4100'><b>The file ends at {v.end_ns / NS:.2f} s</b>: it holds no final result.</div>")
+    scores = result.all_scores()
+    best = max(scores.values())
+    winners = [team for team in sorted(scores) if scores[team] == best]
+    colour = css_rgb(G.team_colour(winners[0])) if len(winners) == 1 else "#868e96"
+    head = "Match over" if result.status == "complete" else f"Recording {result.status} at {result.recorded_until:g} s"
+    return (f"<div class='robocon-banner' style='border:2px solid {colour};border-left-width:8px;border-radius:6px;"
+            "padding:6px 8px;background:#f8f9fa'>"
+            f"<div style='font-weight:bold;font-size:1.1em'>{html.escape(head)}: "
+            f"{html.escape(outcome_text(scores))}</div>"
+            f"<div style='color:#495057;font-size:0.9em'>{html.escape(scores_text(scores))}</div></div>")
 
 
 def final_html(v: MatchView) -> str:
