@@ -250,7 +250,7 @@ def test_the_event_strip_marks_each_kind_in_its_robots_colour():
     assert [(float(x), float(y), colour, float(t)) for x, y, _, _, colour, t in rects] == [
         (0.0, 0.0, yellow, 0.00002), (200.0, 0.0, yellow, 1.0), (400.0, 2.5, green, 2.0),
         (500.0, 14.5, green, 2.5), (600.0, 24.0, yellow, 3.0), (200.0, 36.0, yellow, 1.0), (100.0, 41.0, red, 0.5)]
-    assert {(w, h) for _, _, w, h, _, _ in rects} == {("4.0", "2.50")}  # at least 4 units wide; 4 lanes
+    assert {(w, h) for _, _, w, h, _, _ in rects} == {("12.0", "2.50")}  # at least 12 units wide; 4 lanes
     assert "<title>0.500 s: team 2 red +1 (0 \u2192 1): robot 2 has been entirely outside its zone" in html
     # One robot: its lane fills each row; another kind chosen: the others are dimmed.
     one = P.strip_html(v, 0, 5 * SEC, zone=1, kind="see")

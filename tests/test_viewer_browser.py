@@ -25,8 +25,20 @@ ARGS = ["--headless=new", "--no-sandbox", "--enable-unsafe-swiftshader", "--disa
 
 pytestmark = pytest.mark.skipif(not Path(CHROMIUM).exists(), reason=f"{CHROMIUM} is not installed")
 
+# Every wait is for a condition, never a fixed sleep; the limit is generous because a software-
+# rendering Chromium on a loaded shared machine can take a minute to draw a page. A wait that
+# runs out still fails, naming what it waited for.
+WAIT_S = 120.0
 
-def wait_for(predicate, timeout=30.0, what="condition"):
+
+def new_page(browser, width, height):
+    """A page of `width` x `height` whose Playwright waits all allow WAIT_S."""
+    page = browser.new_page(viewport={"width": width, "height": height})
+    page.set_default_timeout(WAIT_S * 1000)
+    return page
+
+
+def wait_for(predicate, timeout=WAIT_S, what="condition"):
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         value = predicate()
@@ -106,12 +118,12 @@ def test_page_connects_renders_and_scrubbing_changes_the_robots(served):
     with sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
         try:
-            page = browser.new_page(viewport={"width": 1280, "height": 800})
+            page = new_page(browser, 1280, 800)
             page.goto(url)
             client = wait_for(lambda: next(iter(app.server.get_clients().values()), None), what="a client")
             # The GUI controls are in the page.
             for text in ("Time (s)", "Speed", "Loop", "Vision beams", "Robot 0", "Robot 1", "3 blue", "match.mcap"):
-                page.get_by_text(text, exact=True).first.wait_for(timeout=60_000)  # a loaded machine
+                page.get_by_text(text, exact=True).first.wait_for()
             assert page.get_by_role("button", name="Play").count() == 1
             assert page.get_by_role("button", name="+1 frame").count() == 1
             assert page.get_by_role("button", name="next \u25b6").count() == 1
@@ -131,7 +143,7 @@ def test_page_connects_renders_and_scrubbing_changes_the_robots(served):
             track = page.locator(".mantine-Slider-root").first.bounding_box()
             page.mouse.click(track["x"] + 0.9 * track["width"], track["y"] + track["height"] / 2)
             wait_for(lambda: abs(app.cursor - 9 * SEC) < 0.3 * SEC, what="the slider to seek")
-            page.get_by_text("hello").filter(visible=True).first.wait_for(timeout=10_000)  # robot 0's console
+            page.get_by_text("hello").filter(visible=True).first.wait_for()  # robot 0's console
             second = settled_screenshot(page)
 
             cam = client.camera
@@ -159,7 +171,6 @@ def test_page_connects_renders_and_scrubbing_changes_the_robots(served):
             wait_for(lambda: app.cursor == 2 * SEC, what="the next event")
             page.keyboard.press("End")
             wait_for(lambda: app.cursor == 10 * SEC, what="End")
-            page.get_by_text("crashed at 3.000 s: ZeroDivisionError at bot0.py:9: division by zero").first.wait_for(
-                timeout=10_000)
+            page.get_by_text("crashed at 3.000 s: ZeroDivisionError at bot0.py:9: division by zero").first.wait_for()
         finally:
             browser.close()

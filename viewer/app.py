@@ -357,6 +357,9 @@ class ViewerApp:
     def _on_client_camera(self, camera) -> None:
         """Refit the overview when a browser's canvas changes shape, unless its user moved the camera."""
         client = camera.client
+        if self._camera_mode[0] == "robot":
+            self._refit_camera_view(client)
+            return
         placed = self._overview_pose.get(client.client_id)
         if placed is None or self._camera_mode[0] != "overview":
             return
@@ -368,6 +371,21 @@ class ViewerApp:
             return
         if moved < 1e-3 and abs(new_aspect - aspect) > 0.02 * aspect:
             self._overview(client)
+
+    def _refit_camera_view(self, client) -> None:
+        """Keep a robot-camera view showing the whole image when the browser's canvas changes shape."""
+        with self._lock:
+            v = self.view
+            if v is None or self._camera_mode[0] != "robot":
+                return
+            rec = v.latest_see(self._camera_mode[1], self.cursor, window_ns=1 << 62)
+            intr = rec.camera if rec is not None else G.DEFAULT_INTRINSICS
+            try:
+                fov = G.camera_view_fov(intr, client.camera.aspect)
+            except (AssertionError, ZeroDivisionError):
+                return
+            if abs(fov - client.camera.fov) > 1e-4:
+                client.camera.fov = fov
 
     # -- playback actions (thread-safe; each renders at once) --------------------------------
 

@@ -277,7 +277,7 @@ def vertical_fov(intrinsics) -> float:
 IMAGE_DEPTH = 0.1  # m in front of the lens where the robot-camera view draws its image frame
 MASK_COLOUR = (16, 18, 20)
 MASK_OPACITY = 0.85
-FRAME_COLOUR = (255, 255, 255)
+FRAME_COLOUR = (34, 184, 207)  # cyan: no body, zone or sky has it, so the image's edge shows on any ground
 
 
 def camera_view_fov(intrinsics, aspect: float) -> float:

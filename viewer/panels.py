@@ -51,6 +51,7 @@ def notice_html(notice: str) -> str:
 # the width of the timeline. Its margins match the score plot's drawing area (PLOT_*), so a mark
 # stands over the plot's moment.
 STRIP_BINS = 500
+STRIP_MIN_WIDTH = 12  # of the 1000 units across: a lone mark is about 3 px wide in the control panel
 STRIP_ROW, STRIP_GAP = 10, 2
 STRIP_TITLES = 150  # rows with more runs than this get no tooltips (a print flood)
 STRIP_ROW_NAMES = {"print": "print", "see": "see()", "error": "error", "score": "score"}
@@ -108,7 +109,8 @@ def strip_html(v: MatchView, lo_ns: int, hi_ns: int, zone: int | None = None, ki
                 if titled:
                     texts = [m.text for m in v.marks_at(t, None if z < 0 else z, name)]
                     title = f"<title>{html.escape(seconds(t))} s: {html.escape(texts[0] if texts else name)}</title>"
-                parts.append(f"<rect x='{a * unit:.1f}' y='{y:.2f}' width='{max((b - a + 1) * unit, 4):.1f}' "
+                width = max((b - a + 1) * unit, STRIP_MIN_WIDTH)
+                parts.append(f"<rect x='{a * unit:.1f}' y='{y:.2f}' width='{width:.1f}' "
                              f"height='{h:.2f}' fill='{colour}' data-t='{t / NS:.6f}'>{title}</rect>")
         parts.append("</g>")
     if divergence_ns is not None:
