@@ -23,7 +23,7 @@ from robocon.formats.reader import read_match
 from robocon.viewer.export import export_file
 from robocon.viewer.model import MatchView
 from test_viewer import write_match
-from test_viewer_browser import ARGS, CHROMIUM, box_diff, png, pytestmark, settled_screenshot  # noqa: F401
+from test_viewer_browser import ARGS, CHROMIUM, WAIT_S, box_diff, png, pytestmark, settled_screenshot  # noqa: F401
 
 SEC = 1_000_000_000
 
@@ -57,10 +57,11 @@ def opened(path):
             context = browser.new_context(viewport={"width": 1400, "height": 860}, offline=True)
             context.route("**/*", route)
             pg = context.new_page()
+            pg.set_default_timeout(WAIT_S * 1000)  # every wait is for a condition; generous under load
             errors = []
             pg.on("pageerror", lambda e: errors.append(str(e)))
             pg.goto(path.as_uri())
-            pg.wait_for_function("window.robocon && window.robocon.match !== undefined", timeout=30_000)
+            pg.wait_for_function("window.robocon && window.robocon.match !== undefined")
             pg.locator("#scene").wait_for(state="visible")
             yield pg, refused
             assert not errors, errors
@@ -99,7 +100,9 @@ def test_the_page_plays_offline_and_scrubbing_moves_the_robots(page):
     for text in ("demo.mcap", "180 s match", "seed 0", "Robot 0", "Robot 3", "team 2", "Vision beams"):
         assert pg.get_by_text(text).count() >= 1, text
 
-    # Scrub: click the slider at two places along its track.
+    # Scrub: click the slider at two places along its track. The beams are off, so that what
+    # changes is the bodies (a rejected marker's label can reach above the wall it is on).
+    pg.uncheck("#beams")
     shots, times = [], []
     for fraction in (0.25, 0.6):
         track = pg.locator("#slider").bounding_box()
@@ -180,7 +183,7 @@ def test_keyboard_and_buttons_drive_the_timeline(page):
     options = pg.locator("#speed option").all_inner_texts()
     assert options[0] == "0.1x" and options[-1] == "16x"
     pg.get_by_role("button", name="Play").click()  # at the end: plays again from the start
-    pg.wait_for_function("robocon.state().playing && robocon.state().t > 2e8", timeout=20_000)
+    pg.wait_for_function("robocon.state().playing && robocon.state().t > 2e8")
     pg.keyboard.press(" ")
     assert state(pg)["playing"] is False
 

@@ -668,6 +668,10 @@ def test_app_steps_jumps_and_plays(viser_server):
         app.jump_event(-1)
         assert app.cursor == SEC and "no earlier event for robot 0" in app.event_html.content
         # Playing at 16x: half a second of wall time is 8 s of match, past the end: it stops there.
+        # The ticks are the test's own: the app's playback thread, which would add the wall time
+        # that passes between them (much of it on a loaded machine), is stopped first.
+        app._stop.set()
+        app._thread.join()
         app.seek(0)
         app.speed = 16.0
         app.toggle_play()
