@@ -202,6 +202,7 @@ def cli():
     robocon info match.mcap         what happened in a match file
     robocon export match.mcap       one HTML page of it that plays offline, to send
     robocon verify match.mcap       re-simulate it from the file alone and compare
+    robocon diff a.mcap b.mcap      the first moment two attempts part, and what differs
     robocon batch a.py b.py --seeds 0-99 --rotate   many matches, a results table
 
     Tab completion: eval "$(_ROBOCON_COMPLETE=bash_source robocon)" in ~/.bashrc (zsh:
@@ -372,14 +373,20 @@ def run(programs, match_file, seed, duration, output, as_json, quiet, wall_limit
 
 @cli.command()
 @click.argument("file", type=click.Path(dir_okay=False))
+@click.argument("other", required=False, type=click.Path(dir_okay=False))
 @click.option("--host", default="127.0.0.1", show_default=True, help="Address to listen on.")
 @click.option("--port", default=8080, show_default=True, type=int, help="Port (0: any free port).")
 @click.option("--open", "open_browser", is_flag=True, help="Open the viewer in the web browser.")
-def replay(file, host, port, open_browser):
-    """Play a match file in the browser: pause, scrub, speed, vision beams, consoles, scores."""
+def replay(file, other, host, port, open_browser):
+    """Play a match file in the browser: pause, scrub, speed, vision beams, consoles, scores.
+
+    With a second file (OTHER, match b), both play on FILE's timeline: b's robots and tokens as
+    ghosts over FILE's, both consoles and scores, and the first moment they part marked, with a
+    button to jump there and a panel saying what differs.
+    """
     from robocon.viewer.server import serve
 
-    serve(file, host, port, ready=_announce(open_browser, "robocon: viewer at {url} (Ctrl-C to stop)"))
+    serve(file, host, port, ready=_announce(open_browser, "robocon: viewer at {url} (Ctrl-C to stop)"), other=other)
 
 
 def _announce(open_browser: bool, text: str, err: bool = False):
@@ -415,6 +422,26 @@ def new(folder):
     click.echo(f"robocon: wrote {', '.join(p.name for p in written)} into {folder}")
     go = "" if Path(folder).resolve() == Path.cwd().resolve() else f"cd {folder} && "
     click.echo(f"next: {go}robocon record --match match.toml && robocon replay match.mcap")
+
+
+@cli.command()
+@click.argument("a", type=click.Path(dir_okay=False))
+@click.argument("b", type=click.Path(dir_okay=False))
+def diff(a, b):
+    """Print the first moment two matches part, and what differs there.
+
+    They are compared by time, not by bytes: two attempts with different programs are the
+    point. The state hashes say in which second the simulations part; the first differing pose,
+    print, event, see() or score says when it shows. Exit status 0 if they play the same match,
+    1 if they differ, 2 if a file cannot be read.
+    """
+    from robocon.formats.diff import divergence_report, first_divergence
+    from robocon.formats.reader import read_match
+
+    div = first_divergence(read_match(a), read_match(b))
+    for line in divergence_report(div, (a, b)):
+        click.echo(line)
+    sys.exit(0 if div.same else 1)
 
 
 @cli.command()

@@ -63,6 +63,22 @@ def test_replay_bad_file(tmp_path):
     assert done.returncode == 2 and "junk.mcap" in done.stderr and len(done.stderr.strip().splitlines()) == 1
 
 
+def test_replay_of_two_files_serves_both_and_a_bad_second_is_one_line(tmp_path):
+    for name, text in (("a", "hi"), ("b", "ho")):
+        (tmp_path / f"{name}.py").write_text(f"import robot\nR = robot.Robot()\nprint({text!r})\n")
+        subprocess.run([sys.executable, "-m", "robocon", "record", f"{name}.py", "--duration", "1", "-q",
+                        "-o", f"{name}.mcap"], cwd=tmp_path, check=True, capture_output=True)
+    proc = start(["replay", "a.mcap", "b.mcap", "--port", "0"], tmp_path)
+    url = wait_for(proc.stdout, r"(http://127\.0\.0\.1:\d+)").group(1)
+    assert b"<html" in urllib.request.urlopen(url, timeout=10).read().lower()
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(timeout=30) == 0
+    (tmp_path / "junk.mcap").write_bytes(b"\x89MCAP0\r\n garbage")
+    done = subprocess.run([sys.executable, "-m", "robocon", "replay", "a.mcap", "junk.mcap", "--port", "0"],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2 and "junk.mcap" in done.stderr and len(done.stderr.strip().splitlines()) == 1
+
+
 def test_run_records_the_same_file_as_record(tmp_path):
     (tmp_path / "bot.py").write_text("import time\nimport robot\nR = robot.Robot()\nR.motors[1] = R.motors[2] = 50\n"
                                      "time.sleep(1.5)\nprint('done')\n")

@@ -123,13 +123,29 @@ def make_log(seconds=5, sees=(), truncated=False, result=True, events=(), change
                     score_changes=[c for c in CHANGES if changes and c.t_ns <= times[-1]])
 
 
-def write_match(path: Path, seconds=10, finish=True, until=None) -> Path:
+def robot_poses_b(t_ns: int) -> np.ndarray:
+    """Match b, "another version of the program": robot 0 drives at 0.5 m/s instead of 0.4 after
+    1.5 s, so from step 97 (1.515625 s) on it is 0.1 m further east per second."""
+    poses = robot_poses(t_ns)
+    s = t_ns / 1e9
+    if s > 1.5:
+        poses[0, 0] = -2 + 0.4 * 1.5 + 0.5 * (s - 1.5)
+    return poses
+
+
+LOGS_B = [row if row[3] != "robot one here" else (*row[:3], "robot one there", *row[4:]) for row in LOGS]
+
+
+def write_match(path: Path, seconds=10, finish=True, until=None, variant=False) -> Path:
     """Write the hand-made match as a real match file with MatchWriter (flushed every second);
-    with finish=False it stays NAME.partial, cut after second `until` (default: all)."""
+    with finish=False it stays NAME.partial, cut after second `until` (default: all). variant=True
+    writes match b: robot 0 faster after 1.5 s (robot_poses_b), robot 1 printing "robot one
+    there" at 2 s, and the state hashes differing from second 2 on."""
     w = MatchWriter(path)
     w.inputs({"version": "test", "seed": 0, "config": {"duration": float(seconds)}, "files": {}})
     w.scene(scene())
-    logs = sorted(LOGS)
+    logs = sorted(LOGS_B if variant else LOGS)
+    poses_at = robot_poses_b if variant else robot_poses
     last = seconds * 64 if until is None else until * 64
     for step in range(last + 1):
         t = step * STEP
@@ -138,14 +154,14 @@ def write_match(path: Path, seconds=10, finish=True, until=None) -> Path:
             w.log(*row)
             if row[2] == "traceback" and row[4:] == ("bot0.py", 9) and "Zero" in row[3]:
                 w.event(row[0], 0, "crashed", error=CRASH)
-        w.poses(t, step, robot_poses(t))
+        w.poses(t, step, poses_at(t))
         if step and step % 16 == 0:
             w.score(t, score_at(t / 1e9))
             for change in CHANGES:
                 if change.t_ns == t:
                     w.score_change(change)
         if step and step % 64 == 0:
-            w.state_hash(t, step // 64, "0" * 64)
+            w.state_hash(t, step // 64, ("1" if variant and step >= 128 else "0") * 64)
             w.flush()
     if finish:
         w.result(last * STEP, Result.from_json({"status": "complete", "recorded_until": float(seconds),
@@ -752,6 +768,50 @@ def test_go_to_field_reads_times():
     assert seek_link(93_250_000_000).startswith("<span data-seek='93.250000'")
     assert ">93.25 s</span>" in seek_link(93_250_000_000)
     assert "&lt;b&gt;" in seek_link(0, "<b>")
+
+
+def test_app_plays_two_matches_with_ghosts_both_consoles_and_the_divergence(viser_server, tmp_path):
+    from robocon.viewer.app import ViewerApp
+    from robocon.viewer.compare import MatchPair
+    from robocon.viewer.model import MatchView
+
+    a = MatchView(read_match(write_match(tmp_path / "a.mcap", seconds=5)))
+    b = MatchView(read_match(write_match(tmp_path / "b.mcap", seconds=5, variant=True)))
+    app = ViewerApp(viser_server, "a vs b", pair=MatchPair.of(a, b, ("a.mcap", "b.mcap")))
+    try:
+        assert app.view is a and app.divergence_button.visible
+        # The divergence (robot 0's first differing step, 97) on the event strip, a red bar.
+        assert "class='divergence' x='300.1'" in app.strip_html.content  # 1.515625 s of 5 s: 303.125 - 3
+        app.seek(4 * SEC)
+        # Robot 0 at 4 s: x = -2 + 1.6 = -0.4 in a; its ghost at -2 + 0.6 + 0.5 * 2.5 = -0.15 in b.
+        np.testing.assert_allclose(app._bodies_mesh.batched_positions[0], [-0.4, 0.0, 0.15], atol=1e-5)
+        np.testing.assert_allclose(app._ghosts.batched_positions[0], [-0.15, 0.0, 0.15], atol=1e-5)
+        np.testing.assert_allclose(app._ghosts.batched_positions[5], [0.0, 1.2, 0.15], atol=1e-5)  # robot 1
+        # Both consoles: robot 1's line at 2 s in a's tab and in b's.
+        assert "robot one here" in app.console_html[1].content and "there" not in app.console_html[1].content
+        assert "robot one there" in app.other_console_html[1].content
+        # The Differences panel: the first divergence, linked, and what differs at the cursor.
+        panel = app.differences_html.content
+        assert "First divergence at <span data-seek='1.515625'" in panel
+        assert "the state hashes part in second 2 (1-2 s)" in panel
+        assert "robot 1&#x27;s output differs at line 1: in a stdout &#x27;robot one here&#x27;" in panel
+        assert "At 4.00 s</div><div style='font-size:0.85em'><div>robot 0 is 0.25 m apart</div></div>" in panel
+        assert "the scores are the same" in panel
+        # The scoreboard has b's column; the plot a's four teams, b's four dashed, and the cursor.
+        assert app.score_html.content.count("<td style='text-align:right'>b</td>") == 1
+        labels = [s.get("label") for s in app.plot.series]
+        assert labels[1:5] == ["0 yellow", "1 green", "2 red", "3 blue"] and labels[5] == "0 yellow (b)"
+        assert labels[-1] == "now" and all(s.get("dash") == [5, 4] for s in app.plot.series[5:9])
+        # Jump to the divergence: the cursor there, paused.
+        app.toggle_play()
+        app.jump_divergence()
+        assert app.cursor == 97 * STEP and not app.playing
+        assert "At 1.52 s</div><div style='font-size:0.85em'><div>robot 0 is 1.6 mm apart</div></div>" in \
+            app.differences_html.content
+        app.seek(5 * SEC)
+        assert "b: 0 yellow wins with 5" in app.banner_html.content and app.banner_html.visible
+    finally:
+        app.close()
 
 
 def test_app_event_strip_and_score_plot_follow_the_cursor_and_the_filters(viser_server):

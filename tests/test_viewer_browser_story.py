@@ -9,6 +9,10 @@ point at 0.5 s and team 0's five at 1 s), at a laptop's 1366x768:
   result are on screen without scrolling, at 1366x768 and 1920x1080 (screenshots not blank);
 - robot 0's camera view shows the camera's whole 4:3 image in a canvas of another shape: its
   frame where the image's edges fall and a dark shade beyond them.
+With two matches (test_viewer's match b: robot 0 faster after 1.5 s, robot 1 printing another
+line), the strip's red divergence mark and the "Jump to divergence" button both go to 1.515625 s,
+the Differences panel says what differs there and at the cursor, b's consoles have tabs of their
+own, and b's robot 0 is drawn as a ghost where b has it.
 Skipped only when /usr/bin/chromium is absent.
 """
 
@@ -20,8 +24,11 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 
-from test_viewer import SEC
-from test_viewer_browser import ARGS, CHROMIUM, new_page, png, pytestmark, served, settled_screenshot, wait_for  # noqa: F401
+import threading
+
+from test_viewer import SEC, STEP, write_match
+from test_viewer_browser import (ARGS, CHROMIUM, box_diff, new_page, png, project, pytestmark, served,  # noqa: F401
+                                 settled_screenshot, wait_for)
 
 FINAL = "Match over: 0 yellow wins with 5"
 
@@ -161,5 +168,91 @@ def test_timeline_strip_plot_end_banner_and_camera_frame(served, tmp_path):
             # (the median: the axes gizmo sits in a corner)
             assert beyond.size and np.median(beyond) < 50, ("no shade beyond the image", np.median(beyond))
             assert framed_share > 0.9, ("no frame on the image's edge", framed_share)
+        finally:
+            browser.close()
+
+
+@pytest.fixture
+def served_pair(tmp_path, monkeypatch):
+    """(url, app) of serve() playing match a with match b (test_viewer's variant), port 0."""
+    from robocon.viewer import server as viewer_server
+
+    apps = []
+    original = viewer_server.ViewerApp
+
+    def capture(*args, **kwargs):
+        apps.append(original(*args, **kwargs))
+        return apps[-1]
+
+    monkeypatch.setattr(viewer_server, "ViewerApp", capture)
+    a = write_match(tmp_path / "a.mcap", seconds=10)
+    b = write_match(tmp_path / "b.mcap", seconds=10, variant=True)
+    urls, stop = [], threading.Event()
+    thread = threading.Thread(target=viewer_server.serve, args=(a,),
+                              kwargs=dict(port=0, ready=urls.append, stop=stop, other=b), daemon=True)
+    thread.start()
+    wait_for(lambda: urls, what="the server to be ready")
+    yield urls[0], apps[0]
+    stop.set()
+    thread.join(timeout=10)
+    assert not thread.is_alive()
+
+
+def test_two_matches_divergence_mark_jump_differences_and_ghosts(served_pair):
+    from playwright.sync_api import sync_playwright
+
+    url, app = served_pair
+    parted = 97 * STEP  # robot 0's first differing step
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        try:
+            page = new_page(browser, 1366, 768)
+            page.goto(url)
+            client = wait_for(lambda: next(iter(app.server.get_clients().values()), None), what="a client")
+            jump = page.get_by_role("button", name="Jump to divergence")
+            jump.wait_for()
+            page.get_by_text("a: a.mcap \u00b7 b: b.mcap", exact=True).wait_for()
+
+            # The red mark on the strip, at 1.515625 s of 10 s; a click on it goes there.
+            mark = page.locator("[data-robocon-strip] rect.divergence")
+            box = mark.bounding_box()
+            strip = page.locator("[data-robocon-strip]").bounding_box()
+            assert abs(box["x"] + box["width"] / 2 - (strip["x"] + 0.1515625 * strip["width"])) < 2, (box, strip)
+            page.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+            wait_for(lambda: app.cursor == parted, what="a click on the divergence mark")
+
+            # Elsewhere, then the button: back to where they part.
+            app.seek(9 * SEC)
+            page.get_by_text("At 9.00 s", exact=True).wait_for()
+            # At 9 s robot 0 is at x 1.6 in a and 2.35 in b: 0.75 m apart; nothing else is.
+            page.get_by_text("robot 0 is 0.75 m apart", exact=True).wait_for()
+            assert page.get_by_text("First divergence at").filter(visible=True).count() == 1
+            board = page.get_by_text("3 blue", exact=True).first
+            wait_for(lambda: board.is_visible(), what="the scoreboard")
+
+            # b's robot 0 is drawn as a ghost at (2.35, 0): not the floor's colour there.
+            canvas = max((c.bounding_box() for c in page.locator("canvas").all()),
+                         key=lambda c: c["width"] * c["height"])
+            wait_for(lambda: abs(client.camera.aspect - canvas["width"] / canvas["height"]) < 0.02
+                     and client.camera.position[2] > 2, what="the overview camera")
+            shot = settled_screenshot(page)
+            cam = client.camera
+            ghost = project(cam, (2.35, 0.0, 0.15), canvas)
+            floor = project(cam, (2.35, -1.2, 0.0), canvas)
+            x, y = ghost
+            fx, fy = floor
+            patch, bare = shot[y - 6:y + 6, x - 6:x + 6], shot[fy - 6:fy + 6, fx - 6:fx + 6]
+            assert float(np.abs(patch.mean(axis=(0, 1)) - bare.mean(axis=(0, 1))).max()) > 15, "no ghost"
+
+            jump.click()
+            wait_for(lambda: app.cursor == parted, what="Jump to divergence")
+            page.get_by_text("At 1.52 s", exact=True).wait_for()
+
+            # Match b's consoles have tabs of their own: robot 1 said something else there.
+            app.seek(3 * SEC)
+            page.get_by_role("tab", name="Robot 1 \u00b7 b").click()
+            page.get_by_text("robot one there").filter(visible=True).first.wait_for()
+            page.get_by_role("tab", name="Robot 1 \u00b7 a").click()
+            page.get_by_text("robot one here").filter(visible=True).first.wait_for()
         finally:
             browser.close()

@@ -5,6 +5,7 @@ model     MatchView: a match file's records indexed by time (frames, events, con
 geometry  the scene as numpy boxes, colours, camera frusta and vision beams
 panels    what the panels offer and show, shared by the live viewer and the export
 links     the page script that makes times, the event strip and the score plot clickable
+compare   MatchPair: two matches on one timeline, the bodies they share, their divergence
 app       ViewerApp: the 3D arena, timeline, beams, consoles and scoreboard on a viser server
 server    serve() and start_live(): the web server of `robocon replay` and `robocon run`
 export    export_html(): one self-contained page that plays the match offline

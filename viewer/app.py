@@ -18,14 +18,16 @@ import viser
 from viser._messages import RunJavascriptMessage
 
 from robocon.formats.records import BodyKind, RobotStatus
-from robocon.formats.units import NS, team_name
+from robocon.formats.units import NS, TEAMS, team_name
 
 from . import geometry as G
 from . import links as L
 from . import panels as P
+from .compare import MatchPair, differences_html, divergence_title
 from .model import MatchView
 
 FPS = 30.0
+DIFFERENCES_FRAMES = 16  # the Differences panel's "at the cursor" part is redone every 16 steps (0.25 s)
 PLOT_STEPS = 400  # the score plot's cursor moves in steps of 1/400 of the timeline
 PLOT_HEIGHT = 130
 ALL_ROBOTS = "all robots"
@@ -35,12 +37,17 @@ DEFAULT_FOV = G.VIEW_FOV
 
 class ViewerApp:
     """The viewer on `server`. `view` may be None (live mode, before the first second arrives);
-    `set_view` gives it (new) data later without moving the cursor."""
+    `set_view` gives it (new) data later without moving the cursor. With `pair` it plays two
+    matches on match a's timeline (pair.a is the view): b's bodies as ghosts, both consoles and
+    scores, the first divergence marked and explained."""
 
     def __init__(self, server: viser.ViserServer, title: str, view: MatchView | None = None, *,
-                 live: bool = False):
+                 live: bool = False, pair: MatchPair | None = None):
         self.server = server
         self.title = title
+        self.pair = pair
+        if pair is not None:
+            view = pair.a
         self.live = live  # still following a file being recorded
         self.view: MatchView | None = None
         self.cursor = 0
@@ -105,6 +112,8 @@ class ViewerApp:
         self._console_key: dict[int, tuple] = {}
         self._score_key = None
         self._banner_key = None
+        self._ghost_frame = None
+        self._differences_key = None
         self._time_key = None
         self._plot_key = None
         self._beam_key = None
@@ -134,6 +143,9 @@ class ViewerApp:
                                                     hint="Show the newest time of a match being recorded (L)")
             self.goto_text = gui.add_text(L.GOTO_LABEL, "", hint="Type a time to go there; a click on a time in "
                                           "a list, on the event strip or on the score plot fills it in")
+            parted = self.pair is not None and not self.pair.divergence.same
+            self.divergence_button = gui.add_button("Jump to divergence", icon=viser.Icon.GIT_COMPARE, color="red",
+                                                    visible=parted, hint="Where matches a and b first part (D)")
         with gui.add_folder("Score"):
             self.score_html = gui.add_html("")
             self.plot = gui.add_uplot((np.zeros(2), np.zeros(2)), ({}, {"label": "score"}), title=L.PLOT_TITLE,
@@ -157,11 +169,16 @@ class ViewerApp:
         # The final result has a panel of its own under the consoles, so that it is in sight
         # without scrolling, even on a laptop's screen.
         self.result_panel = gui.add_panel()
+        self.differences_html = None
+        if self.pair is not None:  # two matches: where they part comes first
+            with self.result_panel.add_tab("Differences", viser.Icon.GIT_COMPARE):
+                self.differences_html = gui.add_html("")
         with self.result_panel.add_tab("Final result", viser.Icon.TROPHY):
             self.final_html = gui.add_html("")
 
         self.slider.on_update(self._on_slider)
         self.play_button.on_click(lambda _: self.toggle_play())
+        self.divergence_button.on_click(lambda _: self.jump_divergence())
         self.step_buttons.on_click(self._on_step)
         self.speed_dropdown.on_update(self._on_speed)
         self.loop_checkbox.on_update(self._on_loop)
@@ -198,6 +215,8 @@ class ViewerApp:
             ("Toggle vision beams", "B", None, self._toggle_beams),
             ("Follow live", "L", None, lambda: self.set_following(True)),
         ]
+        if self.pair is not None:
+            keys.append(("Jump to where the matches part", "D", None, self.jump_divergence))
         self._commands = []
         for label, key, modifier, action in keys:
             command = gui.add_command(label, hotkey=key, modifier=modifier)
@@ -223,8 +242,13 @@ class ViewerApp:
         self.console_panel = self.server.gui.add_panel()
         self.console_html: dict[int, viser.GuiHtmlHandle] = {}
         for z, r in zip(view.zones, view.robots):
-            with self.console_panel.add_tab(f"Robot {z}"):
+            with self.console_panel.add_tab(f"Robot {z}" if self.pair is None else f"Robot {z} \u00b7 a"):
                 self.console_html[z] = self.server.gui.add_html("")
+        self.other_console_html: dict[int, viser.GuiHtmlHandle] = {}
+        if self.pair is not None:  # match b's consoles, in tabs beside a's
+            for z in self.pair.b.zones:
+                with self.console_panel.add_tab(f"Robot {z} \u00b7 b"):
+                    self.other_console_html[z] = self.server.gui.add_html("")
         self.server.gui.main_panel.dock_right()
         self.console_panel.dock_left()
         self.result_panel.dock_below(self.console_panel)
@@ -471,6 +495,14 @@ class ViewerApp:
             more = f"<div style='color:#888'>\u2026 and {len(marks) - 6} more</div>" if len(marks) > 6 else ""
             self.event_html.content = (f"<div style='font-size:0.85em'><b>{P.seconds(t)} s</b>{rows}{more}</div>")
 
+    def jump_divergence(self) -> None:
+        """Go to the first moment matches a and b part (two matches only)."""
+        with self._lock:
+            if self.pair is None or self.pair.divergence_ns is None:
+                return
+            self._pause()
+            self.seek(self.pair.divergence_ns)
+
     def redraw(self) -> None:
         with self._lock:
             self._beam_key = self._highlight_key = None
@@ -562,6 +594,18 @@ class ViewerApp:
             self._labels.append(handle)
         self._all_labels += self._labels
         self._label_pos = None
+        # Match b's bodies: the same boxes, see-through, over a's.
+        self._ghosts = None
+        if self.pair is not None and self.pair.b.bodies:
+            self._ghost_inst = G.build_instances(self.pair.b.scene)
+            m = len(self._ghost_inst)
+            self._ghost_positions = np.zeros((m, 3), np.float32)
+            self._ghost_wxyzs = np.zeros((m, 4), np.float32)
+            self._ghost_wxyzs[:, 0] = 1.0
+            self._ghosts = scene.add_batched_meshes_simple(
+                "/ghosts", cube_v, cube_f, self._ghost_wxyzs, self._ghost_positions,
+                batched_scales=self._ghost_inst.scales_with_halos(frozenset()), batched_colors=self._ghost_inst.colour,
+                opacity=G.GHOST_OPACITY, lod="off", flat_shading=True, cast_shadow=False, receive_shadow=False)
         # Vision beams: one line-segment node, rebuilt when the see() records shown change.
         self._beams = None
         self._camera_view = self._camera_view_outlines = self._camera_view_key = None
@@ -586,11 +630,34 @@ class ViewerApp:
                     self._place_labels(poses)
                     if self._camera_mode[0] != "overview":
                         self._place_cameras(v, poses)
+            if self.pair is not None:
+                self._render_other(self.pair, t)
             self._render_vision(v, t)
             self._render_time(v, t)
             self._render_consoles(v, t)
             self._render_score(v, t)
             self._render_banner(v, t)
+
+    def _render_other(self, pair: MatchPair, t: int) -> None:
+        """Match b at the cursor: its bodies as ghosts, its consoles, the Differences panel."""
+        b = pair.b
+        if self._ghosts is not None and b.n_frames:
+            g = b.frame_at(t)
+            if g != self._ghost_frame:
+                self._ghost_frame = g
+                self._ghost_inst.place(b.poses[g], self._ghost_positions, self._ghost_wxyzs)
+                self._ghosts.batched_positions = self._ghost_positions
+                self._ghosts.batched_wxyzs = self._ghost_wxyzs
+        for z, handle in self.other_console_html.items():
+            state = b.robot_state(z, t)
+            key = ("b", b.console_count(z, t), state.status)
+            if self._console_key.get(("b", z)) != key:
+                self._console_key[("b", z)] = key
+                handle.content = self._console_html(b, z, t, state)
+        key = (self.view.frame_at(t) // DIFFERENCES_FRAMES, b.frame_at(t) // DIFFERENCES_FRAMES)
+        if self.differences_html is not None and key != self._differences_key:
+            self._differences_key = key
+            self.differences_html.content = differences_html(pair, t)
 
     def _place_labels(self, poses: np.ndarray) -> None:
         if not self.labels_checkbox.value:
@@ -757,12 +824,14 @@ class ViewerApp:
         marks = [round(s, 2) for s in np.arange(math.ceil(lo / step) * step, hi + 1e-9, step).tolist()]
         self.slider.marks = tuple((m, f"{m:g}") for m in marks)
         self._update_strip()
-        self._score_plot = P.ScorePlot([v])
+        self._score_plot = P.ScorePlot([v] if self.pair is None else [v, self.pair.b])
         self._plot_key = None
         series = [{}]
-        for team in range(len(self._score_plot.columns)):
-            series.append({"label": team_name(team), "stroke": P.css_rgb(G.team_colour(team)), "width": 2,
-                           "points": {"show": False}})
+        for k in range(len(self._score_plot.columns)):
+            which, team = divmod(k, len(TEAMS))  # match b's teams after a's, dashed
+            series.append({"label": team_name(team) + (" (b)" if which else ""), "width": 2 if not which else 1.5,
+                           "stroke": P.css_rgb(G.team_colour(team)), "points": {"show": False},
+                           **({"dash": [5, 4]} if which else {})})
         series.append({"label": "now", "stroke": "#e03131", "width": 1.5, "points": {"show": False}})
         with self.server.atomic():
             self.plot.series = tuple(series)
@@ -776,7 +845,10 @@ class ViewerApp:
         if v is None:
             return
         zone, kind = self._event_filter()
-        self.strip_html.content = P.strip_html(v, v.start_ns, max(v.end_ns, v.start_ns + 1), zone, kind)
+        parted = self.pair.divergence_ns if self.pair is not None else None
+        self.strip_html.content = P.strip_html(v, v.start_ns, max(v.end_ns, v.start_ns + 1), zone, kind,
+                                               divergence_ns=parted,
+                                               divergence_text=divergence_title(self.pair) if self.pair else "")
 
     def _render_consoles(self, v: MatchView, t: int) -> None:
         crashes = v.crashes_upto(t)
@@ -843,17 +915,18 @@ class ViewerApp:
             return
         self._banner_key = key
         if over:
-            self.banner_html.content = P.banner_html(v)
+            self.banner_html.content = P.banner_html(v, self.pair.b if self.pair is not None else None)
         self.banner_html.visible = over
 
     def _render_score(self, v: MatchView, t: int) -> None:
         scores = v.score_at(t)
+        other = self.pair.b.score_at(t) if self.pair is not None else None
         recent = v.score_events_upto(t, P.RECENT_SCORE_EVENTS)
-        key = (tuple(sorted(scores.items())), tuple(id(e) for e in recent))
+        key = (tuple(sorted(scores.items())), other and tuple(sorted(other.items())), tuple(id(e) for e in recent))
         if key == self._score_key:
             return
         self._score_key = key
-        self.score_html.content = P.score_html(v, scores)
+        self.score_html.content = P.score_html(v, scores, other)
         self.recent_html.content = P.recent_html(recent)
 
     # -- header ------------------------------------------------------------------------------

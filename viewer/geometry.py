@@ -21,6 +21,7 @@ from robocon.formats.units import GOLD_CODES, token_owner
 
 HIDDEN_Z = -50.0  # where instances of bodies with no pose yet are put
 HALO_COLOUR = (0.0, 0.95, 1.0)
+GHOST_OPACITY = 0.35  # match b's bodies, drawn over match a's when two matches are compared
 SEEN_COLOUR = (0.2, 1.0, 0.35)
 REJECTED_COLOUR = (1.0, 0.25, 0.2)
 ARROW_COLOUR = (0.08, 0.08, 0.1)

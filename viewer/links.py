@@ -36,10 +36,11 @@ SCRIPT = r"""
   function seek(seconds) {
     const input = gotoInput();
     if (!input || !isFinite(seconds)) return;
-    // A trailing space on every other click makes each click a change, even to the same time.
+    // Microseconds, as the panels write them (a print or a divergence is then hit exactly); a
+    // trailing space on every other click makes each click a change, even to the same time.
     flip = !flip;
     const setter = Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, "value").set;
-    setter.call(input, seconds.toFixed(3) + (flip ? " " : ""));
+    setter.call(input, seconds.toFixed(6) + (flip ? " " : ""));
     input.dispatchEvent(new Event("input", {bubbles: true}));
   }
   function range() {

@@ -142,7 +142,8 @@ class ScorePlot:
         top = float(self.columns.max()) if self.columns.size else 0.0
         bottom = float(self.columns.min()) if self.columns.size else 0.0
         self.y_range = (min(bottom, 0.0) - 1.0, top + 1.0)
-        self.x_range = (float(min(v.start_ns for v in views)) / NS, float(max(v.end_ns for v in views)) / NS)
+        # The first match's timeline (the one the slider and the event strip span).
+        self.x_range = (float(views[0].start_ns) / NS, float(views[0].end_ns) / NS)
 
     def data(self, t_ns: int) -> tuple[np.ndarray, ...]:
         """(x seconds, a column per team per match, the cursor) with the cursor at t."""
@@ -162,14 +163,23 @@ def swatch(team: int) -> str:
             "border-radius:2px'></span>")
 
 
-def score_html(v: MatchView, scores: dict[int, int]) -> str:
-    """The live scoreboard: every team (number and colour), its robot's program and score."""
+def score_html(v: MatchView, scores: dict[int, int], other: dict[int, int] | None = None) -> str:
+    """The live scoreboard: every team (number and colour), its robot's program and score; with
+    `other` (match b's scores at the same time) a column "b" beside a's, red where they differ."""
     programs = {r.zone: r.program or "" for r in v.robots}
     rows = []
+    if other is not None:
+        rows.append("<tr style='color:#868e96;font-size:0.8em'><td></td><td></td><td style='text-align:right'>a</td>"
+                    "<td style='text-align:right'>b</td></tr>")
     for team in sorted(scores):
-        rows.append(f"<tr><td style='white-space:nowrap'>{swatch(team)} {html.escape(team_name(team))}</td>"
-                    f"<td style='color:#666'>{html.escape(programs.get(team, '-'))}</td>"
-                    f"<td style='text-align:right;font-weight:bold;font-size:1.15em'>{scores[team]}</td></tr>")
+        cells = (f"<tr><td style='white-space:nowrap'>{swatch(team)} {html.escape(team_name(team))}</td>"
+                 f"<td style='color:#666'>{html.escape(programs.get(team, '-'))}</td>"
+                 f"<td style='text-align:right;font-weight:bold;font-size:1.15em'>{scores[team]}</td>")
+        if other is not None:
+            colour = "#c92a2a" if other.get(team) != scores[team] else "#868e96"
+            cells += (f"<td style='text-align:right;font-weight:bold;font-size:1.15em;color:{colour};"
+                      f"padding-left:8px'>{other.get(team, '-')}</td>")
+        rows.append(cells + "</tr>")
     return "<table style='width:100%;border-collapse:collapse'>" + "".join(rows) + "</table>"
 
 
@@ -181,23 +191,33 @@ def recent_html(recent: list[ScoreEvent]) -> str:
     return f"<div style='font-size:0.8em;line-height:1.35'>{rows}</div>"
 
 
-def banner_html(v: MatchView) -> str:
+def banner_html(v: MatchView, other: MatchView | None = None) -> str:
     """The end of the match: who won (or that it is a tie) and every team's score, in the
-    winner's colour; for a file that ends early, where and why."""
+    winner's colour; for a file that ends early, where and why. With `other` (match b), a line
+    for how b ended."""
+    extra = ""
+    if other is not None:
+        b = other.final
+        line = (f"b: {outcome_text(b.all_scores())} ({scores_text(b.all_scores())})" if b is not None
+                else f"b: the file ends at {other.end_ns / NS:.2f} s without a result")
+        extra = f"<div style='color:#495057;font-size:0.9em;margin-top:2px'>{html.escape(line)}</div>"
     result = v.final
     if result is None:
-        return ("<div style='background:#fff3bf;border:1px solid #f08c00;border-radius:6px;padding:6px 8px;"
-                f"color:#7a4100'><b>The file ends at {v.end_ns / NS:.2f} s</b>: it holds no final result.</div>")
+        return ("<div class='robocon-banner' style='background:#fff3bf;border:1px solid #f08c00;border-radius:6px;"
+                f"padding:6px 8px;color:#7a4100'><b>The file ends at {v.end_ns / NS:.2f} s</b>: it holds no final "
+                f"result.{extra}</div>")
     scores = result.all_scores()
     best = max(scores.values())
     winners = [team for team in sorted(scores) if scores[team] == best]
     colour = css_rgb(G.team_colour(winners[0])) if len(winners) == 1 else "#868e96"
     head = "Match over" if result.status == "complete" else f"Recording {result.status} at {result.recorded_until:g} s"
+    if other is not None:
+        head += " (a)"
     return (f"<div class='robocon-banner' style='border:2px solid {colour};border-left-width:8px;border-radius:6px;"
             "padding:6px 8px;background:#f8f9fa'>"
             f"<div style='font-weight:bold;font-size:1.1em'>{html.escape(head)}: "
             f"{html.escape(outcome_text(scores))}</div>"
-            f"<div style='color:#495057;font-size:0.9em'>{html.escape(scores_text(scores))}</div></div>")
+            f"<div style='color:#495057;font-size:0.9em'>{html.escape(scores_text(scores))}</div>{extra}</div>")
 
 
 def final_html(v: MatchView) -> str:

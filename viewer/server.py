@@ -28,6 +28,7 @@ from robocon.formats.reader import MatchFileError, read_match
 from robocon.formats.units import NS
 
 from .app import ViewerApp
+from .compare import MatchPair
 from .model import MatchView
 
 POLL_SECONDS = 0.5
@@ -134,15 +135,23 @@ def load_view(path) -> MatchView:
 
 
 def serve(path, host: str = "127.0.0.1", port: int = 8080, *, ready: Callable[[str], object] = print,
-          stop: threading.Event | None = None) -> None:
+          stop: threading.Event | None = None, other=None) -> None:
     """Serve the viewer of the match file `path` on host:port (0 = any free port), call
     ready(url) once it listens, and block until Ctrl-C (KeyboardInterrupt) or stop.set(); then
-    shut down and return."""
+    shut down and return. With `other`, a second match file played on the first's timeline,
+    compared with it (viewer/compare.py)."""
     view = load_view(path)
+    title, pair = Path(str(path)).name, None
+    if other is not None:
+        names = (Path(str(path)).name, Path(str(other)).name)
+        if names[0] == names[1]:
+            names = (str(path), str(other))
+        pair = MatchPair.of(view, load_view(other), names)
+        title = f"a: {names[0]} \u00b7 b: {names[1]}"
     server = _start_viser(host, port)
     app = None
     try:
-        app = ViewerApp(server, Path(str(path)).name, view)
+        app = ViewerApp(server, title, view, pair=pair)
         try:  # Ctrl-C may come as soon as the URL is out, before _block() is entered
             ready(_url(host, server.get_port()))
             _block(stop)
