@@ -26,6 +26,7 @@ import io
 import operator
 import os
 import random
+import select
 import selectors
 import signal
 import socket
@@ -514,7 +515,7 @@ REFUSED = (
     ("threading", "_start_new_thread", "threading", RuntimeError, _THREADS),
     ("threading:Thread", "start", "threading.Thread.start()", RuntimeError, _THREADS),
     ("signal _signal", "alarm setitimer pthread_kill raise_signal pthread_sigmask sigwait sigwaitinfo "
-     "sigtimedwait", "signal.{}()", PermissionError, _SIGNALS),
+     "sigtimedwait pause", "signal.{}()", PermissionError, _SIGNALS),
     ("os posix", "kill killpg", "os.{}()", PermissionError, _SIGNALS),
     ("socket _socket", "create_connection create_server fromfd getaddrinfo getnameinfo gethostbyname "
      "gethostbyname_ex gethostbyaddr", "socket.{}()", PermissionError, _NETWORK),
@@ -633,7 +634,8 @@ def _patch_signals(replace):
 
 
 def _patch_selectors(replace):
-    """A selector's wait (asyncio's event loop waits in one) passes simulated time in a robot:
+    """A selector's wait (asyncio's event loop waits in one), and select.select(), pass simulated
+    time in a robot:
     nothing but the robot itself can make one of its descriptors ready (it has no threads, no
     other processes and no network), so waiting up to `timeout` is sleeping that long, and
     waiting without one is sleeping for the rest of the match."""
@@ -661,6 +663,27 @@ def _patch_selectors(replace):
         cls = getattr(selectors, name, None)
         if cls is not None and "select" in vars(cls):
             replace(cls, "select", simulated(vars(cls)["select"]))
+
+    # select.select() itself, the same way (SelectSelector asks it with a timeout of 0).
+    real_select = select.select
+
+    def f_select(rlist, wlist, xlist, timeout=None):
+        ctx = _ctx()
+        if ctx is None:
+            return real_select(rlist, wlist, xlist, timeout)
+        ready = real_select(rlist, wlist, xlist, 0)
+        if any(ready) or (timeout is not None and timeout <= 0):
+            return ready
+        if timeout is not None:
+            ctx.sleep(timeout)
+            return real_select(rlist, wlist, xlist, 0)
+        while not any(ready):
+            ctx.sleep(1.0)
+            ready = real_select(rlist, wlist, xlist, 0)
+        return ready
+
+    f_select.__doc__ = real_select.__doc__
+    replace(select, "select", f_select)
 
 
 # --------------------------------------------------------------------------------------------------

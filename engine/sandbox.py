@@ -233,6 +233,10 @@ class Program:
                 self._load(name)
                 return self.modules[name.partition(".")[0]]
         top = name.partition(".")[0]
+        if top in ("greenlet", "_greenlet"):
+            # It would run the program's code outside its coroutine, where nothing knows its robot.
+            raise RuntimeError("greenlet: a program's own coroutines cannot run in the simulator (they would "
+                               "run outside its robot's turn); use asyncio or generators instead")
         if is_private(name) and (top in _NEVER_LOCAL or self._find(top) is None):
             return self._guarded(self.private.import_(name, fromlist))
         if top == "datetime":

@@ -121,6 +121,8 @@ REFUSALS = {
     "sys.settrace(print)": ("import sys", "PermissionError", "sys.settrace(): a robot program cannot change"),
     "faulthandler.enable()": ("import faulthandler", "PermissionError", "faulthandler.enable(): a robot program"),
     "asyncio.run(asyncio.to_thread(print))": ("import asyncio", "RuntimeError", "threading.Thread.start(): threads"),
+    "signal.pause()": ("import signal", "PermissionError", "signal.pause(): a robot program cannot"),
+    "import greenlet; greenlet.greenlet(os.fork).switch()": ("import os", "RuntimeError", "greenlet: a program's own coroutines"),
 }
 
 
@@ -314,3 +316,21 @@ def test_python2_program_assigns_its_own_stdout(simulate):
         print "kept", repr(mine.getvalue())
     """)
     assert prints(log, 1) == ["kept 'hidden 1\\n'"]
+
+
+def test_select_waits_in_simulated_time(simulate):
+    # Nothing but the robot can make its descriptors ready: waiting 2.5 s is sleeping 2.5 s
+    # (never real time), and a socketpair's ready end is seen at once.
+    log, bad = contained(simulate, """
+        import select
+        import socket
+        import time
+        import robot
+        R = robot.Robot()
+        start = time.time()
+        print(select.select([], [], [], 1.5), round(time.time() - start, 3))
+        a, b = socket.socketpair()
+        a.send(b"x")
+        print(len(select.select([b], [], [], 10)[0]), round(time.time() - start, 3))
+    """, duration=2)
+    assert prints(log, 1) == ["([], [], []) 1.5", "1 1.5"]
