@@ -98,7 +98,10 @@ def _engine_module(module) -> bool:
     return isinstance(module, str) and module.partition(".")[0] in ENGINE_MODULES
 
 
-_INSTANCES_OWNED: dict[type, bool] = {}   # an ordinary type -> whether its instances are the engine's
+# An ordinary type -> whether its instances are the engine's: a cache for the check every
+# attribute set goes through (bounded: a program may make classes without end).
+_INSTANCES_OWNED: dict[type, bool] = {}
+_CACHED_TYPES = 10_000
 
 
 def _engine_owned(obj) -> bool:
@@ -112,6 +115,8 @@ def _engine_owned(obj) -> bool:
         return _engine_module(getattr(obj, "__name__", None))
     if isinstance(obj, type):
         return _engine_module(getattr(obj, "__module__", None))
+    if len(_INSTANCES_OWNED) >= _CACHED_TYPES:
+        _INSTANCES_OWNED.clear()
     owned = _INSTANCES_OWNED[cls] = _engine_module(getattr(cls, "__module__", None))
     return owned
 
