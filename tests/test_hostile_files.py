@@ -261,7 +261,10 @@ def exercise_viewer(data: bytes) -> None:
         for zone in view.zones:
             view.console(zone, t), view.robot_state(zone, t), view.latest_see(zone, t)
         view.next_mark(t), view.prev_mark(t), view.marks_at(t)
-    view.marks(), view.notices(), view.final_lines(), P.final_html(view), P.score_html(view, view.score_at(0), [])
+    view.marks(), view.notices(), view.final_lines(), P.final_html(view)
+    scores = view.score_at(view.end_ns)
+    P.score_html(view, scores), P.score_html(view, scores, scores), P.banner_html(view, view)
+    P.recent_html(view.score_events_upto(view.end_ns)), P.strip_html(view, view.start_ns, view.end_ns)
     for zone in view.zones:
         view.robot_changes(zone)
     G.rejected_labels(view.sees, view.bodies)

@@ -80,7 +80,9 @@ def strip_html(v: MatchView, lo_ns: int, hi_ns: int, zone: int | None = None, ki
     span = max(int(hi_ns) - int(lo_ns), 1)
     unit = 1000 / STRIP_BINS
     times, zones, kinds = v.mark_arrays(zone)
-    bins = np.clip(((times - int(lo_ns)) * STRIP_BINS) // span, 0, STRIP_BINS - 1)
+    # In floats: a hostile file's times near 2**63 must not wrap around in int64.
+    where = (np.asarray(times, dtype=np.float64) - float(lo_ns)) * STRIP_BINS / span
+    bins = np.clip(np.floor(where), 0, STRIP_BINS - 1).astype(np.int64)
     lanes = [zone] if zone is not None else list(TEAMS)
     lane_h = STRIP_ROW / len(lanes)
     height = len(KINDS) * (STRIP_ROW + STRIP_GAP) - STRIP_GAP
@@ -97,6 +99,7 @@ def strip_html(v: MatchView, lo_ns: int, hi_ns: int, zone: int | None = None, ki
             sel = np.flatnonzero(in_row & (zones == (z if z is not None else -1)))
             if not len(sel):
                 continue
+            sel = sel[np.argsort(bins[sel], kind="stable")]  # a file's marks need not come in time order
             colour = css_rgb(G.team_colour(z)) if z >= 0 else NO_ZONE_COLOUR
             y, h = (y0, STRIP_ROW) if z < 0 else (y0 + lane * lane_h, lane_h)
             runs = _strip_runs(np.unique(bins[sel]))
