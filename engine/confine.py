@@ -88,55 +88,26 @@ def read_only_paths() -> list[str]:
     paths.update(_SYSTEM_READ)
     paths.update(_SYSTEM_WRITE)
     paths.add(f"/proc/{os.getpid()}")  # its own /proc entry, not the mentor's other processes
-    cache = _translator_cache()
-    if cache:
-        paths.add(cache)
+    paths.update(_translator_caches())
     return sorted(p for p in paths if os.path.exists(p))
 
 
-def _translator_cache() -> str | None:
-    """robocon's cache folder (Python 2 translations, fissix's grammar tables), its tables made
-    now if need be: a confined process may only read it (a stranger's program must not write
-    translations that another match would run)."""
+def _translator_caches() -> list[str]:
+    """The folders the Python 2 translator reads: fissix's grammar tables (where
+    engine/python2_syntax.py keeps them: robocon's cache folder, else fissix's own) and robocon's
+    kept translations (engine/python2_cache.py), made now if they are not there yet. A confined
+    process may only read them; what it cannot keep there it makes afresh."""
     try:
-        import robocon.engine.python2_syntax  # noqa: F401  (makes the grammar tables)
-        from robocon.engine import python2_cache
+        import fissix
+
+        from robocon.engine import python2_cache, python2_syntax  # noqa: F401  (makes the tables)
     except Exception:
-        return None
-    folder = python2_cache.folder("")
-    return None if folder is None else os.path.realpath(folder)
-
-
-def read_only_paths() -> list[str]:
-    """The folders and files a confined child may read: the Python installation and what the
-    interpreter needs of the system."""
-    paths = {sys.prefix, sys.base_prefix, sys.exec_prefix, os.path.dirname(os.path.realpath(sys.executable))}
-    paths.update(p for p in sys.path if p and os.path.isabs(p))
-    for name in ("robocon", "robocon.engine", "robocon.robot", "robocon.formats", "robocon.configs"):
-        try:  # where the package is (an editable install maps each to its own folder)
-            spec = importlib.util.find_spec(name)
-        except (ImportError, ValueError):
-            continue
-        for folder in (spec.submodule_search_locations or []) if spec is not None else []:
-            paths.add(os.path.realpath(folder))
-    paths.update(_SYSTEM_READ)
-    paths.update(_SYSTEM_WRITE)
-    paths.add(f"/proc/{os.getpid()}")  # its own /proc entry, not the mentor's other processes
-    cache = _translator_cache()
-    if cache:
-        paths.add(cache)
-    return sorted(p for p in paths if os.path.exists(p))
-
-
-def _translator_cache() -> str | None:
-    """The folder where fissix (the Python 2 translator) keeps its grammar tables, made now if it
-    is not there yet: it is in the user's cache folder, and a confined process may only read it."""
-    try:
-        import fissix.pygram  # noqa: F401  (writes the tables on first use)
-        from fissix import CACHE_DIR
-    except Exception:
-        return None
-    return str(CACHE_DIR)
+        return []
+    folders = [str(fissix.CACHE_DIR)]
+    kept = python2_cache.default().folder
+    if kept is not None:
+        folders.append(str(kept))
+    return folders
 
 
 def confine(folder: str | Path) -> list[str]:

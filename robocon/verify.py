@@ -124,7 +124,7 @@ def verify(path, *, wall_limit: float = 10.0, memory_limit: int | None = 2 * 102
         try:
             outcome = record(match, Path(out_folder) / "verify.mcap", wall_limit=wall_limit,
                              memory_limit=memory_limit, stop_after=span.steps, recorded_files=log.files,
-                             confine=None if log.python2 else tmp,  # Python 2 under the box: not yet
+                             confine=tmp,
                              on_signal=signals.append, on_warning=lambda text: head.append(f"{name}: re-simulating: {text}"))
         except RecordingFailed as exc:
             return _cannot(name, head, f"the re-simulation failed: {exc}")
