@@ -190,16 +190,25 @@ def test_a_suspended_recording_goes_on_and_blames_nobody(tmp_path):
 def test_a_simulation_that_waits_for_the_cpu_blames_nobody(tmp_path):
     # Only the simulation stopped (as if the machine gave it no CPU), for longer than the limit,
     # in the middle of the busy robot's heavy turns.
-    programs = fault_programs(tmp_path, "busy")
-    proc = start(["record", *programs, "--duration", "8", "-q", "-o", "m.mcap", "--wall-limit", "1"], tmp_path)
+    # slow.py's heavy turns never end, so the match cannot finish before the stops on a fast
+    # machine; the simulated seconds stay few on a slow one.
+    programs = fault_programs(tmp_path, "slow")
+    proc = start(["record", *programs, "--duration", "30", "-q", "-o", "m.mcap", "--wall-limit", "1"],
+                 tmp_path)
     sim = recording_processes(proc.pid)["simulation"]
     wait_for_seconds(tmp_path, "m.mcap", 1)
+    stops = 0
     for _ in range(3):
-        os.kill(sim, signal.SIGSTOP)
+        try:
+            os.kill(sim, signal.SIGSTOP)
+        except ProcessLookupError:    # a very fast machine finished the match: the stops so far count
+            break
         time.sleep(1.5)
         os.kill(sim, signal.SIGCONT)
+        stops += 1
         time.sleep(0.2)
     out, err = proc.communicate(timeout=300)
+    assert stops >= 1, "the simulation ended before it could be stopped once"
     assert proc.returncode == 0, err
     assert summary(tmp_path / "m.mcap")["status"] == "complete"
 
