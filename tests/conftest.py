@@ -150,3 +150,22 @@ def recording_processes(cli_pid: int, timeout: float = 60) -> dict:
             return {"recorder": kids[0].pid, "simulation": grandkids[0].pid}
         time.sleep(0.05)
     raise AssertionError(f"no recording processes under {cli_pid}")
+
+
+def wait_for_seconds(folder: Path, name: str, seconds: float, timeout: float = 120) -> None:
+    """Wait until the recording into folder/NAME has flushed `seconds` simulated seconds to
+    NAME.partial (a recording meant to be interrupted must not end before: tests/faults/slow.py
+    or a long --duration)."""
+    import time
+
+    partial = folder / f"{name}.partial"
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if partial.exists():
+            try:
+                if read_match(partial).recorded_until >= seconds:
+                    return
+            except Exception:    # noqa: BLE001 - a file being written may be caught mid-chunk
+                pass
+        time.sleep(0.1)
+    raise AssertionError(f"{partial} never reached {seconds} s")

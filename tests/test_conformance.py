@@ -22,7 +22,6 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 from importlib import resources
 from pathlib import Path
 
@@ -33,6 +32,7 @@ from mcap.stream_reader import StreamReader
 from mcap.writer import IndexType, Writer
 
 import mcap_doctor
+from conftest import wait_for_seconds
 from robocon.formats import schema as S
 from robocon.formats.reader import read_match
 from robocon.formats.repair import finish_partial
@@ -110,20 +110,6 @@ def _robocon(*args, cwd, **kwargs):
                             stderr=subprocess.PIPE, text=True, **kwargs)
 
 
-def _wait_for_seconds(partial: Path, seconds: int, timeout: float = 60.0) -> None:
-    """Until the .partial holds `seconds` whole simulated seconds."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if partial.exists():
-            try:
-                if read_match(partial).recorded_until >= seconds:
-                    return
-            except Exception:
-                pass
-        time.sleep(0.1)
-    raise AssertionError(f"{partial} did not reach {seconds} s")
-
-
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
     """{"demo": path, "interrupted": path, "partial": path, "repaired": path}."""
@@ -135,14 +121,14 @@ def files(tmp_path_factory):
     out["demo"] = tmp / "demo.mcap"
     # Ctrl-C a long demo recording once it has a few seconds
     proc = _robocon("record", "-q", "--duration", "3600", "-o", "interrupted.mcap", cwd=tmp)
-    _wait_for_seconds(tmp / "interrupted.mcap.partial", 3)
+    wait_for_seconds(tmp, "interrupted.mcap", 3)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     out["interrupted"] = tmp / "interrupted.mcap"
     # kill -9 every process of a recording: only the .partial is left; then finish it
     proc = _robocon("record", "-q", "--duration", "3600", "-o", "killed.mcap", cwd=tmp, start_new_session=True)
-    _wait_for_seconds(tmp / "killed.mcap.partial", 3)
+    wait_for_seconds(tmp, "killed.mcap", 3)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.communicate(timeout=60)
     assert not (tmp / "killed.mcap").exists()

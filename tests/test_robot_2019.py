@@ -11,11 +11,8 @@ import pytest
 
 from conftest import events, prints
 
-PROGRAM = r'''
-import inspect
-import robot
-from robot import *
-
+# Runs one item and prints `name -> type value` or `name -> raises Type`: both programs use it.
+ROW = r'''
 def row(name, fn):
     try:
         value = fn()
@@ -23,7 +20,13 @@ def row(name, fn):
         print("%s -> raises %s" % (name, type(e).__name__))
     else:
         print("%s -> %s %r" % (name, type(value).__name__, value))
+'''
 
+PROGRAM = r'''
+import inspect
+import robot
+from robot import *
+''' + ROW + r'''
 def assign(target, index, value):
     def go():
         target[index] = value
@@ -359,15 +362,7 @@ def test_wait_start_blink_lights_the_led(conformance):
 
 SETUP = r'''
 import robot
-
-def row(name, fn):
-    try:
-        value = fn()
-    except Exception as e:
-        print("%s -> raises %s" % (name, type(e).__name__))
-    else:
-        print("%s -> %s %r" % (name, type(value).__name__, value))
-
+''' + ROW + r'''
 R = robot.Robot.setup()
 row("see() before init", lambda: R.see())
 row("zone before the start", lambda: R.zone)

@@ -25,7 +25,7 @@ from robocon.engine.match import run_match
 from robocon.formats.reader import read_match
 from robocon.formats.units import NS
 
-from conftest import fault_programs, recording_processes
+from conftest import fault_programs, recording_processes, wait_for_seconds
 
 
 def start(args, cwd, **kwargs):
@@ -42,22 +42,6 @@ def summary(path):
     done = robocon(["info", str(path), "--json"], Path(path).parent)
     assert done.returncode == 0, done.stderr
     return json.loads(done.stdout)
-
-
-def wait_for_seconds(folder, name, seconds, timeout=120):
-    """Wait until the recording into folder/NAME has flushed `seconds` simulated seconds (the
-    tests that interrupt a recording record tests/faults/slow.py: it cannot end before)."""
-    partial = folder / f"{name}.partial"
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if partial.exists():
-            try:
-                if read_match(partial).recorded_until >= seconds:
-                    return
-            except Exception:    # noqa: BLE001 - a file being written may be caught mid-chunk
-                pass
-        time.sleep(0.1)
-    raise AssertionError(f"{partial} never reached {seconds} s")
 
 
 def no_traceback(*texts):
