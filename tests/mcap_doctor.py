@@ -101,25 +101,25 @@ def diagnose(data: bytes, *, strict_message_order: bool = True, complete: bool =
         pending = None
         seen_indexes.clear()
 
+    def define(record, known: dict, in_summary_ids: set, what: str):
+        """A schema or channel record: the first definition counts; the summary's must repeat one."""
+        if in_summary:
+            in_summary_ids.add(record.id)
+            if record.id not in known:
+                errors.append(f"{what} {record.id} in the summary is not in the data section")
+        known.setdefault(record.id, record)
+
     def check_schema(record: Schema):
         if record.id == 0:
             errors.append("Schema.ID 0 is reserved")
         if not record.encoding:
             errors.append(f"schema {record.id} has no encoding")
-        if in_summary:
-            summary_schemas.add(record.id)
-            if record.id not in schemas:
-                errors.append(f"schema {record.id} in the summary is not in the data section")
-        schemas.setdefault(record.id, record)
+        define(record, schemas, summary_schemas, "schema")
 
     def check_channel(record: Channel):
         if record.schema_id and record.schema_id not in schemas:
             errors.append(f"channel {record.id} names unknown schema {record.schema_id}")
-        if in_summary:
-            summary_channels.add(record.id)
-            if record.id not in channels:
-                errors.append(f"channel {record.id} in the summary is not in the data section")
-        channels.setdefault(record.id, record)
+        define(record, channels, summary_channels, "channel")
 
     def check_message(record: Message, where: str):
         nonlocal latest
