@@ -674,32 +674,31 @@ def _build_robot(d: dict, srcs: Sequence[_Src]) -> RobotConfig:
 
 def _resolve_robot(layers: Sequence[tuple[_Src, dict]]) -> tuple[RobotConfig, dict]:
     """Validate and merge robot-config layers (lowest precedence first) over the built-in minibot."""
-    base, bsrc = _builtin(_ROBOT_FILE)
-    _check(base, ROBOT_SCHEMA, bsrc, ())
+    merged, origins, srcs = _merge_layers(_ROBOT_FILE, ROBOT_SCHEMA, layers)
+    return _build_robot(merged, srcs), {"origins": origins, "srcs": srcs}
+
+
+def _merge_layers(builtin: str, schema: dict, layers: Sequence[tuple[_Src, dict]]) -> tuple[dict, dict, list]:
+    """The built-in file under `layers` (lowest precedence first), each validated against
+    `schema`: (merged values, key path -> index into srcs of the layer that set it, srcs)."""
+    base, bsrc = _builtin(builtin)
+    _check(base, schema, bsrc, ())
     srcs = [bsrc]
     origins: dict = {}
-    merged = _overlay({}, base, ROBOT_SCHEMA, origins, 0)
+    merged = _overlay({}, base, schema, origins, 0)
     for src, data in layers:
-        _check(data, ROBOT_SCHEMA, src, ())
+        _check(data, schema, src, ())
         srcs.append(src)
-        merged = _overlay(merged, data, ROBOT_SCHEMA, origins, len(srcs) - 1)
-    return _build_robot(merged, srcs), {"origins": origins, "srcs": srcs}
+        merged = _overlay(merged, data, schema, origins, len(srcs) - 1)
+    return merged, origins, srcs
 
 
 def _resolve_arena(layers: Sequence[tuple[_Src, dict]]) -> ArenaConfig:
     """Validate and merge arena layers over the built-in Gold Rush arena; then cross-check."""
-    base, bsrc = _builtin(_ARENA_FILE)
-    _check(base, ARENA_SCHEMA, bsrc, ())
-    srcs = [bsrc]
-    origins: dict = {}
-    merged = _overlay({}, base, ARENA_SCHEMA, origins, 0)
-    for src, data in layers:
-        _check(data, ARENA_SCHEMA, src, ())
-        srcs.append(src)
-        merged = _overlay(merged, data, ARENA_SCHEMA, origins, len(srcs) - 1)
+    merged, origins, srcs = _merge_layers(_ARENA_FILE, ARENA_SCHEMA, layers)
     for key, field in ARENA_SCHEMA.items():
         if isinstance(field, Field) and key not in merged:
-            raise _fail(bsrc, (key,), "missing from the built-in defaults", "allowed: a complete goldrush.toml")
+            raise _fail(srcs[0], (key,), "missing from the built-in defaults", "allowed: a complete goldrush.toml")
     heading0 = TOKEN_SCHEMA["heading"].default
     tokens = tuple(
         TokenPlacement(int(t["code"]), float(t["x"]), float(t["y"]), float(t.get("heading", heading0)))
