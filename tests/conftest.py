@@ -18,6 +18,31 @@ from robocon.formats.reader import read_match
 os.environ["ROBOCON_STATE_DIR"] = tempfile.mkdtemp(prefix="robocon-test-state-")
 
 
+# The longest tests, whose code paths the rest of the suite also takes at any dependency version:
+# `pytest -m "not heavy"` leaves them out (.ci/run's second run, at the lowest allowed versions).
+HEAVY = (
+    "test_viewer_browser_story.py::",
+    "test_export_firefox.py::",
+    "test_wheel.py::",
+    "test_verify.py::test_hostile_inputs_never_crash_verify",
+    "test_formats.py::test_truncated_at_every_offset",
+    "test_hostile_files.py::test_mutated_values_through_verify",
+    "test_hostile_files.py::test_mutated_values_give_exit_0_or_2_and_never_a_traceback",
+    "test_hostile_files.py::test_many_empty_records_are_over_budget",
+    "test_config.py::test_random_documents_only_raise_config_error",
+)
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "heavy: a long test that .ci/run's lowest-versions run leaves out")
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if item.nodeid.removeprefix("tests/").startswith(HEAVY):
+            item.add_marker(pytest.mark.heavy)
+
+
 # The standard layout of SPEC 2, transcribed by hand: token code -> (x, y).
 STANDARD = {
     32: (-0.75, 0.75), 33: (0, 0.75), 34: (0.75, 0.75),

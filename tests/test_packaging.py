@@ -69,4 +69,4 @@ def test_every_dependency_has_a_lower_bound_that_ci_installs():
     run = (ROOT / ".ci" / "run").read_text()
     assert 'python .ci/lowest_versions.py > "$lowest/constraints.txt"' in run  # CI installs them...
     assert 'pip install --quiet -c "$lowest/constraints.txt" -e ".[test]"' in run
-    assert run.rstrip().endswith("pytest -q")  # ...and runs the tests there
+    assert run.rstrip().endswith('pytest -q -m "not heavy"')  # ...and runs the tests there, less the heavy ones
