@@ -12,8 +12,9 @@ sandbox     loading a program and its helper modules, per robot
 isolation   each robot's own copies of the modules a program can change (robot, logging, warnings,
             atexit), and what stands in sys.modules for them during a match
 python2     Python 2 programs translated on load, keeping Python 2's meaning (SPEC 3);
-            python2_syntax its syntax stage (fissix), python2_cache that stage's results kept on
-            disk, python2_runtime the helpers it runs as robot code
+            python2_syntax its syntax stage (fissix; python2_parser its faster parser),
+            python2_cache that stage's results kept on disk, python2_runtime the helpers it runs
+            as robot code
 process     the fixed process a program sees (argv, cwd, environ, its data files)
 patches     time, random, os and sys made robot-aware for the length of a match; what robot code may not call
 untrusted   what robot code may not reach with --untrusted (imports, attributes, frames), in one place

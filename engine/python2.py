@@ -26,6 +26,8 @@ What cannot be translated (a name that is a keyword in Python 3, `import *` in a
 from __future__ import annotations
 
 import ast
+import contextlib
+import gc
 import io
 import keyword
 import tokenize as std_tokenize
@@ -274,21 +276,39 @@ def translate(source: str, filename: str, cache: TranslationCache | None = None)
     The syntax stage's result comes from `cache` (python2_cache.default() unless given) when it
     holds this source; fissix is imported only when it does not."""
     cache = python2_cache.default() if cache is None else cache
-    found = cache.get(source)
-    if found is None:
-        from robocon.engine.python2_syntax import syntax
+    with _collector_paused():
+        found = cache.get(source)
+        if found is None:
+            from robocon.engine.python2_syntax import syntax
 
-        found = syntax(source, filename)
-        cache.put(source, found)
-    out, lines, features = found
-    try:
-        module = ast.parse(out, filename=filename)
-    except SyntaxError as exc:
-        raise _untranslatable(exc, filename, lines, out) from None
-    if _code_moved(out, lines):
-        _remap(module, lines)     # only where a fixer added or removed lines
-    module = _Meaning("division" in features).visit(module)
+            found = syntax(source, filename)
+            cache.put(source, found)
+        out, lines, features = found
+        try:
+            module = ast.parse(out, filename=filename)
+        except SyntaxError as exc:
+            raise _untranslatable(exc, filename, lines, out) from None
+        if _code_moved(out, lines):
+            _remap(module, lines)     # only where a fixer added or removed lines
+        module = _Meaning("division" in features).visit(module)
     return module, features
+
+
+@contextlib.contextmanager
+def _collector_paused():
+    """Python's cyclic garbage collector held off while a module is translated: the translation
+    makes tens of thousands of objects (fissix's tree, the syntax tree) that all live until it
+    ends, and each collection it would set off walks them (a full one, the whole heap) to free
+    nothing; about a tenth of a load went to that. What the translation leaves is
+    collected afterwards, as usual. Where the collector was off already, it stays off."""
+    if not gc.isenabled():
+        yield
+        return
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.enable()
 
 
 def translated_source(source: str, filename: str = "<python2>") -> str:

@@ -3,10 +3,10 @@ recording and every `verify` of it: the syntax stage (python2_syntax, with fissi
 part of loading a Python 2 program, and importing fissix costs as much again.
 
 An entry is found by the SHA-256 of the source together with everything else that decides its
-translation: fissix's version, Python's, and the text of python2_syntax.py itself. A change to any
-of them is a miss, never a stale translation; so is an entry that cannot be read or does not have
-the shape of a translation. Nothing that goes wrong here stops a program loading: the cache is
-then simply not used.
+translation: fissix's version, Python's, and the text of the syntax stage itself (python2_syntax.py
+and python2_parser.py). A change to any of them is a miss, never a stale translation; so is an
+entry that cannot be read or does not have the shape of a translation. Nothing that goes wrong
+here stops a program loading: the cache is then simply not used.
 
 Where: $ROBOCON_CACHE_DIR if it is set (set but empty: no cache), else $XDG_CACHE_HOME/robocon or
 ~/.cache/robocon; where that cannot be made or written (a read-only home), a private folder of
@@ -49,8 +49,9 @@ _UID = os.getuid()
 _open, _replace, _mkdir, _lstat, _stat, _unlink, _listdir, _access, _getpid = (
     open, os.replace, os.mkdir, os.lstat, os.stat, os.unlink, os.listdir, os.access, os.getpid)
 # What the translation is made by: the syntax stage's own text (a change to it misses every entry).
-_TRANSLATOR = hashlib.sha256(
-    importlib.resources.files("robocon.engine").joinpath("python2_syntax.py").read_bytes()).hexdigest()
+_TRANSLATOR = hashlib.sha256(b"".join(
+    importlib.resources.files("robocon.engine").joinpath(name).read_bytes()
+    for name in ("python2_syntax.py", "python2_parser.py"))).hexdigest()
 
 
 def _private_folder(folder: Path) -> bool:

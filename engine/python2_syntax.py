@@ -4,7 +4,8 @@ engine/python2.py, imported only when a program needs it.
 Stock fissix fixers translate what is only spelled differently (`except E, e`, `raise E, msg`, exec
 and backticks, tuple parameters, `__metaclass__`...), one pass over the tokens what is one token
 (`<>`, `0777`, `10L`, `ur""`, tabs in indentation, expanded as Python 2 read them), and our print
-fixer turns every print statement into a call of the runtime's `__py2_print__`. `syntax()` returns
+fixer turns every print statement into a call of the runtime's `__py2_print__`. The source is
+parsed into fissix's tree by python2_parser (fissix's parser, without its search). `syntax()` returns
 the Python 3 text and, for each of its lines, the original line it came from. engine/python2.py
 keeps what it returns in python2_cache, so this module (and fissix) is imported only for a source
 it has not seen.
@@ -20,7 +21,7 @@ import operator
 import fissix
 from fissix.pgen2 import driver, pgen
 
-from robocon.engine import python2_cache
+from robocon.engine import python2_cache, python2_parser
 from robocon.engine.python2 import PRINT, Python2Error
 
 
@@ -143,7 +144,7 @@ def _parse(source: str, filename: str, features: frozenset):
     """The fissix tree of Python 2 source; Python2Error if it is not Python 2."""
     tool = _tool("print_function" in features)
     try:
-        return tool.driver.parse_string(source)
+        return python2_parser.parser(tool.driver.grammar).parse_string(source)
     except parse.ParseError as exc:
         line = exc.context[1][0] if exc.context else None
         raise Python2Error(filename, line, f"invalid syntax (as Python 2) near {exc.value!r}") from None

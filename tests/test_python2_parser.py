@@ -1,0 +1,125 @@
+"""engine/python2_parser.py gives the tree fissix's own parser gives, leaf for leaf, and fails
+where it fails, with the same error (the translation and so verify depend on it)."""
+
+from pathlib import Path
+
+import fissix
+import pytest
+from fissix import pytree
+from fissix.pgen2 import parse
+
+from robocon import examples
+from robocon.engine import python2_parser, python2_syntax
+
+FISSIX_DATA = Path(fissix.__file__).parent / "tests" / "data"
+
+# Every construct the translation handles, and the layouts the prefixes must keep.
+CONSTRUCTS = '''\
+# -*- coding: utf-8 -*-
+"""A module docstring."""
+import sys, os.path as p
+from . import helper
+from __future__ import division
+print "a", "b",
+print >>sys.stderr, "x"; print
+print("a", "b")
+exec "x = 1" in {}
+try:
+    raise ValueError, "no"
+except ValueError, e:
+    print `e`, e.message
+x = 0777 + 10L + 0xffL
+if x <> 2 and ur"s" != u"t":
+	y = [i for i in xrange(3)]  # a tab
+def f(a, (b, c)=(1, 2), *args, **kw):
+    return lambda (d, e): d / e
+class C:
+    __metaclass__ = type
+    def __cmp__(self, other): return cmp(1, 2)
+d = {1: 2}
+if d.has_key(1): pass
+s = """a
+b""" \\
+    "c"
+for k, v in sorted(d.iteritems(), cmp=lambda a, b: 0): print k,
+while 0:
+    break
+else:
+    pass
+with open("f") as g, open("h") as h: pass
+@dec(1)
+def g(): yield
+'''
+
+
+def _shape(tree):
+    """Everything of a tree that its translation can depend on, in order."""
+    shape, stack = [], [tree]
+    while stack:
+        node = stack.pop()
+        if isinstance(node, pytree.Leaf):
+            shape.append(("leaf", node.type, node.value, node.prefix, node.lineno, node.column))
+        else:
+            assert all(child.parent is node for child in node.children)
+            shape.append(("node", node.type, len(node.children)))
+            stack.extend(reversed(node.children))
+    return shape
+
+
+def _both(source, print_function=False):
+    """(fissix's result, ours) for `source`: its tree's shape and used_names, or the error."""
+    driver = python2_syntax._tool(print_function).driver
+
+    def result(parse_string):
+        try:
+            tree = parse_string(source)
+        except parse.ParseError as exc:
+            return ("ParseError", exc.msg, exc.type, exc.value, exc.context)
+        except Exception as exc:     # the tokenizer's errors
+            return (type(exc).__name__, exc.args)
+        assert str(tree) == source
+        return _shape(tree), sorted(tree.used_names)
+
+    return result(driver.parse_string), result(python2_parser.parser(driver.grammar).parse_string)
+
+
+@pytest.mark.parametrize("print_function", [False, True])
+@pytest.mark.parametrize("name", ["py2_test_grammar.py", "py3_test_grammar.py", "infinite_recursion.py",
+                                  "crlf.py", "different_encoding.py"])
+def test_fissix_test_files_give_fissix_trees(name, print_function):
+    source = (FISSIX_DATA / name).read_text(encoding="utf-8")
+    theirs, ours = _both(source, print_function)
+    assert ours == theirs
+
+
+@pytest.mark.parametrize("print_function", [False, True])
+def test_every_construct_translated_gives_fissix_tree(print_function):
+    theirs, ours = _both(CONSTRUCTS, print_function)
+    assert ours == theirs
+    if not print_function:      # 20 statements (the two prints after `;` are one) and the end
+        assert theirs[0][0] == ("node", python2_syntax.pygram.python_symbols.file_input, 21)
+
+
+def test_example_program_gives_fissix_tree():
+    theirs, ours = _both(examples.path("hello2019.py").read_text())
+    assert ours == theirs
+
+
+@pytest.mark.parametrize("source", [
+    "x = = 1\n",               # bad input
+    "print 'a'\n",             # bad input with print_function only
+    "x = 1 $ 2\n",             # bad token
+    "foo(1,\n",                # the tokenizer: EOF in a bracket
+    "if x:\n        a\n    b\n",  # the tokenizer: a dedent to no level
+    "def f(:\n    pass\n",
+    "",
+])
+@pytest.mark.parametrize("print_function", [False, True])
+def test_errors_are_fissix_errors(source, print_function):
+    theirs, ours = _both(source, print_function)
+    assert ours == theirs
+
+
+def test_grammar_keeps_one_parser():
+    grammar = python2_syntax._tool(False).driver.grammar
+    assert python2_parser.parser(grammar) is python2_parser.parser(grammar)
