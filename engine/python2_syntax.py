@@ -105,7 +105,21 @@ def _moves_lines(cls):
     return Fixer
 
 
-_FIXERS = (fix_apply.FixApply, _moves_lines(fix_except.FixExcept), fix_exec.FixExec, fix_funcattrs.FixFuncattrs,
+class _FixExcept(fix_except.FixExcept):
+    """fissix's, noting that the line map is needed only where it adds a line: `except E, e:`
+    becomes `except E as e:` on the same line; a target that is not a name (`except E, (a, b):`,
+    `except E, self.e:`) becomes an assignment of its own, on a new line in the handler."""
+
+    def transform(self, node, results):
+        for clause in results["cleanup"]:      # the clauses fissix's transform rewrites
+            children = clause.children
+            if (clause.type == self.syms.except_clause and len(children) == 4 and children[2].value != "as"
+                    and children[3].type != token.NAME):
+                find_root(node).lines_moved = True
+        return super().transform(node, results)
+
+
+_FIXERS = (fix_apply.FixApply, _FixExcept, fix_exec.FixExec, fix_funcattrs.FixFuncattrs,
            fix_getcwdu.FixGetcwdu, _moves_lines(fix_metaclass.FixMetaclass), fix_methodattrs.FixMethodattrs,
            fix_raise.FixRaise, fix_repr.FixRepr, fix_sys_exc.FixSysExc, fix_throw.FixThrow,
            _moves_lines(fix_tuple_params.FixTupleParams), fix_xreadlines.FixXreadlines, _FixPrint)

@@ -319,6 +319,25 @@ def test_translation_is_deterministic_and_keeps_line_numbers():
     assert lines == [1, 2, 4, 5]     # the unpacking fissix inserts belongs to line 1
 
 
+def test_except_targets_map_lines_only_where_they_add_one():
+    from robocon.engine.python2_syntax import syntax
+
+    named = "try:\n    x = 1 / 0\nexcept ZeroDivisionError, e:\n    print e\ny = 2\n"
+    text, lines, _ = syntax(named, "t.py")
+    assert text == ("try:\n    x = 1 / 0\nexcept ZeroDivisionError as e:\n    __py2_print__(None, False, e)\n"
+                    "y = 2\n")
+    assert lines == list(range(7))
+    unpacked = "try:\n    x = 1 / 0\nexcept ValueError, (a, b):\n    print a\ny = 2\n"
+    text, lines, _ = syntax(unpacked, "t.py")
+    assert text.splitlines()[2:4] == ["except ValueError as xxx_todo_changeme:", "    (a, b) = xxx_todo_changeme.args"]
+    # The inserted line starts with the indent of `print a`, so it takes that line (4): the code
+    # after it keeps its own lines.
+    assert lines == [0, 1, 2, 3, 4, 4, 5, 6]
+    tree, _ = python2.translate(unpacked, "t.py")
+    assert [(type(n).__name__, n.lineno) for n in ast.walk(tree) if isinstance(n, (ast.stmt, ast.excepthandler))] == [
+        ("Try", 1), ("Assign", 5), ("Assign", 2), ("ExceptHandler", 3), ("Assign", 4), ("Expr", 4)]
+
+
 def test_blank_and_comment_lines_need_no_remap():
     # A blank or comment line takes the number of the code line before it: no node is on it.
     assert not python2._code_moved("x = 1\n\n# c\ny = 2\n", [0, 1, 1, 1, 4, 4])
