@@ -377,6 +377,21 @@ def test_other_runtime_is_stated_before_the_re_simulation(recorded, tmp_path, mo
     assert verify(recorded, on_note=notes.append).identical and notes == []
 
 
+def test_another_fissix_alone_is_stated_as_another_runtime(recorded, tmp_path):
+    # fissix translates Python 2 programs: a file recorded under another fissix is named as such,
+    # like another Python or numpy, even when nothing else of the runtime differs.
+    from robocon.engine.match import runtime_versions
+
+    here = runtime_versions()
+    other = rewrite(recorded, tmp_path / "fissix.mcap",
+                    edit_json(S.INPUTS, lambda t, o: True, lambda o: o["runtime"].update(fissix="25.1")))
+    notes = []
+    v = verify(other, on_note=notes.append)
+    assert notes == [f"{other}: recorded under fissix 25.1; this is fissix {here['fissix']}: the numbers may "
+                     "differ in the last digits, and the re-simulation with them"]
+    assert v.identical and "apart from the runtime's versions" in v.message
+
+
 def test_other_version_that_cannot_run(recorded, tmp_path):
     def change(o):
         o["version"] = "9.0"
