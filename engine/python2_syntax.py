@@ -65,7 +65,8 @@ class _FixPrint(fixer_base.BaseFix):
     def transform(self, node, results):
         bare = results.get("bare")
         if bare:
-            bare.replace(_call(PRINT, [Name("None"), Name("False")], bare.prefix))
+            if not self.options["print_function"]:     # with it, `print` alone only names the function
+                bare.replace(_call(PRINT, [Name("None"), Name("False")], bare.prefix))
             return None
         args = node.children[1:]
         target = Name("None")

@@ -68,6 +68,21 @@ def test_from_future_import_division_is_honoured(simulate):
     assert prints(log, 1) == ["3", "[2.0]"]
 
 
+def test_print_function_makes_print_alone_print_nothing(simulate):
+    # With print_function, Python 2 read `print` alone as the name of the function: no line.
+    log, _ = simulate({"p.py": """\
+    from __future__ import print_function
+    print
+    try:
+        int("x")
+    except ValueError, e:
+        print("caught", e)
+    print; print("end")
+    """}, duration=1)
+    assert prints(log, 0) == ["caught invalid literal for int() with base 10: 'x'", "end"]
+    assert log.python2 == {"p.py"}
+
+
 def test_python_2_semantics(simulate):
     program = """\
     import string, sys, time, math, itertools
