@@ -249,9 +249,20 @@ def syntax(source: str, filename: str) -> tuple[str, list[int], frozenset]:
     except Exception as exc:   # a fixer that cannot handle a construct
         raise Python2Error(filename, None, f"cannot run as Python 2: the translation failed ({exc})") from None
     out = str(tree)
-    if getattr(tree, "lines_moved", False):
-        return out, _line_map(tree), features
-    return out, list(range(out.count("\n") + 2)), features
+    lines = _line_map(tree) if getattr(tree, "lines_moved", False) else list(range(out.count("\n") + 2))
+    _dismantle(tree)
+    return out, lines, features
+
+
+def _dismantle(tree) -> None:
+    """Unlink a fissix tree, each of whose nodes points to its parent and back, so that it is
+    freed at once by reference counting when the translation drops it, not by a later collection
+    that must first walk all of it (about a tenth of a translation's time)."""
+    stack = [tree]
+    while stack:
+        node = stack.pop()
+        node.parent = None
+        stack.extend(node.children)
 
 
 def parses(source: str) -> bool:

@@ -353,6 +353,27 @@ def test_except_targets_map_lines_only_where_they_add_one():
         ("Try", 1), ("Assign", 5), ("Assign", 2), ("ExceptHandler", 3), ("Assign", 4), ("Expr", 4)]
 
 
+def test_the_syntax_stage_leaves_no_cycles_to_collect():
+    # fissix's tree links every node to its parent and back; unlinked, it goes as soon as it is
+    # dropped, without the cyclic collector (which a translation holds off).
+    import gc
+    import weakref
+
+    from robocon.engine import python2_syntax
+
+    source = "def f((a, b)):\n    print `a`,\ntry:\n    f((1, 2))\nexcept ValueError, e:\n    pass\n"
+    tree = python2_syntax._parse(source, "t.py", frozenset())
+    python2_syntax._tool(False).refactor_tree(tree, "t.py")
+    refs = [weakref.ref(tree), weakref.ref(next(tree.leaves()))]
+    gc.disable()
+    try:
+        python2_syntax._dismantle(tree)
+        del tree
+        assert [ref() for ref in refs] == [None, None]
+    finally:
+        gc.enable()
+
+
 def test_blank_and_comment_lines_need_no_remap():
     # A blank or comment line takes the number of the code line before it: no node is on it.
     assert not python2._code_moved("x = 1\n\n# c\ny = 2\n", [0, 1, 1, 1, 4, 4])
