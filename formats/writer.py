@@ -120,6 +120,8 @@ class MatchWriter:
 
     def _write_pending(self) -> None:
         """Hand the held messages to the MCAP writer in log-time order."""
+        if self._n >= 0:
+            self._encode_poses()
         pending, self._pending = self._pending, []
         self._add = self._pending.append
         if not pending:
@@ -157,16 +159,15 @@ class MatchWriter:
         self.write_json(S.SCENE, 0, scene.to_json())
         self.write_json(S.FOX_SCENE, 0, foxglove.scene_update(scene))
         n = self._n = len(bodies)
-        # Poses are held as (n, 4) float32 (4th column unused) so that a row comparison is one
-        # uint32 per body: cheap change detection without per-body Python work.
-        self._cur = np.zeros((n, 4), np.float32)
-        self._last = np.zeros((n, 4), np.float32)  # last written pose of every body
-        self._neq = np.zeros((n, 4), np.bool_)
-        self._neq_rows = self._neq.view(np.uint32).reshape(n)
-        self._rec = np.zeros(n, S.POSE_RECORD)
-        self._rec["i"] = np.arange(n)
-        self._rec_p = self._rec["p"]
-        self._tf_last = np.zeros((n, 4), np.float32)  # pose of every body at its last /tf transform
+        # Poses are encoded a second at a time, when the held messages are written: each step
+        # only copies its poses (as float32, what the file stores) into the next row of a block
+        # and holds a place for its messages; _encode_poses then finds every step's changed
+        # bodies in one vectorised comparison and slices one array of records into messages.
+        self._block = np.empty((S.KEYFRAME_STEPS, n, 3), np.float32)
+        self._rows: list[tuple[int, int, int, int]] = []  # (t_ns, step, pose slot, /tf slot or -1)
+        self._last = np.zeros((n, 3), np.float32)     # the latest pose written before the block
+        self._tf_last = np.zeros((n, 3), np.float32)  # the latest /tf pose before the block
+        self._body_index = np.arange(n, dtype=np.uint16)
         self._started = False
         self._tf_started = False
         self._tf = foxglove.FrameTransforms(bodies)
@@ -179,41 +180,75 @@ class MatchWriter:
             raise ValueError("scene() must be written before poses()")
         if t_ns < self._written_until:
             raise ValueError(f"poses at {t_ns} ns come after the file was flushed up to {self._written_until} ns")
-        cur = self._cur
-        if poses.shape != self._rec_p.shape:
-            raise ValueError(f"poses has shape {poses.shape}, expected {self._rec_p.shape}")
-        np.copyto(cur[:, :3], poses, casting="same_kind")
-        np.copyto(self._rec_p, cur[:, :3])
-        if step % S.KEYFRAME_STEPS == 0 or not self._started:
-            self._started = True
-            payload = S.encode_poses(step, True, self._rec)
-        else:
-            np.not_equal(cur, self._last, out=self._neq)
-            idx = self._neq_rows.nonzero()[0]
-            payload = S.encode_poses(step, False, self._rec.take(idx))
-        # Every body's last written pose now equals its current one (unchanged ones were equal).
-        self._cur, self._last = self._last, cur
-        self._add((t_ns, self._poses_id, payload))
+        if poses.shape != (self._n, 3):
+            raise ValueError(f"poses has shape {poses.shape}, expected {(self._n, 3)}")
+        rows = self._rows
+        if len(rows) == len(self._block):
+            self._block = np.concatenate([self._block, np.empty_like(self._block)])
+        np.copyto(self._block[len(rows)], poses, casting="same_kind")
+        # Places held in the time-ordered messages, filled in by _encode_poses.
+        pending = self._pending
+        slot = len(pending)
+        pending.append((t_ns, self._poses_id, b""))
+        tf_slot = -1
         if step % S.TF_STEPS == 0:
-            self._write_tf(t_ns, step, cur)
+            tf_slot = slot + 1
+            pending.append((t_ns, self._tf_id, b""))
+        rows.append((t_ns, step, slot, tf_slot))
 
-    def _write_tf(self, t_ns: int, step: int, cur: np.ndarray) -> None:
-        tf_last = self._tf_last
-        if step % S.TF_FULL_STEPS == 0 or not self._tf_started:
-            self._tf_started = True
-            idx = range(self._n)
-            tf_last[...] = cur
-            rows = cur.tolist()
-        else:
-            np.not_equal(cur, tf_last, out=self._neq)
-            moved = self._neq_rows.nonzero()[0]
-            if not len(moved):
-                return
-            idx = moved.tolist()
-            sel = cur[moved]
-            tf_last[moved] = sel
-            rows = sel.tolist()
-        self._add((t_ns, self._tf_id, self._tf.encode(t_ns, idx, rows)))
+    def _encode_poses(self) -> None:
+        """Encode the held steps' pose and /tf messages into their places among the held messages.
+
+        A pose message holds the bodies whose pose differs from the step before (all of them in a
+        keyframe); a /tf message the bodies whose pose differs from the /tf step before (all of
+        them every TF_FULL_STEPS steps), and none is written if no body moved."""
+        rows, self._rows = self._rows, []
+        if not rows:
+            return
+        pending, n, m = self._pending, self._n, len(rows)
+        block = self._block[:m]
+        before = np.concatenate([self._last[None], block[:-1]])
+        changed = (block != before).any(axis=2)           # (steps, bodies)
+        keyframe = [step % S.KEYFRAME_STEPS == 0 for _, step, _, _ in rows]
+        if not self._started:
+            self._started = True
+            keyframe[0] = True
+        changed[keyframe] = True
+        records = np.empty((m, n), S.POSE_RECORD)
+        records["i"] = self._body_index
+        records["p"] = block
+        data = records[changed].tobytes()
+        size, header, at = S.POSE_RECORD.itemsize, S.POSE_HEADER.pack, 0
+        for (t_ns, step, slot, _), count, key in zip(rows, changed.sum(axis=1).tolist(), keyframe):
+            end = at + count * size
+            pending[slot] = (t_ns, self._poses_id, header(step, S.FLAG_KEYFRAME if key else 0, count) + data[at:end])
+            at = end
+        self._last = block[-1].copy()
+        tf_rows = [k for k, row in enumerate(rows) if row[3] >= 0]
+        if tf_rows:
+            self._encode_tf([rows[k] for k in tf_rows], block[tf_rows])
+
+    def _encode_tf(self, rows, block: np.ndarray) -> None:
+        pending = self._pending
+        moved = (block != np.concatenate([self._tf_last[None], block[:-1]])).any(axis=2)
+        values = block.tolist()
+        dropped = False
+        for k, (t_ns, step, _, slot) in enumerate(rows):
+            if step % S.TF_FULL_STEPS == 0 or not self._tf_started:
+                self._tf_started = True
+                idx = range(self._n)
+                poses = values[k]
+            else:
+                idx = moved[k].nonzero()[0].tolist()
+                if not idx:
+                    pending[slot] = None
+                    dropped = True
+                    continue
+                poses = [values[k][i] for i in idx]
+            pending[slot] = (t_ns, self._tf_id, self._tf.encode(t_ns, idx, poses))
+        self._tf_last = block[-1].copy()
+        if dropped:
+            pending[:] = [p for p in pending if p is not None]
 
     def log(self, t_ns: int, zone: int, stream: str, text: str, file: str | None, line: int | None) -> None:
         """One printed line as foxglove.Log; stream is a records.Stream."""

@@ -671,6 +671,39 @@ def test_a_body_that_only_turns_is_written(tmp_path):
     assert tf["rotation"]["z"] == pytest.approx(math.sin(0.75), abs=1e-6)
 
 
+def test_poses_held_past_a_second_and_stillness(tmp_path):
+    """Catches pose encoding that depends on when the writer flushes, or loses a step held past
+    a second: the same 300 steps written with a flush every second and with none until the end
+    give the same pose and /tf messages; while nothing moves (steps 100-139) a pose message
+    names no body and no /tf is written, except the whole ones at steps 128 (a keyframe)."""
+    s = np.arange(300, dtype=np.float64)[:, None]
+    poses = np.stack([-2.5 + 0.003 * s + [0.0, 1.0], 0.5 * np.sin(s / 40 + [0.0, 1.0]), 0.011 * s - [0.0, 1.0]],
+                     axis=2)                         # (300 steps, 2 bodies, 3), both moving
+    poses[100:140] = poses[99]
+    messages = []
+    for flush_every in (64, None):
+        path = tmp_path / f"held-{flush_every}.mcap"
+        w = MatchWriter(path)
+        w.inputs(INPUTS)
+        w.scene(TWO_BODIES)
+        for step in range(300):
+            w.poses(step * STEP_NS, step, poses[step])
+            if flush_every and step % flush_every == 0:
+                w.flush()
+        w.finish()
+        messages.append([(ch.topic, m.log_time, m.data) for ch, m in raw_messages(path, S.POSES)
+                         + raw_messages(path, S.FOX_TF)])
+        assert np.array_equal(read_match(path).poses, poses.astype(np.float32))
+    assert messages[0] == messages[1]
+    still = {t // STEP_NS: decode_poses(data)[2] for topic, t, data in messages[0]
+             if topic == S.POSES and 100 <= t // STEP_NS < 140}
+    assert [s for s, recs in still.items() if len(recs)] == [128]   # the keyframe
+    tf_steps = [t // STEP_NS for topic, t, _ in messages[0] if topic == S.FOX_TF]
+    # Step 100 is where step 99 was, but not where the /tf of step 96 put it.
+    assert [s for s in tf_steps if 100 <= s < 140] == [100, 128]
+    assert len(tf_steps) == 300 // 4 - 8
+
+
 def test_pose_record_naming_one_past_the_last_body(tmp_path):
     """Catches an off-by-one in the reader's body-index check: index len(bodies) must be dropped
     with a note (not crash with IndexError), and index len(bodies) - 1 must still be read."""
