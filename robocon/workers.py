@@ -95,35 +95,38 @@ def run_local(jobs: list[tuple[str, dict]], workers: int, on_outcome: Callable[[
                         worker.conn.send(("stop",) if asked == 1 else ("kill",))
                     except OSError:
                         pass
-            for i, worker in enumerate(pool):
-                if i not in busy and pending:
-                    name, job = pending.popleft()
-                    worker.give(name, job)
-                    busy[i] = worker
+            _give(pool, busy, pending)
             if not busy:
                 break
             waiting = {}
             for i, worker in busy.items():
                 waiting[worker.conn] = i
                 waiting[worker.process.sentinel] = i
+            ended: list[Outcome] = []
             for ready in wait(list(waiting), timeout=0.2):
                 i = waiting[ready]
                 if i not in busy:
                     continue
                 worker = busy[i]
                 if ready is worker.conn:
-                    ended = _message(worker, on_outcome)
+                    outcome = _message(worker)
                 else:
-                    ended = True
                     try:
                         got = _recorder_died(worker.process, worker.sim_pid, worker.output, interrupted=asked > 0)
-                        on_outcome(Outcome(worker.name, got.path, None, got.result))
+                        outcome = Outcome(worker.name, got.path, None, got.result)
                     except RecordingFailed as exc:
-                        on_outcome(Outcome(worker.name, None, str(exc)))
+                        outcome = Outcome(worker.name, None, str(exc))
                     worker.close()
                     pool[i] = _Worker(ctx)
-                if ended:
+                if outcome is not None:
+                    ended.append(outcome)
                     del busy[i]
+            if ended:
+                # The free workers start their next matches before the finished ones are read
+                # (each row reads its whole file): no worker waits while this process works.
+                _give(pool, busy, pending)
+                for outcome in ended:
+                    on_outcome(outcome)
             if on_progress is not None:
                 on_progress(sum(w.progress for w in busy.values()))
     finally:
@@ -131,21 +134,28 @@ def run_local(jobs: list[tuple[str, dict]], workers: int, on_outcome: Callable[[
             worker.close()
 
 
-def _message(worker: _Worker, on_outcome) -> bool:
-    """Handle one message from a worker; True if its match has ended."""
+def _give(pool: list[_Worker], busy: dict[int, _Worker], pending: deque) -> None:
+    """Give each idle worker the next pending match."""
+    for i, worker in enumerate(pool):
+        if i not in busy and pending:
+            name, job = pending.popleft()
+            worker.give(name, job)
+            busy[i] = worker
+
+
+def _message(worker: _Worker) -> Outcome | None:
+    """Handle one message from a worker; its match's Outcome if that has ended."""
     try:
         message = worker.conn.recv()
     except (EOFError, OSError):
-        return False        # it died: its sentinel says so next
+        return None         # it died: its sentinel says so next
     kind = message[0]
     if kind == "started":
         worker.sim_pid = message[1:3]
     elif kind == "progress":
         worker.progress = float(message[1])
     elif kind == "done":
-        on_outcome(Outcome(worker.name, Path(message[1]), None, Result.from_json(message[2])))
-        return True
+        return Outcome(worker.name, Path(message[1]), None, Result.from_json(message[2]))
     elif kind in ("refused", "failed"):
-        on_outcome(Outcome(worker.name, None, message[1]))
-        return True
-    return False
+        return Outcome(worker.name, None, message[1])
+    return None

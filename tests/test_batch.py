@@ -259,6 +259,29 @@ def test_resume_records_again_a_match_whose_program_changed(tmp_path):
     assert again.keys() == first.keys() and all(again[n] != first[n] for n in first)
 
 
+def test_a_worker_gets_its_next_match_before_the_finished_one_is_read(tmp_path, monkeypatch):
+    """Catches serial work in the command line between matches: reading a finished match's row
+    (its whole file) must come after the worker that recorded it has its next match, or the
+    worker idles meanwhile (with -j 1, every match waits for the one before to be read)."""
+    from types import SimpleNamespace
+
+    from robocon import workers
+    from robocon.batch import BatchSpec, plan
+    from robocon.workers import job_for, run_local
+
+    (tmp_path / "a.py").write_text(STAYER)
+    planned = plan(BatchSpec((match_from_programs([str(tmp_path / "a.py")], tmp_path),), seeds=(0, 1, 2),
+                             duration=1))
+    seen = []
+    give = workers._Worker.give
+    monkeypatch.setattr(workers._Worker, "give", lambda self, name, job: (seen.append(("give", name)),
+                                                                          give(self, name, job)))
+    jobs = [(p.name, job_for(p.match, tmp_path / p.name, 10.0, None)) for p in planned]
+    run_local(jobs, 1, lambda outcome: seen.append(("read", outcome.name)), SimpleNamespace(count=0))
+    a, b, c = (p.name for p in planned)
+    assert seen == [("give", a), ("give", b), ("read", a), ("give", c), ("read", b), ("read", c)]
+
+
 def test_the_same_batch_on_a_dask_cluster_gives_the_same_table_and_files(eight, tmp_path):
     distributed = pytest.importorskip("distributed")
     folder, _ = eight
