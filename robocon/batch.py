@@ -236,11 +236,12 @@ class Ran(NamedTuple):
 
 def run_batch(planned: list[Planned], output: Path, *, jobs: int = 1, pool=None, wall_limit: float = 10.0,
               memory_limit: int | None = 2 * 1024**3, resume: bool = False, on_done=None,
-              on_signal=None, on_file=None) -> Ran:
+              on_running=None, on_signal=None, on_file=None) -> Ran:
     """Run the planned matches into the folder `output`, writing results.csv and results.json
     there (also when interrupted: for the matches finished). pool: a robocon.cluster.DaskPool,
     or None for `jobs` local recording processes. on_done(row, done, kept): after each match (done: of all, kept: of those from before)
-    (row["status"] "failed" if it recorded nothing). Matches interrupted by Ctrl-C get no row;
+    (row["status"] "failed" if it recorded nothing); on_running(fraction): the matches in progress
+    on local workers, as the sum of the fraction of each done. Matches interrupted by Ctrl-C get no row;
     their files (marked interrupted) are recorded again by --resume. on_file(path): each finished
     match file and then the table, once written (a RemoteFolder's put)."""
     from robocon.results import CSV_NAME, JSON_NAME, failed_row, resumable, row_from_file, write_table
@@ -279,7 +280,7 @@ def run_batch(planned: list[Planned], output: Path, *, jobs: int = 1, pool=None,
         if todo:
             if pool is None:
                 run_local([(p.name, job_for(p.match, output / p.name, wall_limit, memory_limit)) for p in todo],
-                          jobs, on_outcome, signals)
+                          jobs, on_outcome, signals, on_running)
             else:
                 pool.run(todo, output, wall_limit, memory_limit, on_outcome, signals)
         interrupted = signals.count > 0

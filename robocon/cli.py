@@ -18,6 +18,7 @@ import os
 import signal
 import sys
 from pathlib import Path
+from typing import Callable
 
 import click
 
@@ -25,7 +26,7 @@ import robocon
 from robocon.formats.errors import RoboconError
 from robocon.formats.records import RobotStatus, Status, Stream
 from robocon.formats.text import terminal_safe
-from robocon.console import COLOR_CHOICES, Progress, colour_setting, colours, is_terminal as _is_terminal
+from robocon.console import COLOR_CHOICES, BatchProgress, Progress, colour_setting, colours, is_terminal as _is_terminal
 from robocon.formats.units import NS, TEAM_NAMES, TEAMS
 
 ROTATE_CHOICES = ("none", "rotations", "all")
@@ -545,42 +546,19 @@ def verify(file, wall_limit, memory_limit):
     sys.exit(0 if verdict.identical else 1)
 
 
-class _BatchProgress:
-    """The progress of a batch on stderr: on a terminal one line kept up to date (matches done,
-    failed, rate, ETA), elsewhere a line each time another tenth of the batch is done."""
+def _batch_progress(total: int, out: _Output) -> tuple[BatchProgress, Callable]:
+    """The batch's progress display, and its on_done(row, done, kept) for run_batch: a match that
+    recorded nothing, was aborted or was cut short counts as failed."""
+    progress = BatchProgress(total, colours(click.get_current_context().color, sys.stderr),
+                             write=lambda text: out.echo(text, err=True, nl=False))
+    failed = [0]
 
-    def __init__(self, total: int, out: _Output, terminal: bool):
-        import time
-
-        self.total, self.out, self.terminal = total, out, terminal
-        self.failed = 0
-        self.started = time.monotonic()
-        self._tenths = 0
-        self._clock = time.monotonic
-
-    def update(self, row: dict, done: int, kept: int) -> None:
+    def on_done(row: dict, done: int, kept: int) -> None:
         if row["status"] in ("failed", "aborted", "truncated"):
-            self.failed += 1
-        elapsed = max(self._clock() - self.started, 1e-6)
-        ran = done - kept
-        rate = ran / elapsed
-        eta = (self.total - done) / rate if rate > 0 else 0.0
-        minutes, seconds = divmod(int(eta + 0.5), 60)
-        text = (f"{done}/{self.total} matches, {self.failed} failed, {rate * 60:.1f} matches/min, "
-                f"ETA {minutes // 60}:{minutes % 60:02d}:{seconds:02d}")
-        if self.terminal:
-            width = 24
-            filled = width * done // self.total if self.total else width
-            self.out.echo(f"\r\033[K[{'#' * filled}{'.' * (width - filled)}] {text}", err=True, nl=False)
-        else:
-            tenths = 10 * done // self.total if self.total else 10
-            if tenths > self._tenths:
-                self._tenths = tenths
-                self.out.echo(f"robocon: {text}", err=True)
+            failed[0] += 1
+        progress.done(done, kept, failed[0])
 
-    def clear(self) -> None:
-        if self.terminal:
-            self.out.echo("\r\033[K", err=True, nl=False)
+    return progress, on_done
 
 
 def _scheduler_pool(address: str):
@@ -682,13 +660,13 @@ def batch(programs, match_path, batch_file, seeds, rotate, duration, output, job
     where = f"the cluster at {scheduler}" if pool else f"{min(jobs, len(planned))} local workers"
     out.echo(f"robocon: {len(planned)} matches on {where}, into {output.rstrip('/')}/", err=True)
     signals = []
-    progress = _BatchProgress(len(planned), out, _is_terminal(sys.stderr))
+    progress, on_done = _batch_progress(len(planned), out)
     try:
         ran = run_batch(planned, folder, jobs=jobs, pool=pool, wall_limit=wall_limit, memory_limit=memory_limit,
-                        resume=resume, on_done=progress.update, on_signal=signals.append,
+                        resume=resume, on_done=on_done, on_running=progress.running, on_signal=signals.append,
                         on_file=remote.put if remote is not None else None)
     finally:
-        progress.clear()
+        progress.close()
         if pool is not None:
             pool.close()
         if staging is not None:

@@ -6,7 +6,8 @@ on (force-color.org), else each stream is coloured when it is a terminal.
 
 Progress goes to stderr: on a terminal a bar (rich) with the percentage, the simulated seconds
 per real second and the time left, kept below the robots' streamed prints; elsewhere (a CI log, a
-file) one line every 10 % of the match, so a long recording is never silent.
+file) one line every 10 % of the match, so a long recording is never silent. A batch shows its
+progress the same way, in matches (BatchProgress).
 """
 
 from __future__ import annotations
@@ -110,8 +111,11 @@ class Progress:
         self._tenths = tenths
         eta = (total - done) / rate if rate > 0 else 0.0
         percent = 100 * done / total if total > 0 else 100
-        self.write(f"robocon: {percent:.0f}% ({done:.0f} of {total:.0f} s simulated, "
-                   f"{rate:.1f} sim-s/s, ETA {_clock(eta)})\n")
+        self.write(f"robocon: {percent:.0f}% ({self._amounts(done, total, rate)}, ETA {_clock(eta)})\n")
+
+    def _amounts(self, done: float, total: float, rate: float) -> str:
+        """What a line off a terminal says between the percentage and the ETA."""
+        return f"{done:.0f} of {total:.0f} s simulated, {rate:.1f} sim-s/s"
 
     def _rate(self, done: float) -> float:
         """Simulated seconds per real second: since the first update (the child's start-up is
@@ -137,12 +141,61 @@ class Progress:
                           width=shutil.get_terminal_size().columns)
         # No redirection of sys.stdout: click writes to the stream's buffer, past rich's proxy;
         # the robots' lines come through above() instead.
-        self._bar = Bar(TextColumn("recording"), BarColumn(), TaskProgressColumn(),
-                        TextColumn("{task.completed:>4.0f}/{task.total:.0f} s"), _Rate(),
-                        TextColumn("ETA"), TimeRemainingColumn(),
+        self._bar = Bar(*self._columns(), TextColumn("ETA"), TimeRemainingColumn(),
                         console=console, transient=True, redirect_stdout=False, redirect_stderr=False)
-        self._task = self._bar.add_task("recording", total=total)
+        self._task = self._bar.add_task("progress", total=total, **self._fields())
         self._bar.start()
+
+    def _columns(self) -> list:
+        """The bar's columns before the ETA."""
+        return [TextColumn("recording"), BarColumn(), TaskProgressColumn(),
+                TextColumn("{task.completed:>4.0f}/{task.total:.0f} s"), _Rate()]
+
+    def _fields(self) -> dict:
+        """The values the bar's columns show besides its progress (task.fields)."""
+        return {}
+
+
+class BatchProgress(Progress):
+    """The progress of a batch on stderr, as a recording's (a bar on a terminal, else a line
+    every 10 %), in matches: done of the total, how many failed, matches per minute, ETA.
+
+    done(done, kept, failed) is called as each match ends (done counts the `kept` matches from
+    before, which the rate does not); running(fraction) as the matches in progress advance (the
+    sum of their fractions done), which moves the bar between two ends but not the lines.
+    """
+
+    def __init__(self, total: int, colour: bool, write: Callable[[str], object], terminal: bool | None = None):
+        super().__init__(colour, write, stdout_is_terminal=False, terminal=terminal)
+        self.total = total
+        self.finished = 0
+        self.failed = 0
+        self._shown = 0.0       # the bar never goes back (rich's rate counts only steps forward)
+
+    def done(self, done: int, kept: int, failed: int) -> None:
+        self.finished, self.failed = done, failed
+        self._first = (self.started, kept)   # the rate: matches run here, since the start
+        self.update(done, self.total)
+
+    def running(self, fraction: float) -> None:
+        if self.terminal:
+            self._draw(min(self.finished + fraction, self.total), self.total)
+
+    def _draw(self, done: float, total: float) -> None:
+        self._shown = max(self._shown, done)
+        super()._draw(self._shown, total)
+        self._bar.update(self._task, finished=self.finished, failed=self.failed)
+
+    def _amounts(self, done: float, total: float, rate: float) -> str:
+        return f"{done:.0f} of {total:.0f} matches, {self.failed} failed, {60 * rate:.1f} matches/min"
+
+    def _columns(self) -> list:
+        return [TextColumn("batch"), BarColumn(), TaskProgressColumn(),
+                TextColumn("{task.fields[finished]:>3d}/{task.total:.0f} matches, {task.fields[failed]} failed"),
+                _Rate(per_minute=True)]
+
+    def _fields(self) -> dict:
+        return {"finished": self.finished, "failed": self.failed}
 
 
 class _Through(io.TextIOBase):
@@ -160,8 +213,14 @@ class _Through(io.TextIOBase):
 
 
 class _Rate(ProgressColumn):
-    """Simulated seconds per real second, as rich estimates the task's speed."""
+    """Simulated seconds per real second (or matches per minute), as rich estimates the task's speed."""
+
+    def __init__(self, per_minute: bool = False):
+        super().__init__()
+        self.per_minute = per_minute
 
     def render(self, task) -> Text:
-        speed = task.speed
-        return Text("  ... sim-s/s" if speed is None else f"{speed:5.1f} sim-s/s", style="progress.data.speed")
+        speed, unit = task.speed, "sim-s/s"
+        if self.per_minute:
+            speed, unit = None if speed is None else 60 * speed, "matches/min"
+        return Text(f"  ... {unit}" if speed is None else f"{speed:5.1f} {unit}", style="progress.data.speed")

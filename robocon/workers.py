@@ -76,8 +76,8 @@ def run_local(jobs: list[tuple[str, dict]], workers: int, on_outcome: Callable[[
               signals, on_progress: Callable[[float], None] | None = None) -> None:
     """Record `jobs` ((name, job) pairs, see job_for) on `workers` recording processes, calling
     on_outcome for each as it ends (in this thread). `signals`: a robocon.supervisor._Signals
-    counting Ctrl-C; after the first no new match starts. on_progress(seconds): simulated
-    seconds of the matches still running, for the progress display."""
+    counting Ctrl-C; after the first no new match starts. on_progress(fraction): the matches
+    still running, as the sum of the fraction of each done, for the progress display."""
     from robocon.supervisor import RecordingFailed, _recorder_died
 
     ctx = get_context("spawn")
@@ -153,7 +153,8 @@ def _message(worker: _Worker) -> Outcome | None:
     if kind == "started":
         worker.sim_pid = message[1:3]
     elif kind == "progress":
-        worker.progress = float(message[1])
+        done, total = float(message[1]), float(message[2])
+        worker.progress = min(1.0, done / total) if total > 0 else 0.0
     elif kind == "done":
         return Outcome(worker.name, Path(message[1]), None, Result.from_json(message[2]))
     elif kind in ("refused", "failed"):

@@ -3,6 +3,7 @@
 import csv
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -346,3 +347,75 @@ def test_untrusted_batch_is_record_untrusted(tmp_path):
         assert rec.returncode == 0, rec.stderr
     batch = (tmp_path / "out" / "s003_z0-a.mcap").read_bytes()
     assert batch == (tmp_path / "u.mcap").read_bytes() != (tmp_path / "t.mcap").read_bytes()
+
+
+# -- progress (as record's: tests/test_cli_conventions.py) -------------------------------------------
+
+BATCH_LINE = r"robocon: (\d+)% \((\d+) of (\d+) matches, (\d+) failed, (\d+\.\d) matches/min, ETA (\d+:\d\d:\d\d)\)"
+
+
+def test_batch_progress_lines_by_hand(monkeypatch):
+    """Off a terminal: a line each time another tenth of the batch is done, saying the matches
+    done, failed, the rate of the matches run here (not those kept by --resume) and the ETA."""
+    from robocon import console
+
+    now = [100.0]
+    monkeypatch.setattr(console.time, "monotonic", lambda: now[0])
+    lines = []
+    progress = console.BatchProgress(20, colour=False, write=lines.append, terminal=False)
+    for done in range(6, 21):           # 5 kept from before, then a match every 4 s, every 5th failing
+        now[0] += 4.0
+        progress.done(done, 5, (done - 5) // 5)
+    assert lines[0] == "robocon: 30% (6 of 20 matches, 0 failed, 15.0 matches/min, ETA 0:00:56)\n"
+    assert [re.fullmatch(BATCH_LINE, line.rstrip("\n")).group(1, 2, 4) for line in lines] == [
+        ("30", "6", "0"), ("40", "8", "0"), ("50", "10", "1"), ("60", "12", "1"), ("70", "14", "1"),
+        ("80", "16", "2"), ("90", "18", "2"), ("100", "20", "3")]
+    assert all("15.0 matches/min" in line for line in lines)     # 1 match / 4 s, the kept not counted
+    assert lines[-1].endswith("ETA 0:00:00)\n")
+
+
+def test_batch_progress_off_a_terminal_is_a_line_every_ten_percent(tmp_path):
+    (tmp_path / "a.py").write_text(STAYER)
+    done = robocon("batch", "a.py", "--seeds", "0-9", "--duration", "1", "-j", "2", "-o", "out", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    first, *lines = done.stderr.splitlines()
+    assert first == "robocon: 10 matches on 2 local workers, into out/"
+    assert len(lines) == 10
+    for k, line in enumerate(lines, 1):
+        found = re.fullmatch(BATCH_LINE, line)
+        assert found, line
+        assert found.group(1, 2, 3, 4) == (str(10 * k), str(k), "10", "0") and float(found.group(5)) > 0
+    assert "\x1b[" not in done.stderr
+
+
+def test_batch_progress_on_a_terminal_is_the_bar_record_shows(tmp_path):
+    """On a terminal: rich's bar, as record's, with the percentage (never going back while matches
+    run side by side), matches done and failed, matches per minute and the ETA; gone before the
+    summary."""
+    from test_cli_conventions import run_on_a_terminal
+
+    (tmp_path / "a.py").write_text(STAYER)
+    status, out = run_on_a_terminal(["batch", "a.py", "--seeds", "0-3", "--duration", "5", "-j", "2", "-o", "out"],
+                                    tmp_path, {"NO_COLOR": None})
+    assert status == 0, out
+    assert re.search(r"\x1b\[[0-9;]*35m", out)       # coloured, as record's bar
+    plain = re.sub(r"\x1b\[[0-9;]*m", "", out)
+    bars = re.findall(r"batch \S* +(\d+)% +(\d)/4 matches, (\d) failed +(\S+) matches/min ETA (\S+)", plain)
+    assert len(bars) >= 3, plain
+    percents = [int(p) for p, *_ in bars]
+    assert percents == sorted(percents) and percents[0] < 100 and bars[-1][:3] == ("100", "4", "0")
+    assert all(float(rate) > 0 for *_, rate, _ in bars if rate != "...")
+    assert all(re.fullmatch(r"\d:\d\d:\d\d|-:--:--", eta) for *_, eta in bars)
+    assert "% (" not in plain                          # no lines, the bar alone
+    assert re.search(r"\x1b\[2Kprogram +robots", plain)  # the bar is cleared for the summary
+
+
+def test_batch_progress_bar_obeys_no_color(tmp_path):
+    from test_cli_conventions import run_on_a_terminal
+
+    (tmp_path / "a.py").write_text(STAYER)
+    status, out = run_on_a_terminal(["batch", "a.py", "--seeds", "0-1", "--duration", "2", "-o", "out"], tmp_path,
+                                    {"NO_COLOR": "1"})
+    assert status == 0 and "matches/min" in out
+    assert "\x1b[" in out and not re.search(r"\x1b\[[0-9;]*m", out), out
+
