@@ -1,6 +1,6 @@
 """Benchmark: `robocon batch` of demo matches, -j 1 against -j 2, against `robocon record` and the floor.
 
-    python benchmarks/bench_batch.py [--matches 16] [--rounds 4]
+    python benchmarks/bench_batch.py [--matches 16] [--rounds 4] [--against REV]
 
 In one run, side by side (these machines are shared: only the ratios mean anything):
 - `robocon batch` of MATCHES demo matches (seeds 0..MATCHES-1, 180 s each) with -j 1 and -j 2,
@@ -14,6 +14,10 @@ The matches are split into ROUNDS rounds, each running its seeds as a -j 1 batch
 batch, then each of them as a `robocon record` beside a floor run, so that all see the same
 machine load; batch times are summed over the rounds (each batch's start-up included), the
 records' averaged (the same matches), the floor's the median.
+
+--against REV also runs each round's batches with the code of git revision REV (checked out into a
+temporary worktree, as bench_record --against does), beside this tree's, and prints this tree's
+per-match cost and floor ratio against REV's.
 """
 
 from __future__ import annotations
@@ -53,10 +57,20 @@ def timed(args, cwd: Path) -> tuple[float, float]:
     return time.perf_counter() - start, _children_cpu() - cpu
 
 
+def timed_with(shim: Path, args, cwd: Path) -> tuple[float, float]:
+    """timed(), with the robocon that `shim` (bench_record._package_shim) puts first."""
+    env = {**os.environ, "PYTHONPATH": str(shim)}
+    cpu, start = _children_cpu(), time.perf_counter()
+    subprocess.run([sys.executable, "-P", *args[1:]], cwd=cwd, env=env, check=True, stdout=subprocess.DEVNULL,
+                   stderr=subprocess.DEVNULL)
+    return time.perf_counter() - start, _children_cpu() - cpu
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--matches", type=int, default=16)
     parser.add_argument("--rounds", type=int, default=4, help="rounds the matches are split into (default 4)")
+    parser.add_argument("--against", metavar="REV", help="Also run the batches with the code of this git revision.")
     args = parser.parse_args()
     from robocon import examples
 
@@ -64,25 +78,60 @@ def main() -> None:
     robocon = [sys.executable, "-m", "robocon"]
     per_round = -(-args.matches // args.rounds)
     records, floors, batches, cpus = [], [], {1: 0.0, 2: 0.0}, {1: 0.0, 2: 0.0}
+    against = {1: [0.0, 0.0], 2: [0.0, 0.0]}     # jobs -> [wall, CPU] of REV's batches
     with tempfile.TemporaryDirectory(prefix="bench-batch-") as tmp:
         tmp = Path(tmp)
-        for n in range(args.rounds):
-            first, last = n * per_round, min(args.matches, (n + 1) * per_round) - 1
-            if first > last:
-                break
-            for jobs in (1, 2):
-                wall, cpu = timed([*robocon, "batch", "--match", demo, "--seeds", f"{first}-{last}", "-j",
-                                   str(jobs), "-o", f"j{jobs}-{n}"], tmp)
-                batches[jobs] += wall
-                cpus[jobs] += cpu
-            for seed in range(first, last + 1):     # the same matches, one `robocon record` each
-                records.append(timed([*robocon, "record", "--match", demo, "--seed", str(seed), "-q", "-o",
-                                      f"r{seed}.mcap"], tmp))
-                floors.append(timed([sys.executable, "-c", _FLOOR], tmp))
+        shim = _against(args.against, tmp) if args.against else None
+        try:
+            _rounds(args, demo, robocon, per_round, tmp, shim, records, floors, batches, cpus, against)
+        finally:
+            if shim is not None:
+                subprocess.run(["git", "-C", str(HERE.parent), "worktree", "remove", "--force", str(tmp / "against")],
+                               check=True)
         same = all((tmp / p.parent.name.replace("j2", "j1") / p.name).read_bytes() == p.read_bytes()
                    for p in tmp.glob("j2-*/*.mcap"))
         same = same and all(p.read_bytes() == (tmp / f"r{int(p.name[1:4])}.mcap").read_bytes()
                             for p in tmp.glob("j1-*/*.mcap"))
+        if shim is not None:
+            same = same and all(p.read_bytes() == (tmp / p.parent.name[4:] / p.name).read_bytes()
+                                for p in tmp.glob("rev-j*/*.mcap"))
+    _report(args, same, records, floors, batches, cpus, against if shim is not None else None)
+
+
+def _against(rev: str, tmp: Path) -> Path:
+    """REV checked out into tmp/against, and a folder that puts its robocon first on sys.path."""
+    from bench_record import _package_shim
+
+    tree = tmp / "against"
+    subprocess.run(["git", "-C", str(HERE.parent), "worktree", "add", "--detach", "-q", str(tree), rev], check=True)
+    shim = _package_shim(tree, tmp / "shim")
+    found = subprocess.run([sys.executable, "-P", "-c", "import robocon.batch; print(robocon.batch.__file__)"],
+                           env={**os.environ, "PYTHONPATH": str(shim)}, capture_output=True, text=True, check=True)
+    assert found.stdout.startswith(str(shim)), f"REV's robocon is not the one imported: {found.stdout}"
+    return shim
+
+
+def _rounds(args, demo, robocon, per_round, tmp, shim, records, floors, batches, cpus, against) -> None:
+    for n in range(args.rounds):
+        first, last = n * per_round, min(args.matches, (n + 1) * per_round) - 1
+        if first > last:
+            break
+        for jobs in (1, 2):
+            batch = [*robocon, "batch", "--match", demo, "--seeds", f"{first}-{last}", "-j", str(jobs)]
+            if shim is not None:
+                wall, cpu = timed_with(shim, [*batch, "-o", f"rev-j{jobs}-{n}"], tmp)
+                against[jobs][0] += wall
+                against[jobs][1] += cpu
+            wall, cpu = timed([*batch, "-o", f"j{jobs}-{n}"], tmp)
+            batches[jobs] += wall
+            cpus[jobs] += cpu
+        for seed in range(first, last + 1):     # the same matches, one `robocon record` each
+            records.append(timed([*robocon, "record", "--match", demo, "--seed", str(seed), "-q", "-o",
+                                  f"r{seed}.mcap"], tmp))
+            floors.append(timed([sys.executable, "-c", _FLOOR], tmp))
+
+
+def _report(args, same, records, floors, batches, cpus, against) -> None:
     record, floor = (statistics.fmean(w for w, _ in records), statistics.median(w for w, _ in floors))
     record_cpu, floor_cpu = (statistics.fmean(c for _, c in records), statistics.median(c for _, c in floors))
     per1, per2 = batches[1] / args.matches, batches[2] / args.matches
@@ -100,6 +149,14 @@ def main() -> None:
     print(f"per match -j 1 / record  {per1 / record:6.2f}x wall  {cpu1 / record_cpu:6.2f}x CPU      target <= 1.10x")
     print(f"record / floor           {record / floor:6.2f}x wall  {record_cpu / floor_cpu:6.2f}x CPU")
     print(f"per match -j 1 / floor   {per1 / floor:6.2f}x wall  {cpu1 / floor_cpu:6.2f}x CPU      target < 4x")
+    if against is not None:
+        for jobs in (1, 2):
+            wall, cpu = (v / args.matches for v in against[jobs])
+            mine_wall, mine_cpu = batches[jobs] / args.matches, cpus[jobs] / args.matches
+            print(f"{args.against} batch -j {jobs}, per match {wall:9.3f} wall s {cpu:9.3f} CPU s   "
+                  f"(/ floor {wall / floor:5.2f}x wall {cpu / floor_cpu:5.2f}x CPU)")
+            print(f"  this / {args.against}: {mine_wall / wall:6.3f}x wall  {mine_cpu / cpu:6.3f}x CPU")
+        print(f"speed-up -j 2 / -j 1 of {args.against}: {against[1][0] / against[2][0]:6.2f}x wall")
 
 
 if __name__ == "__main__":
