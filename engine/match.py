@@ -249,8 +249,7 @@ def _run(match, writer, on_print, on_progress, should_stop, wall_limit, heartbea
     total_steps = max(1, round(match.duration * STEPS_PER_SECOND))
     status, abort, t = Status.COMPLETE, None, 0
 
-    def sample_scores():
-        return _score(world, match, token_zone_rects, left_zone)
+    sample_scores = _Scorer(world, match.arena.token_size, token_zone_rects, left_zone)
 
     last_sample = scoring.NOTHING_SCORED
 
@@ -367,10 +366,29 @@ def _check_left_zone(poses, contexts, robot_sizes, zone_rects, left_zone):
     left_zone.update(scoring.teams_outside(robots, zone_rects))
 
 
-def _score(world, match, zone_rects, left_zone):
-    poses = world.poses()
-    first = sum(1 for b in world.bodies if b.kind == BodyKind.ROBOT)
-    corners = arena_geometry.box_corners(poses[first:], match.arena.token_size, match.arena.token_size)
-    tokens = [scoring.TokenState(b.ident, c) for b, c in zip(world.bodies[first:], corners)]
-    touching = [(world.bodies[r].ident, world.bodies[k].ident) for r, k in world.touching()]
-    return scoring.score(tokens, zone_rects, touching, left_zone)
+class _Scorer:
+    """The score of the moment (SPEC 2), from the world as it is: call it for a ScoreResult.
+
+    Scoring depends only on the tokens' poses, the robot-token contacts and the teams that have
+    left their zones; when none of those changed since the last sample (tokens at rest, often
+    half the samples of a match), the last result is the answer and is given again."""
+
+    def __init__(self, world, token_size: float, zone_rects, left_zone: set):
+        self.world, self.token_size, self.zone_rects, self.left_zone = world, token_size, zone_rects, left_zone
+        self.first = sum(1 for b in world.bodies if b.kind == BodyKind.ROBOT)
+        self.tokens = world.bodies[self.first:]
+        self._inputs = None
+        self._result = None
+
+    def __call__(self) -> scoring.ScoreResult:
+        world = self.world
+        poses = world.poses()[self.first:]
+        bodies = world.bodies
+        touching = [(bodies[r].ident, bodies[k].ident) for r, k in world.touching()]
+        inputs = (poses.tobytes(), touching, len(self.left_zone))   # left_zone only grows
+        if inputs == self._inputs:
+            return self._result
+        corners = arena_geometry.box_corners(poses, self.token_size, self.token_size)
+        tokens = [scoring.TokenState(b.ident, c) for b, c in zip(self.tokens, corners)]
+        self._inputs, self._result = inputs, scoring.score(tokens, self.zone_rects, touching, self.left_zone)
+        return self._result

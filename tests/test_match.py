@@ -366,3 +366,42 @@ def test_start_jitter_and_camera_noise_are_each_robots_own(simulate):
     assert tuple(other_seed.poses[0, 0]) != tuple(alone.poses[0, 0])
     assert prints(pair, 0) == prints(alone, 0) != prints(other_seed, 0)
     assert prints(alone, 0)[0].startswith("[(48, ")
+
+
+def test_the_score_is_given_again_only_when_nothing_it_depends_on_changed():
+    """Catches a reused score that misses a change: with every token at rest, a robot that comes
+    to touch a token (control gained), leaves it again, and a team that leaves its zone must each
+    change the score; only the samples between, where nothing changed, give the same result."""
+    from robocon import examples
+    from robocon.engine import arena as arena_geometry
+    from robocon.engine.config import load_match
+    from robocon.engine.match import _Scorer
+    from robocon.engine.physics import World
+    from robocon.formats.units import TEAMS
+
+    match = load_match(examples.path("demo.toml"))
+    world = World(match.arena, [(r.zone, r.config) for r in match.robots])
+    rects = [arena_geometry.zone_rect(match.arena, z, arena_geometry.WALL_ALLOWANCE) for z in TEAMS]
+    left: set[int] = set()
+    score = _Scorer(world, match.arena.token_size, rects, left)
+    n_robots = len(match.robots)
+    token = next(k for k, b in enumerate(world.bodies) if b.kind == "token")
+    tx, ty, _ = world.poses()[token]
+    start = world.poses()[0]
+    tokens_at_rest = world.poses()[n_robots:]
+
+    first = score()
+    assert first.tokens[world.bodies[token].ident].by == ()
+    assert score() is first                                   # nothing changed
+    length = world.bodies[0].length
+    world.teleport(0, tx - length / 2 - match.arena.token_size / 2 - 0.001, ty, 0.0)  # 1 mm short of it
+    touching = score()
+    assert touching is not first and touching.tokens[world.bodies[token].ident].by == (0,)
+    assert np.array_equal(world.poses()[n_robots:], tokens_at_rest)     # only the contact changed
+    assert score() is touching
+    world.teleport(0, *start)
+    away = score()
+    assert away is not touching and away.scores == first.scores and away.breakdown == first.breakdown
+    left.add(0)
+    gone = score()
+    assert gone is not away and gone.scores[0] == first.scores[0] + 1
