@@ -7,7 +7,7 @@ print cap of 1,000,000 lines: four million lines, about 20 MB of chunks plus 64 
 index). Recording it takes minutes: --keep saves it, --file reuses one. Each measurement runs in
 a child process of its own: `info` (read and summarise) and replay's open (read and index for
 the viewer, what happens before the browser is told the URL), its wall time and the child's peak
-resident memory. --against REV measures the code of git revision REV too (a temporary
+resident memory (and its CPU time, steadier than wall time on a shared machine). --against REV measures the code of git revision REV too (a temporary
 worktree), alternating with this tree's in the same rounds, and prints the ratios.
 """
 
@@ -31,6 +31,7 @@ FLOOD = "import robot\nR = robot.Robot()\ni = 0\nwhile True:\n    print('flood l
 _CHILD = """
 import json, resource, sys, time
 start = time.perf_counter()
+cpu0 = sum(resource.getrusage(resource.RUSAGE_SELF)[:2])
 if sys.argv[2] == "info":
     from robocon.formats.reader import read_match
     from robocon.formats.summary import summarize
@@ -40,7 +41,8 @@ else:
     from robocon.viewer.model import MatchView
     view = MatchView(read_match(sys.argv[1]))
     view.console(0, view.end_ns)
-print(json.dumps({"seconds": time.perf_counter() - start,
+usage = resource.getrusage(resource.RUSAGE_SELF)
+print(json.dumps({"seconds": time.perf_counter() - start, "cpu": usage.ru_utime + usage.ru_stime - cpu0,
                   "mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
                   "code": sys.modules["robocon.formats.reader"].__file__}))
 """
@@ -96,12 +98,14 @@ def main():
             for name in trees:
                 rs = runs[name, what]
                 print(f"{what:<12} {name:<14} {statistics.median(r['seconds'] for r in rs):7.2f} s "
+                      f"({statistics.median(r['cpu'] for r in rs):6.2f} s CPU) "
                       f"{max(r['mb'] for r in rs):7.0f} MB peak   (targets: < 3 s, < 500 MB)")
             if args.against:
                 this, rev = runs["this tree", what], runs[args.against, what]
                 ts = statistics.median(r["seconds"] for r in this) / statistics.median(r["seconds"] for r in rev)
+                tc = statistics.median(r["cpu"] for r in this) / statistics.median(r["cpu"] for r in rev)
                 tm = max(r["mb"] for r in this) / max(r["mb"] for r in rev)
-                print(f"{what:<12} this / {args.against:<7} time {ts:.3f}x   memory {tm:.3f}x")
+                print(f"{what:<12} this / {args.against:<7} time {ts:.3f}x   CPU {tc:.3f}x   memory {tm:.3f}x")
 
 
 if __name__ == "__main__":

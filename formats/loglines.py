@@ -29,6 +29,7 @@ STREAMS = (Stream.STDOUT, Stream.STDERR, Stream.TRACEBACK)   # stream codes in L
 DAMAGED = "[robocon: this line is damaged in the match file]"
 _STREAM_CODE = {LOG_LEVELS[s]: k for k, s in enumerate(STREAMS)}
 _CACHED_CHUNKS = 2
+_MESSAGE_FIXED = 2 + 4 + 8 + 8  # a message record's channel id, sequence, log time, publish time
 
 
 class Chunks:
@@ -45,6 +46,9 @@ class Chunks:
         if decompressed is not None:
             self._remember(k, decompressed)
         return k
+
+    def __len__(self) -> int:
+        return len(self._chunks)
 
     def _remember(self, k: int, data: bytes) -> None:
         self._cache[k] = data
@@ -82,16 +86,18 @@ class LogLines(Sequence):
                    np.asarray([codes.get(l.stream, 0) for l in lines], np.int8), lines.__getitem__)
 
     @classmethod
-    def in_chunks(cls, chunks: Chunks, t_ns, zone, stream, chunk, start, length) -> LogLines:
-        """LogLines whose records lie in `chunks`: line i is bytes start[i]:start[i]+length[i] of
-        chunk chunk[i]."""
+    def in_chunks(cls, chunks: Chunks, t_ns, zone, stream, chunk, start) -> LogLines:
+        """LogLines whose records lie in `chunks`: line i is the payload of the message record
+        whose payload starts at byte start[i] of chunk chunk[i] (its length is the record's)."""
 
         def fetch(i: int) -> LogLine:
             data = chunks.get(int(chunk[i]))
             a = int(start[i])
             t, z, s = int(t_ns[i]), int(zone[i]), STREAMS[int(stream[i])]
             try:
-                line = LogLine.from_json(t, json.loads(bytes(data[a:a + int(length[i])]).decode("utf-8")))
+                # The record's length stands 8 + 24 bytes before its payload (a message's fixed fields).
+                length = int.from_bytes(data[a - _MESSAGE_FIXED - 8:a - _MESSAGE_FIXED], "little") - _MESSAGE_FIXED
+                line = LogLine.from_json(t, json.loads(bytes(data[a:a + length]).decode("utf-8")))
             except (ValueError, KeyError, TypeError, UnicodeDecodeError, RecursionError):
                 return LogLine(t, z, s, DAMAGED, None, None)
             return LogLine(t, z, s, line.text, line.file, line.line)
@@ -140,8 +146,8 @@ def _digits(x: np.ndarray) -> np.ndarray:
 
 
 class Words:
-    """Little-endian unsigned numbers read at any byte offsets of a buffer, many at once: each is
-    cut out of the two aligned 64-bit words it straddles (a few vector operations for any n)."""
+    """Little-endian unsigned numbers read at any byte offsets of a buffer, many at once (one
+    numpy gather for any n)."""
 
     def __init__(self, data: bytes | None = None, *, size: int = 0, words: np.ndarray | None = None):
         """Words of `data` (copied), or of `words`, a buffer of which the first `size` bytes count
@@ -153,6 +159,7 @@ class Words:
         self.size, self.words = size, words
         self.bytes = words.view(np.uint8)
         self.data = memoryview(self.bytes)[:size]   # the buffer's bytes, for slicing
+        self._views: dict[str, np.ndarray] = {}
 
     @staticmethod
     def buffer(size: int) -> np.ndarray:
@@ -162,19 +169,15 @@ class Words:
         return words
 
     def at(self, dtype: str, offsets: np.ndarray) -> np.ndarray:
-        """The numbers of `dtype` ("u1", "<u2", "<u4", "<u8") at `offsets` (within the buffer)."""
+        """The numbers of `dtype` ("u1", "<u2", "<u4", "<u8") at `offsets` (within the buffer):
+        one gather from a view of the buffer with a stride of one byte (numpy reads unaligned)."""
         offsets = np.asarray(offsets, np.int64)
-        width = np.dtype(dtype).itemsize
-        if width == 1:
-            return self.bytes[offsets]
-        w = offsets >> 3
-        shift = ((offsets & 7) * 8).astype(np.uint64)
-        value = self.words[w] >> shift
-        high = self.words[w + 1] << ((np.uint64(64) - shift) & np.uint64(63))
-        value |= np.where(shift == 0, np.uint64(0), high)
-        if width < 8:
-            value &= np.uint64((1 << (8 * width)) - 1)
-        return value.astype(dtype)
+        view = self._views.get(dtype)
+        if view is None:
+            width = np.dtype(dtype).itemsize
+            view = np.ndarray((len(self.bytes) - width + 1,), dtype, buffer=self.words, strides=(1,))
+            self._views[dtype] = view
+        return view[offsets]
 
     def match(self, offsets: np.ndarray, pattern: bytes) -> np.ndarray:
         """Whether `pattern` stands at each offset (False where it would not fit)."""

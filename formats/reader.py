@@ -187,7 +187,8 @@ def _decompress(chunk: Chunk) -> Words:
     buffer = Words.buffer(size)
     view = memoryview(buffer.view(np.uint8))[:size]
     if chunk.compression == "zstd":
-        with zstandard.ZstdDecompressor().stream_reader(chunk.data) as stream:
+        # One read of the whole frame: the default read size (128 KB) makes this three times slower.
+        with zstandard.ZstdDecompressor().stream_reader(chunk.data, read_size=len(chunk.data) + 1) as stream:
             got = 0
             while got < size:
                 n = stream.readinto(view[got:])
@@ -261,7 +262,7 @@ class _Scan:
     def __init__(self, data, path: str, *, lazy: bool = True, skip_lines: bool = False):
         self.path, self.lazy, self.skip_lines = path, lazy, skip_lines
         self.messages: list[tuple[int, str, str, int, bytes]] = []
-        self.line_parts: list[tuple[np.ndarray, ...]] = []   # (seq, t, chunk, start, end, zone, stream)
+        self.line_parts: list[tuple[np.ndarray, ...]] = []   # per chunk: (seq, t, start, zone, stream, chunk)
         self.chunks = Chunks()
         self.notes: list[str] = []
         self.counts = _Counts()
@@ -383,7 +384,8 @@ class _Scan:
             channels = dict(self.channels)
             found = _indexed(words, indexes)
             offs, lengths, chans, times = found if found is not None else _walk(data, channels)
-            unknown = set(np.unique(chans).tolist()) - set(channels)
+            present, counts = np.unique(chans, return_counts=True)
+            unknown = set(present.tolist()) - set(channels)
             if unknown:
                 raise ValueError(f"message on unknown channel {min(unknown)}")
             if len(times) and int(times.max()) > _MAX_TIME:
@@ -392,40 +394,39 @@ class _Scan:
             self.notes.append(f"damaged chunk ending at byte {at}: {type(exc).__name__}: {exc}"[:300])
             return False
         self.channels = channels
-        topic_of = {cid: (c.topic, c.message_encoding) for cid, c in channels.items()}
-        is_line = np.zeros(len(chans), bool)
-        if self.lazy:
-            for cid, (topic, encoding) in topic_of.items():
-                if topic == S.FOX_LOG and encoding == S.JSON_ENCODING:
-                    is_line |= chans == cid
-        seqs = self.seq + np.arange(len(chans), dtype=np.int64)
-        self.seq += len(chans)
+        is_line = None
         groups = {}
-        for cid, (topic, _) in topic_of.items():
-            n = int(np.count_nonzero(chans == cid))
-            if n:
-                group = _GROUP.get(topic, "others")
-                groups[group] = groups.get(group, 0) + n
-                self._check_sizes(topic, lengths[chans == cid] - _MESSAGE_FIXED)
+        for cid, n in zip(present.tolist(), counts.tolist()):  # only the channels this chunk uses
+            topic, encoding = channels[cid].topic, channels[cid].message_encoding
+            mine = chans == cid if len(present) > 1 else np.ones(len(chans), bool)
+            group = _GROUP.get(topic, "others")
+            groups[group] = groups.get(group, 0) + n
+            self._check_sizes(topic, lengths[mine] - _MESSAGE_FIXED)
+            if self.lazy and topic == S.FOX_LOG and encoding == S.JSON_ENCODING:
+                is_line = mine
         for group, n in groups.items():
             self.counts.add(group, n)
-        if is_line.any() and not self.skip_lines:
+        seq0 = self.seq
+        self.seq += len(chans)
+        if is_line is not None and not self.skip_lines:
             starts = offs[is_line] + 9 + _MESSAGE_FIXED
             ends = offs[is_line] + 9 + lengths[is_line]
             t = times[is_line].astype(np.int64)
             zone, stream, ok = index_chunk_lines(data, starts, ends, t, words)
             self.bad_lines += int(np.count_nonzero(~ok))
-            k = self.chunks.add(chunk.data, chunk.compression, chunk.uncompressed_size, data)
-            self.line_parts.append((seqs[is_line][ok], t[ok], np.full(int(ok.sum()), k, np.int32),
-                                    starts[ok].astype(np.uint32), (ends - starts)[ok].astype(np.uint32),
-                                    zone[ok], stream[ok]))
+            k = self.chunks.add(chunk.data, chunk.compression, chunk.uncompressed_size)
+            seqs = seq0 + np.flatnonzero(is_line)
+            self.line_parts.append((seqs[ok], t[ok], starts[ok].astype(np.uint32), zone[ok], stream[ok],
+                                    np.full(1, k, np.int64)))
+        rest = np.flatnonzero(~is_line) if is_line is not None else np.arange(len(chans))
         view = memoryview(data)
-        for i in np.flatnonzero(~is_line).tolist():
-            topic, encoding = topic_of[int(chans[i])]
-            a = int(offs[i]) + 9 + _MESSAGE_FIXED
-            payload = bytes(view[a:int(offs[i]) + 9 + int(lengths[i])])
-            self.messages.append((int(seqs[i]), topic, encoding, int(times[i]), payload))
-            self._narrow(topic, payload)
+        for i, off, length, cid, t_ns in zip(rest.tolist(), offs[rest].tolist(), lengths[rest].tolist(),
+                                             chans[rest].tolist(), times[rest].tolist()):
+            channel = channels[cid]
+            payload = bytes(view[off + 9 + _MESSAGE_FIXED:off + 9 + length])
+            self.messages.append((seq0 + i, channel.topic, channel.message_encoding, t_ns, payload))
+            if channel.topic == S.INPUTS:
+                self._narrow(channel.topic, payload)
         return True
 
     def set_budget(self, inputs: Any) -> None:
@@ -445,20 +446,23 @@ class _Scan:
         kept = []
         for seq, *columns in self.line_parts:
             mask = keep(seq, columns[0])
-            kept.append(columns if mask.all() else [column[mask] for column in columns])
+            kept.append(columns if mask.all() else [column[mask] for column in columns[:-1]] + columns[-1:])
         self.line_parts = []
         columns = [list(column) for column in zip(*kept)]
         del kept
-        parts = []
+        # Each line's chunk: its part's chunk number, repeated (not stored per line until now).
+        counts = [len(t) for t in columns[0]]
+        which = np.concatenate(columns.pop())
+        parts = [np.repeat(which.astype(np.uint16 if len(self.chunks) <= 1 << 16 else np.int32), counts)]
         for c in range(len(columns)):  # column by column, freeing the pieces as they are joined
             parts.append(np.concatenate(columns[c]))
             columns[c] = None
-        t = parts[0]
+        chunk, t = parts[0], parts[1]
         if len(t) > 1 and (t[1:] < t[:-1]).any():  # the file holds them in time order; a damaged one may not
             order = np.argsort(t, kind="stable")
             parts = [column[order] for column in parts]
-        t, chunk, start, length, zone, stream = parts
-        return LogLines.in_chunks(self.chunks, t, zone, stream, chunk, start, length)
+        chunk, t, start, zone, stream = parts
+        return LogLines.in_chunks(self.chunks, t, zone, stream, chunk, start)
 
 
 def _scan(data: bytes, path: str) -> tuple[list, bool, bool, list[str]]:

@@ -207,6 +207,21 @@ def _shown_see(rec: SeeRecord) -> SeeRecord:
     return SeeRecord(rec.zone, rec.t_capture, rec.t_return, rec.res, rec.camera, seen, rejected)
 
 
+def _spliced(base: np.ndarray, at: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """np.insert(base, at, values) for ascending `at`, by slices when they are few (a few copies of
+    a large base instead of np.insert's masks over it)."""
+    if len(at) > 4096:
+        return np.insert(base, at, values)
+    out = np.empty(len(base) + len(at), base.dtype)
+    prev = 0
+    for k, a in enumerate(at.tolist()):
+        out[prev + k:a + k] = base[prev:a]
+        out[a + k] = values[k]
+        prev = a
+    out[prev + len(at):] = base[prev:]
+    return out
+
+
 def _merged(t_a: np.ndarray, a: np.ndarray, t_b: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(times, values) of two time-ordered series merged in time order, a's before b's at equal
     times (a may have millions of entries, b a few: b is inserted)."""
@@ -215,7 +230,7 @@ def _merged(t_a: np.ndarray, a: np.ndarray, t_b: np.ndarray, b: np.ndarray) -> t
         order = np.lexsort((np.arange(len(times)) >= len(t_a), times))
         return times[order], values[order]
     at = np.searchsorted(t_a, t_b, "right")
-    return np.insert(t_a, at, t_b), np.insert(a, at, b)
+    return _spliced(t_a, at, t_b), _spliced(a, at, b)
 
 
 class MatchView:
@@ -486,24 +501,25 @@ class MatchView:
         # The printed lines, one mark each, straight from their arrays (millions, in a flood).
         lines = self.lines
         traceback = np.int8(STREAMS.index(Stream.TRACEBACK))
-        line_kinds = np.where(lines.stream == traceback, KINDS.index("error"), KINDS.index("print")).astype(np.int8)
         other = np.lexsort((np.asarray(src, np.int64), np.asarray(t, np.int64))) if t else np.zeros(0, np.int64)
-        t_other = np.asarray(t, np.int64)[other]
-        self._mark_t, where = _merged(lines.t_ns, np.arange(len(lines), dtype=np.int32), t_other,
-                                      -np.arange(len(other), dtype=np.int32) - 1)
-        is_line = where >= 0
-        line_at, other_at = where[is_line], other[-where[~is_line] - 1]
+        line_kinds = np.where(lines.stream == traceback, KINDS.index("error"), KINDS.index("print")).astype(np.int8)
+        if len(lines.t_ns) > 1 and (lines.t_ns[1:] < lines.t_ns[:-1]).any():
+            order = np.argsort(lines.t_ns, kind="stable")  # lines made by hand may not be in time order
+            t_lines, line_idx, line_zone, line_kinds = lines.t_ns[order], order.astype(np.int32), lines.zone[order], \
+                line_kinds[order]
+        else:
+            t_lines, line_idx, line_zone = lines.t_ns, np.arange(len(lines), dtype=np.int32), lines.zone
+        # The few other marks go in among the lines, after those printed at the same time.
+        at = np.searchsorted(t_lines, np.asarray(t, np.int64)[other], "right")
 
         def column(line_values, other_values, dtype):
-            out = np.empty(len(where), dtype)
-            out[is_line] = line_values[line_at]
-            out[~is_line] = np.asarray(other_values, dtype)[other_at]
-            return out
+            return _spliced(np.asarray(line_values, dtype), at, np.asarray(other_values, dtype)[other])
 
+        self._mark_t = column(t_lines, t, np.int64)
         self._mark_src = column(np.full(len(lines), _SRC_LOG, np.int8), src, np.int8)
-        self._mark_zone = column(lines.zone.astype(np.int8), zone, np.int8)
+        self._mark_zone = column(line_zone, zone, np.int8)
         self._mark_kind = column(line_kinds, kind, np.int8)
-        self._mark_idx = column(np.arange(len(lines), dtype=np.int32), idx, np.int32)
+        self._mark_idx = column(line_idx, idx, np.int32)
 
     def _mark_mask(self, zone: int | None, kind: str | None) -> np.ndarray:
         mask = np.ones(len(self._mark_t), bool)
