@@ -370,8 +370,9 @@ class Program:
     def _stop_motors(self):
         # As on the real robot when its program's process ends: the motor board stops.
         ctx = self.ctx
-        ctx.set_motor(1, 0.0)
-        ctx.set_motor(2, 0.0)
+        with ctx.uncapped():  # whatever the program flipped, the viewer must see them stop
+            ctx.set_motor(1, 0.0)
+            ctx.set_motor(2, 0.0)
 
 
 # The builtins a program's own differ in (its import; with --untrusted, engine/untrusted.py's).

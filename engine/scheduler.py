@@ -19,7 +19,7 @@ from greenlet import GreenletExit, getcurrent
 
 from robocon.engine.memory import MemoryShares
 from robocon.formats.records import EventKind, RobotStatus, Stream
-from robocon.formats.units import NS
+from robocon.formats.units import EVENT_CAP, NS
 from robocon.robot.context import ContextGreenlet
 
 # Bound before any patching. The backstop counts the CPU time a turn took, not the wall clock: a
@@ -36,6 +36,10 @@ INTERPRETER_SETTINGS = {
 MAX_LINE = 10_000   # characters of a printed line kept in one log line
 CUT = f" [robocon: line cut at {MAX_LINE} characters]"
 LINE_CAP, BYTE_CAP = 1_000_000, 50_000_000   # per robot; past either, lines are counted, not kept
+# Events a robot's own code causes are capped at EVENT_CAP a simulated second (as the reader
+# budgets a file); these, once each per robot, are always recorded.
+_UNCAPPED = frozenset({EventKind.STARTED, EventKind.FINISHED, EventKind.CRASHED, EventKind.DROPPED,
+                       EventKind.EVENTS_DROPPED})
 
 
 @dataclass(frozen=True)
@@ -106,6 +110,10 @@ class RobotContext:
         self._partial = {Stream.STDOUT: "", Stream.STDERR: ""}
         self.line_cap, self.byte_cap = LINE_CAP, BYTE_CAP
         self.lines_kept = self.bytes_kept = self.lines_dropped = 0
+        self.event_cap = EVENT_CAP
+        self.events_second = 0       # the simulated second the counts below are of
+        self.events_kept = self.events_dropped = 0
+        self.events_uncapped = False  # while the engine itself stops the motors at the program's end
         self.parent = None
         self.greenlet = None
         self.asyncio = (None, None)  # its asyncio running loop and event loop policy (see _thread_state)
@@ -200,7 +208,7 @@ class RobotContext:
                                   "motors stay unpowered for the rest of the match (as on the real robot)")
         if self.motors[index - 1] != power:
             self.motors[index - 1] = power
-            self.sink.event(self.clock, self.zone, EventKind.MOTOR, index=index, value=value)
+            self.event(EventKind.MOTOR, index=index, value=value)
 
     def set_motor_power(self, on):
         """Switch the 12 V rail that powers the motor board."""
@@ -208,7 +216,7 @@ class RobotContext:
             self.power_cut_at = self.where()
         if on != self.motor_power:
             self.motor_power = on
-            self.sink.event(self.clock, self.zone, EventKind.MOTOR_POWER, on=on)
+            self.event(EventKind.MOTOR_POWER, on=on)
 
     @property
     def drive(self):
@@ -218,15 +226,42 @@ class RobotContext:
     def set_servo(self, index, value):
         if self.servos[index - 1] != value:
             self.servos[index - 1] = value
-            self.sink.event(self.clock, self.zone, EventKind.SERVO, index=index, value=value)
+            self.event(EventKind.SERVO, index=index, value=value)
 
     def event(self, kind, **fields):
+        """Record an event of this robot now: past event_cap in one simulated second (a loop that
+        flips a motor), events are counted, not recorded, and one EVENTS_DROPPED event at the next
+        one recorded (or when the program ends) says how many, and in which second."""
+        if kind not in _UNCAPPED and not self.events_uncapped:
+            second = self.clock // NS
+            if second != self.events_second:
+                self._note_dropped_events()
+                self.events_second, self.events_kept = second, 0
+            if self.events_kept >= self.event_cap:
+                self.events_dropped += 1
+                return
+            self.events_kept += 1
         self.sink.event(self.clock, self.zone, kind, **fields)
+
+    @contextlib.contextmanager
+    def uncapped(self):
+        """Record the engine's own events (the motors stopped as the program ends) past the cap."""
+        self.events_uncapped = True
+        try:
+            yield
+        finally:
+            self.events_uncapped = False
+
+    def _note_dropped_events(self):
+        if self.events_dropped:
+            self.sink.event(self.clock, self.zone, EventKind.EVENTS_DROPPED, events=self.events_dropped,
+                            second=self.events_second)
+            self.events_dropped = 0
 
     def warn(self, message):
         """Tell the program's author something the simulator did not allow (log and event)."""
         file, line = self.where()
-        self.sink.event(self.clock, self.zone, EventKind.WARNING, message=message, file=file, line=line)
+        self.event(EventKind.WARNING, message=message, file=file, line=line)
         self._emit(Stream.STDERR, f"[robocon] {message}", file, line)
 
     def warn_once(self, key, message):
@@ -281,6 +316,7 @@ class RobotContext:
             if self._partial[stream]:
                 text, self._partial[stream] = self._partial[stream], ""
                 self._emit(stream, text, None, None)
+        self._note_dropped_events()
         if self.lines_dropped:
             self.sink.event(self.clock, self.zone, EventKind.DROPPED, lines=self.lines_dropped)
             self.sink.log(self.clock, self.zone, Stream.STDERR,

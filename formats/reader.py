@@ -33,8 +33,8 @@ from .errors import RoboconError
 from .records import (DataFile, Event, LogLine, Result, Scene, ScoreChange, ScoreSample, SeeRecord, StateHash,
                       Status, is_int, is_num)
 from .loglines import Chunks, LogLines, Words, index_chunk_lines
-from .units import (MATCH_SECONDS, MAX_MATCH_SECONDS, NS, PRINT_BYTE_CAP, PRINT_LINE_CAP, PRINT_LINE_CHARS,
-                    STEPS_PER_SECOND, TEAMS)
+from .units import (EVENT_CAP, MATCH_SECONDS, MAX_MATCH_SECONDS, NS, PRINT_BYTE_CAP, PRINT_LINE_CAP,
+                    PRINT_LINE_CHARS, STEPS_PER_SECOND, TEAMS)
 
 _MAGIC = b"\x89MCAP0\r\n"
 # A zstd chunk this much larger than its compressed size is taken as a damaged size field; all
@@ -96,8 +96,9 @@ class _StrictReader(StreamReader):
 @dataclass(frozen=True)
 class Budget:
     """What a match file may hold, from what a real match of its length and robots can (the
-    engine's caps on printed lines and bytes, one pose record per physics step, a few hundred
-    other records per second), times a generous FACTOR; checked before anything is allocated."""
+    engine's caps on printed lines and bytes and on events a second (and its one note a second
+    of those dropped), one pose record per physics step, a few hundred other records per second),
+    times a generous FACTOR; checked before anything is allocated."""
 
     FACTOR = 4
     bytes: int            # all chunks decompressed
@@ -114,7 +115,7 @@ class Budget:
         lines = r * (PRINT_LINE_CAP + 10_000)                       # + crash tracebacks, notices
         printed = r * (PRINT_BYTE_CAP * 6 + lines // r * 200)       # JSON escapes a byte as up to 6
         return cls(bytes=f * (printed + int(d) * 512 * 1024 + (64 << 20)), lines=2 * lines,
-                   events=f * r * (int(d) * 1000 + 10_000), sees=f * r * steps, poses=steps,
+                   events=f * r * (int(d) * EVENT_CAP + 10_000), sees=f * r * steps, poses=steps,
                    others=f * (int(d) * 200 + 11_000))
 
     @classmethod

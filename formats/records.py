@@ -74,6 +74,7 @@ class EventKind(StrEnum):
     WARNING = "warning"               # message (and file, line for a robot's)
     DROPPED = "dropped"               # lines: printed lines over the per-robot cap
     ABORTED = "aborted"               # file, line, message: the recording was aborted here
+    EVENTS_DROPPED = "events_dropped"  # events, second: events over the per-robot cap in that second
 
 
 class ScoredFor(StrEnum):
@@ -651,6 +652,9 @@ class Event:
             _require(_opt(obj.get("exit_code"), is_small), "malformed exit code")
         elif kind == EventKind.DROPPED:
             _require(_opt(obj.get("lines"), is_small), "malformed dropped count")
+        elif kind == EventKind.EVENTS_DROPPED:
+            _require(_opt(obj.get("events"), is_small) and _opt(obj.get("second"), is_small),
+                     "malformed dropped events count")
         elif kind in (EventKind.WARNING, EventKind.ABORTED):
             _require(_opt(obj.get("message"), _is_str) and _opt(obj.get("file"), _is_str)
                      and _opt(obj.get("line"), is_small), "malformed warning")

@@ -87,6 +87,9 @@ MAX_MATCH_SECONDS = 3600.0           # the longest match a config may ask for
 PRINT_LINE_CHARS = 10_000            # characters of a printed line kept in one log line
 PRINT_LINE_CAP = 1_000_000           # lines kept per robot
 PRINT_BYTE_CAP = 50_000_000          # bytes (UTF-8) kept per robot
+# Events (motor, servo, GPIO writes, warnings) recorded per robot per simulated second; past it they
+# are counted and one events_dropped event says how many (a motor-flipping loop writes 50,000 a second).
+EVENT_CAP = 1_000
 
 # -- the camera and the markers (SPEC 4) ----------------------------------------------------------
 

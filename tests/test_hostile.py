@@ -96,6 +96,65 @@ def test_print_flood_byte_cap(simulate, monkeypatch):
     assert events(log, "dropped", zone=1)[0].data["lines"] > 0
 
 
+FLIP = """
+import time
+import robot
+R = robot.Robot()
+writes = 0
+start = time.time()
+while time.time() - start < 2.5:
+    R.motors[1] = 50
+    R.motors[1] = -50
+    writes += 2
+print(writes)
+"""
+
+
+def test_motor_flipping_is_capped_per_second_and_the_file_opens(simulate):
+    # tens of thousands of motor writes a second: past 1,000 events a second (EVENT_CAP) they are
+    # counted, not recorded; the file opens (the reader budgets 1,000 a second per robot, x4).
+    from robocon.formats.units import EVENT_CAP, NS
+
+    log, bad = contained(simulate, FLIP, duration=3)
+    assert bad["status"] == "finished"
+    writes = int(prints(log, 1)[0])
+    motor = events(log, "motor", zone=1)
+    dropped = events(log, "events_dropped", zone=1)
+    capped = [e for e in log.events if e.zone == 1 and e.kind not in ("started", "finished", "events_dropped")]
+    assert {e.kind for e in capped} == {"wait_start", "motor"}
+    per_second = [sum(1 for e in capped if e.t_ns // NS == s) for s in range(3)]
+    # Each second flips far past the cap: exactly the cap each (second 2 also the motor's stop).
+    assert per_second == [EVENT_CAP, EVENT_CAP, EVENT_CAP + 1]
+    assert writes > 10 * EVENT_CAP
+    # One note per second that dropped any, saying how many: together with those kept, every write
+    # (and the motor stopped as the program ends, recorded past the cap: the viewer must see it).
+    assert [e.data["second"] for e in dropped] == [0, 1, 2]
+    assert len(motor) + sum(e.data["events"] for e in dropped) == writes + 1
+    assert motor[-1].data["value"] == 0 and motor[-1].t_ns == events(log, "finished", zone=1)[0].t_ns
+    # The robot's console in the viewer says so.
+    from robocon.viewer.model import MatchView
+
+    notes = [c.text for c in MatchView(log).console_lines(1) if "not recorded" in c.text]
+    assert notes == [f"{e.data['events']} events (motor, servo, GPIO writes) in second {s} were not recorded "
+                     "(over the per-robot cap a second)" for s, e in enumerate(dropped)]
+    # Each note stands in time order: at the first event of the next second, or the program's end.
+    assert [e.t_ns // NS for e in dropped] == [1, 2, 2]
+
+
+def test_motor_flipping_file_opens_from_the_command_line(tmp_path):
+    import subprocess
+    import sys
+
+    (tmp_path / "flip.py").write_text(FLIP.replace("2.5", "1e9"))
+    rec = subprocess.run([sys.executable, "-m", "robocon", "record", "flip.py", "--duration", "3", "-q",
+                          "-o", "flip.mcap"], cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert rec.returncode == 0, rec.stderr
+    info = subprocess.run([sys.executable, "-m", "robocon", "info", "flip.mcap"], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=600)
+    assert info.returncode == 0, info.stdout + info.stderr
+    assert "over budget" not in info.stdout + info.stderr
+
+
 # -- what cannot run in simulated time (issue 16): refused at the call, for that robot only ----------
 
 REFUSALS = {

@@ -25,7 +25,8 @@ KINDS = ("print", "see", "error", "score")
 # Where a timeline mark points back to.
 _SRC_LOG, _SRC_EVENT, _SRC_SEE, _SRC_SCORE = 0, 1, 2, 3
 # Lifecycle events shown in a robot's console besides its printed lines.
-_CONSOLE_EVENTS = (EventKind.STARTED, EventKind.FINISHED, EventKind.CRASHED, EventKind.DROPPED, EventKind.ABORTED)
+_CONSOLE_EVENTS = (EventKind.STARTED, EventKind.FINISHED, EventKind.CRASHED, EventKind.DROPPED, EventKind.ABORTED,
+                   EventKind.EVENTS_DROPPED)
 
 
 @dataclass(frozen=True)
@@ -415,6 +416,10 @@ class MatchView:
             elif e.kind == EventKind.DROPPED:
                 entry = ConsoleLine(e.t_ns, "error", f"{e.data.get('lines', '?')} printed lines were dropped "
                                                      "(over the per-robot cap)", "")
+            elif e.kind == EventKind.EVENTS_DROPPED:
+                entry = ConsoleLine(e.t_ns, "error", f"{e.data.get('events', '?')} events (motor, servo, GPIO writes) "
+                                                     f"in second {e.data.get('second', '?')} were not recorded "
+                                                     "(over the per-robot cap a second)", "")
             elif e.kind == EventKind.ABORTED:
                 entry = ConsoleLine(e.t_ns, "error", "recording aborted: " + str(e.data.get("message", "")),
                                     _where(e.data.get("file"), e.data.get("line")))
