@@ -441,7 +441,7 @@ def diff(a, b):
 
     div = first_divergence(read_match(a), read_match(b))
     for line in divergence_report(div, (a, b)):
-        click.echo(line)
+        click.echo(terminal_safe(line))
     sys.exit(0 if div.same else 1)
 
 

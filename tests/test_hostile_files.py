@@ -67,6 +67,19 @@ def test_info_escapes_every_text_from_the_file(tmp_path):
     assert json.loads(result.output)["robots"][0]["program"] == hostile.NASTY + ".py"
 
 
+def test_diff_escapes_every_text_from_the_files(tmp_path):
+    # Two files whose every text differs, one of them all escapes: what diff prints of them (the
+    # differing inputs, printed lines and the file:line that printed them) is escaped.
+    nasty, plain = tmp_path / "escapes.mcap", tmp_path / "plain.mcap"
+    hostile.escapes_file(nasty)
+    plain.write_bytes(hostile.recording())
+    result = CliRunner().invoke(cli, ["diff", str(nasty), str(plain)])
+    assert result.exit_code == 1, result.output
+    assert_no_raw(result.output)
+    assert "robot 0's output differs" in result.output
+    assert f"({terminal_safe(hostile.NASTY)}.py:" in result.output  # the file that printed the line
+
+
 def test_record_escapes_what_programs_print(tmp_path):
     (tmp_path / "bot.py").write_text(f"import robot\nR = robot.Robot()\nprint({hostile.NASTY!r})\n"
                                      f"raise ValueError({hostile.CLEAR!r})\n")
