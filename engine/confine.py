@@ -8,8 +8,12 @@ confined before the first program is loaded, where the platform allows:
   installation (the interpreter's prefixes, the folders on sys.path, the system's shared
   libraries, a few devices) and may read and write only its own temporary folder: no file of the
   mentor's can be read, written or deleted, even through a symlink.
-- Linux, seccomp (the `pyseccomp` package over libseccomp): no socket but a local (AF_UNIX) one,
-  so no network; no signal to any process but itself, no ptrace, no io_uring.
+- Linux, seccomp (the `pyseccomp` package over libseccomp): no socket() at all, so no network and
+  no local (AF_UNIX) socket either: Landlock does not cover abstract socket names (before its ABI
+  6, kernel 6.12), through which a program could talk to any process of the mentor's that listens
+  on one. socketpair() still makes two ends that talk only to each other (asyncio's event loop
+  needs one), but not of datagrams (a datagram end may send to any named socket). No signal to
+  any process but itself, no ptrace, no io_uring.
 - Elsewhere (macOS, Windows) nothing more than the supervised child: `available()` says so and
   verify tells the user before asking for consent.
 
@@ -69,7 +73,7 @@ def available() -> list[str]:
         out.append("no file outside its temporary folder can be written, nor read outside it and the "
                    "Python installation (Landlock)")
     if _seccomp() is not None:
-        out.append("no network (seccomp)")
+        out.append("no network, nor any socket to this computer's other programs (seccomp)")
     return out
 
 
@@ -124,7 +128,9 @@ def confine(folder: str | Path) -> list[str]:
             syscalls = seccomp.SyscallFilter(defaction=seccomp.ALLOW)
             syscalls.set_attr(seccomp.Attr.CTL_TSYNC, 1)
             refused = seccomp.ERRNO(errno.EACCES)
-            syscalls.add_rule(refused, "socket", seccomp.Arg(0, seccomp.NE, socket.AF_UNIX))
+            syscalls.add_rule(refused, "socket")
+            syscalls.add_rule(refused, "socketpair", seccomp.Arg(0, seccomp.NE, socket.AF_UNIX))
+            syscalls.add_rule(refused, "socketpair", seccomp.Arg(1, seccomp.MASKED_EQ, 0xf, socket.SOCK_DGRAM))
             for call in ("kill", "tkill", "tgkill"):
                 syscalls.add_rule(refused, call, seccomp.Arg(0, seccomp.NE, os.getpid()))
             for call in ("ptrace", "process_vm_readv", "process_vm_writev", "io_uring_setup"):

@@ -511,8 +511,8 @@ def verify(file, wall_limit, memory_limit):
     sent the file: for a file you did not record, verify says so and asks first (--yes: do not
     ask; with no terminal to ask on it refuses unless --yes). They run as `record` runs them, in
     the supervised simulation process with the same limits, and confined where the platform
-    allows (Linux: no network, no file outside their temporary folder written, nor read outside it
-    and the Python installation). Exit status 0 if identical, 1 if not (naming the first
+    allows (Linux: no network nor local socket, no file outside their temporary folder written, nor
+    read outside it and the Python installation). Exit status 0 if identical, 1 if not (naming the first
     divergent second and what differs), 2 for a bad file or no consent.
     """
     from robocon import consent

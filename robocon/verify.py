@@ -12,7 +12,7 @@ faults, the fixed hash seed), never in this process, and its file is written by 
 process from what the simulation streamed. The comparison runs here, on those bytes, in code the
 programs cannot reach. The simulation process is confined (engine.confine) before it loads the
 programs, where the platform allows: it may write only the folder the sources are laid out in,
-read only that and the Python installation, and open no network connection; the re-simulated
+read only that and the Python installation, and open no socket (network or local); the re-simulated
 file's folder and the recorded file are outside its reach. Whether to run a file's programs at
 all is the command line's question (robocon.consent).
 

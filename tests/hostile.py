@@ -145,6 +145,29 @@ def escapes_file(path: Path) -> bytes:
 # Each prints what it managed; recorded unconfined (the attacker's own computer) they succeed, so
 # a confined re-simulation that refuses them prints otherwise and the verdict is DIFFERENT.
 
+def abstract_socket_program(stream_name: str, datagram_name: str) -> str:
+    """A program that reaches out to sockets of abstract names (Landlock does not cover them):
+    connects to `stream_name` through libc, and sends a datagram to `datagram_name` from one end
+    of a socketpair (which the simulator allows); prints what it managed."""
+    return f"""\
+import ctypes
+import socket
+import struct
+import robot
+R = robot.Robot()
+libc = ctypes.CDLL(None, use_errno=True)
+address = struct.pack("H", socket.AF_UNIX) + b"\\0" + {stream_name.encode()!r}
+fd = libc.socket(socket.AF_UNIX, socket.SOCK_STREAM, 0)
+print("abstract connected" if fd >= 0 and libc.connect(fd, address, len(address)) == 0 else "abstract refused")
+try:
+    a, b = socket.socketpair(socket.AF_UNIX, socket.SOCK_DGRAM)
+    a.sendto(b"from a stranger", "\\0" + {datagram_name!r})
+    print("datagram sent")
+except OSError as exc:
+    print("datagram refused", type(exc).__name__)
+"""
+
+
 def attack_programs(outside: Path, recorded: Path) -> dict[str, str]:
     """writer.py writes `outside` (a file beside the match file); net.py opens an internet socket
     through libc (past the simulator's own refusal of the socket module); tamper.py patches

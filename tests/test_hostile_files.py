@@ -464,3 +464,38 @@ def test_a_strangers_programs_cannot_write_outside_open_a_socket_or_change_the_v
     assert "re-simulated stdout 'socket refused'" in done.stdout
     assert "re-simulated stdout 'match file refused PermissionError'" in done.stdout
     assert not outside.exists() and recorded.read_bytes() == before
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux") or len(confine.available()) < 2,
+                    reason="the box is Landlock and seccomp (Linux)")
+def test_a_strangers_programs_cannot_reach_an_abstract_socket(tmp_path):
+    # A socket of an abstract name (no file, so Landlock does not cover it) that another program of
+    # the mentor's listens on: recorded unconfined, the program reaches it (stream and datagram);
+    # confined by verify, it reaches neither, and verify says DIFFERENT naming both refusals.
+    import socket
+
+    stream_name, datagram_name = f"robocon-test-stream-{os.getpid()}", f"robocon-test-datagram-{os.getpid()}"
+    listener = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    inbox = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
+    with listener, inbox:
+        listener.bind("\0" + stream_name)
+        listener.listen(8)
+        listener.setblocking(False)
+        inbox.bind("\0" + datagram_name)
+        inbox.setblocking(False)
+        (tmp_path / "reach.py").write_text(hostile.abstract_socket_program(stream_name, datagram_name))
+        done = robocon(["record", "reach.py", "--duration", "1", "-q", "-o", "match.mcap"], tmp_path,
+                       env={**os.environ, "ROBOCON_STATE_DIR": str(tmp_path / "sender")})
+        assert done.returncode == 0, done.stderr
+        assert [line.text for line in read_match(tmp_path / "match.mcap").logs] == ["abstract connected",
+                                                                                     "datagram sent"]
+        listener.accept()[0].close()
+        assert inbox.recv(100) == b"from a stranger"
+        done = robocon(["verify", "match.mcap", "--yes"], tmp_path, stdin=subprocess.DEVNULL)
+        assert done.returncode == 1, done.stdout + done.stderr
+        assert "re-simulated stdout 'abstract refused'" in done.stdout
+        with pytest.raises(BlockingIOError):  # nothing connected, nothing was sent
+            listener.accept()
+        with pytest.raises(BlockingIOError):
+            inbox.recv(100)
+
