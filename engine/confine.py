@@ -4,10 +4,11 @@ A match file carries its programs' source; re-simulating it runs them, like any 
 file's sender. The supervised child that does it (watchdog, memory cap, contained faults) is
 confined before the first program is loaded, where the platform allows:
 
-- Linux, Landlock (kernel 5.13+; the `landlock` package): the child may read only the Python
-  installation (the interpreter's prefixes, the folders on sys.path, the system's shared
+- Linux, Landlock (kernel 5.13+; engine/landlock.py calls it): the child may read only the
+  Python installation (the interpreter's prefixes, the folders on sys.path, the system's shared
   libraries, a few devices) and may read and write only its own temporary folder: no file of the
-  mentor's can be read, written or deleted, even through a symlink.
+  mentor's can be read, written or deleted, even through a symlink. From kernel 6.12 (Landlock
+  ABI 6) it also reaches no abstract UNIX socket outside the box.
 - Linux, seccomp (the `pyseccomp` package over libseccomp): no socket() at all, so no network and
   no local (AF_UNIX) socket either: Landlock does not cover abstract socket names (before its ABI
   6, kernel 6.12), through which a program could talk to any process of the mentor's that listens
@@ -46,14 +47,9 @@ class ConfinementError(RuntimeError):
 def _landlock():
     if not sys.platform.startswith("linux"):
         return None
-    try:
-        import landlock
-    except ImportError:
-        return None
-    try:
-        return landlock if landlock.landlock_abi_version() >= 1 else None
-    except Exception:  # the kernel has no Landlock (too old, or disabled)
-        return None
+    from robocon.engine import landlock
+
+    return landlock if landlock.abi_version() >= 1 else None  # 0: too old a kernel, or disabled
 
 
 def _seccomp():
@@ -138,17 +134,14 @@ def confine(folder: str | Path) -> list[str]:
         except Exception as exc:
             raise ConfinementError(f"the seccomp filter could not be built: {exc}") from exc
     if landlock is not None:
-        FS = landlock.FSAccess
-        read = FS.READ_FILE | FS.READ_DIR | FS.EXECUTE
+        A = landlock.Access
         try:
             rules = landlock.Ruleset()
             for path in read_only_paths():
                 if path in _SYSTEM_WRITE:
-                    rules.allow(path, rules=FS.READ_FILE | FS.WRITE_FILE | FS.TRUNCATE)
-                elif os.path.isdir(path):
-                    rules.allow(path, rules=read)
+                    rules.allow(path, A.READ_FILE | A.WRITE_FILE | A.TRUNCATE)
                 else:
-                    rules.allow(path, rules=FS.READ_FILE | FS.EXECUTE)
+                    rules.allow(path, A.READ_FILE | A.READ_DIR | A.EXECUTE)  # a file's: read, execute
             rules.allow(folder)
             rules.apply()
         except Exception as exc:

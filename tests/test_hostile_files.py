@@ -499,3 +499,62 @@ def test_a_strangers_programs_cannot_reach_an_abstract_socket(tmp_path):
         with pytest.raises(BlockingIOError):
             inbox.recv(100)
 
+
+def test_landlock_structures_and_rights_by_hand():
+    # The kernel's structs (include/uapi/linux/landlock.h): the path rule is packed, 8 + 4 bytes;
+    # the ruleset's attributes are three u64 (fs, net from ABI 4, scoped from ABI 6). ABI 1 knows
+    # rights 0-12, ABI 2 adds REFER (13), ABI 3 TRUNCATE (14), ABI 5 IOCTL_DEV (15).
+    import ctypes
+
+    from robocon.engine import landlock
+
+    assert ctypes.sizeof(landlock._PathBeneathAttr) == 12 and ctypes.sizeof(landlock._RulesetAttr) == 24
+    assert [int(landlock.handled(abi)) for abi in (1, 2, 3, 4, 5, 6)] == [0x1fff, 0x3fff, 0x7fff, 0x7fff, 0xffff,
+                                                                        0xffff]
+
+
+_RULESET_CHILD = """
+import json, os, socket, sys
+from robocon.engine import landlock
+box, outside, name = sys.argv[1:]
+rules = landlock.Ruleset()
+rules.allow(box)
+rules.apply()
+got = {"scoped": rules.scoped}
+def attempt(what, do):
+    try:
+        do()
+        got[what] = "allowed"
+    except OSError as exc:
+        got[what] = type(exc).__name__
+attempt("write inside", lambda: open(os.path.join(box, "x"), "w").close())
+attempt("read outside", lambda: open(outside).close())
+attempt("list the root", lambda: os.listdir("/"))
+attempt("abstract socket", lambda: socket.socket(socket.AF_UNIX).connect("\\0" + name))
+print(json.dumps(got))
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux") or confine._landlock() is None,
+                    reason="Landlock is a Linux kernel's (5.13+)")
+def test_landlock_ruleset_confines_a_process(tmp_path):
+    # A process that allowed itself only its box: it writes there, reads nothing outside, and
+    # (from ABI 6) reaches no abstract socket that a process outside listens on.
+    import json
+    import socket
+
+    box, outside = tmp_path / "box", tmp_path / "outside.txt"
+    box.mkdir()
+    outside.write_text("the mentor's")
+    name = f"robocon-test-landlock-{os.getpid()}"
+    with socket.socket(socket.AF_UNIX) as listener:
+        listener.bind("\0" + name)
+        listener.listen(1)
+        done = subprocess.run([sys.executable, "-c", _RULESET_CHILD, str(box), str(outside), name],
+                              capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    got = json.loads(done.stdout)
+    assert (box / "x").exists()
+    assert got["write inside"] == "allowed"
+    assert got["read outside"] == got["list the root"] == "PermissionError"
+    assert got["abstract socket"] == ("PermissionError" if got["scoped"] else "allowed")
