@@ -159,7 +159,7 @@ class Words:
         self.size, self.words = size, words
         self.bytes = words.view(np.uint8)
         self.data = memoryview(self.bytes)[:size]   # the buffer's bytes, for slicing
-        self._views: dict[str, np.ndarray] = {}
+        self._views: dict[np.dtype, np.ndarray] = {}
 
     @staticmethod
     def buffer(size: int) -> np.ndarray:
@@ -168,14 +168,15 @@ class Words:
         words[size // 8:] = 0
         return words
 
-    def at(self, dtype: str, offsets: np.ndarray) -> np.ndarray:
-        """The numbers of `dtype` ("u1", "<u2", "<u4", "<u8") at `offsets` (within the buffer):
-        one gather from a view of the buffer with a stride of one byte (numpy reads unaligned)."""
+    def at(self, dtype, offsets: np.ndarray) -> np.ndarray:
+        """The numbers of `dtype` ("u1", "<u2", "<u4", "<u8", or a structured dtype of several) at
+        `offsets` (within the buffer): one gather from a view of the buffer with a stride of one
+        byte (numpy reads unaligned)."""
         offsets = np.asarray(offsets, np.int64)
+        dtype = np.dtype(dtype)
         view = self._views.get(dtype)
         if view is None:
-            width = np.dtype(dtype).itemsize
-            view = np.ndarray((len(self.bytes) - width + 1,), dtype, buffer=self.words, strides=(1,))
+            view = np.ndarray((len(self.bytes) - dtype.itemsize + 1,), dtype, buffer=self.words, strides=(1,))
             self._views[dtype] = view
         return view[offsets]
 
@@ -219,6 +220,7 @@ _ROBOT_MASK = np.uint64((1 << 56) - 1)
 _AFTER_ZONE = _word(b'","times')
 _LEVEL = _word(b'level":\0')           # level":L, L masked out
 _LINE = _word(b',"line":')
+_TWO_WORDS = np.dtype([("first", "<u8"), ("second", "<u8")])   # 16 bytes read at once
 
 
 def index_chunk_lines(data: bytes, start: np.ndarray, end: np.ndarray, t_ns: np.ndarray, words: Words | None = None,
@@ -244,8 +246,9 @@ def index_chunk_lines(data: bytes, start: np.ndarray, end: np.ndarray, t_ns: np.
     zpos = end - tail.astype(np.int64) - 1                         # the zone digit
     fast = (zpos - 7 >= start + 8) & (end - start >= 60)
     z = np.where(fast, zpos, start + 8)
-    before = words.at("<u8", z - 7)
-    fast &= ((before & _ROBOT_MASK) == _ROBOT) & (words.at("<u8", z + 1) == _AFTER_ZONE)
+    around = words.at(_TWO_WORDS, z - 7)                          # :"robotZ and ","times
+    before = around["first"]
+    fast &= ((before & _ROBOT_MASK) == _ROBOT) & (around["second"] == _AFTER_ZONE)
     digit = (before >> np.uint64(56)).astype(np.int64) - ord("0")
     fast &= (digit >= 0) & (digit < len(TEAMS))
     todo = fast.copy()                                             # zone known; stream still to find
@@ -268,8 +271,9 @@ def index_chunk_lines(data: bytes, start: np.ndarray, end: np.ndarray, t_ns: np.
         lpos = start[rows] + 8 + flen                              # ,"level":L,"line":
         fits = lpos + 18 <= end[rows]
         lpos = np.where(fits, lpos, start[rows])
-        level_word = words.at("<u8", lpos + 2)                     # level":L then ,"line": (only keys)
-        match = fits & ((level_word & _ROBOT_MASK) == _LEVEL) & (words.at("<u8", lpos + 10) == _LINE)
+        pair = words.at(_TWO_WORDS, lpos + 2)                      # level":L then ,"line": (only keys)
+        level_word = pair["first"]
+        match = fits & ((level_word & _ROBOT_MASK) == _LEVEL) & (pair["second"] == _LINE)
         level = (level_word >> np.uint64(56)).astype(np.int64) - ord("0")
         codes = np.full(len(rows), -1, np.int64)
         for lv, code in _STREAM_CODE.items():

@@ -50,6 +50,9 @@ _DATA_RECORDS = (Header, Chunk, Attachment, Metadata, DataEnd)
 _LOOSE_RECORDS = (Schema, Channel, Message)
 _MESSAGE_OPCODE, _CHANNEL_OPCODE = 0x05, 0x04
 _MESSAGE_FIXED = 2 + 4 + 8 + 8  # channel id, sequence, log time, publish time
+# A message record's opcode and length, then its channel id, (sequence,) log time.
+_MESSAGE_HEAD = np.dtype({"names": ["opcode", "length", "channel", "log_time"], "formats": ["u1", "<u8", "<u2", "<u8"],
+                          "offsets": [0, 1, 9, 15], "itemsize": 23})
 _MAX_TIME = (1 << 63) - 1
 
 
@@ -243,13 +246,14 @@ def _indexed(words: Words, indexes: list[_Index]) -> tuple[np.ndarray, ...] | No
         offs = np.sort(offs)
     # Each entry must be a message record and together they must tile the chunk; the channel and
     # time are the records' own (an index is outside the chunk's CRC).
-    lengths = words.at("<u8", offs + 1).astype(np.int64)
-    ok = (words.at("u1", offs) == _MESSAGE_OPCODE) & (lengths >= _MESSAGE_FIXED)
+    head = words.at(_MESSAGE_HEAD, offs)  # each record's opcode, length, channel and time in one gather
+    lengths = head["length"].astype(np.int64)
+    ok = (head["opcode"] == _MESSAGE_OPCODE) & (lengths >= _MESSAGE_FIXED)
     ends = offs + 9 + lengths
     if not ok.all() or offs[0] != 0 or ends[-1] != words.size or (offs[1:] != ends[:-1]).any():
         return None
-    chans = words.at("<u2", offs + 9).astype(np.int64)
-    stamps = words.at("<u8", offs + 15)
+    chans = head["channel"].astype(np.int64)
+    stamps = np.ascontiguousarray(head["log_time"])
     return offs, lengths, chans, stamps
 
 

@@ -507,7 +507,7 @@ class MatchView:
         lines = self.lines
         traceback = np.int8(STREAMS.index(Stream.TRACEBACK))
         other = np.lexsort((np.asarray(src, np.int64), np.asarray(t, np.int64))) if t else np.zeros(0, np.int64)
-        line_kinds = np.where(lines.stream == traceback, KINDS.index("error"), KINDS.index("print")).astype(np.int8)
+        line_kinds = np.where(lines.stream == traceback, np.int8(KINDS.index("error")), np.int8(KINDS.index("print")))
         if len(lines.t_ns) > 1 and (lines.t_ns[1:] < lines.t_ns[:-1]).any():
             order = np.argsort(lines.t_ns, kind="stable")  # lines made by hand may not be in time order
             t_lines, line_idx, line_zone, line_kinds = lines.t_ns[order], order.astype(np.int32), lines.zone[order], \
