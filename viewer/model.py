@@ -209,9 +209,9 @@ def _shown_see(rec: SeeRecord) -> SeeRecord:
 
 
 def _spliced(base: np.ndarray, at: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """np.insert(base, at, values) for ascending `at`, by slices when they are few (a few copies of
-    a large base instead of np.insert's masks over it)."""
-    if len(at) > 4096:
+    """np.insert(base, at, values) for ascending `at`, by slices when they are few against a large
+    base (a printed-line flood: a few copies of it instead of np.insert's masks over it)."""
+    if len(at) > 4096 or len(at) * 1000 > len(base):
         return np.insert(base, at, values)
     out = np.empty(len(base) + len(at), base.dtype)
     prev = 0
