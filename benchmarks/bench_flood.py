@@ -93,7 +93,7 @@ def main():
             if args.against:
                 subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(tmp / "against")],
                                check=True)
-        print(f"four-flooder file {path.stat().st_size / 1e6:.1f} MB")
+        print(f"{path.name}: {path.stat().st_size / 1e6:.1f} MB")
         for what in ("info", "replay open"):
             for name in trees:
                 rs = runs[name, what]
