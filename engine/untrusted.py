@@ -70,8 +70,8 @@ SAFE_DUNDERS = frozenset("""
 
 # The robot's `sys`: names refused (the module table, the import system, frames, tracing).
 SYS_REFUSED = frozenset({"modules", "meta_path", "path_hooks", "path_importer_cache", "settrace",
-                         "setprofile", "gettrace", "getprofile", "monitoring", "setrecursionlimit",
-                         "getrefcount", "getobjects", "call_tracing"})
+                         "setprofile", "gettrace", "getprofile", "monitoring", "getrefcount", "getobjects",
+                         "call_tracing"})
 # Names refused in the robot's copies of standard modules.
 MODULE_REFUSED = {
     "traceback": frozenset({"walk_stack", "walk_tb"}),

@@ -70,7 +70,6 @@ REFUSED = {
     "exec(compile('x = 1', 's', 'exec').replace(co_consts=(2, None)))": "code.replace()",
     "vars(R)": "vars() of Robot",
     "print(__builtins__)": "the attribute __builtins__",
-    "import sys\nsys.setrecursionlimit(50)": "sys.setrecursionlimit",
     "import builtins\nbuiltins.__import__('gc')": "import gc",
     "f = lambda: 0\nf.__code__": "the attribute __code__",
     "import asyncio\nasyncio.subprocess": "import asyncio.subprocess",
@@ -90,6 +89,35 @@ def test_refused_with_untrusted(simulate, attack):
     assert robot["error"]["message"].startswith(REFUSED[attack] + ": refused with --untrusted")
     assert robot["error"]["line"] == body.count("\n") - 1
     assert prints(log, 0) == []
+
+
+def test_a_robots_recursion_limit_is_its_own_with_untrusted(simulate):
+    # Each robot has its own recursion limit (engine/patches.py), so --untrusted lets a program
+    # set it: robot 0 recurses no deeper than its 100, robot 1 and the engine keep theirs.
+    import sys
+    limit = sys.getrecursionlimit()
+    sets = """
+        import sys, time
+        sys.setrecursionlimit(100)
+        def down(n):
+            return 0 if n == 0 else 1 + down(n - 1)
+        time.sleep(0.5)
+        try:
+            down(150)
+        except RecursionError:
+            print("too deep", sys.getrecursionlimit())
+    """
+    plain = f"""
+        import sys, time
+        def down(n):
+            return 0 if n == 0 else 1 + down(n - 1)
+        time.sleep(0.25)
+        print(down(150), sys.getrecursionlimit() == {limit})
+    """
+    log, _ = simulate({"a.py": sets, "b.py": plain}, duration=1, extra=UNTRUSTED)
+    assert prints(log, 0) == ["too deep 100"] and prints(log, 1) == ["150 True"]
+    assert [r["status"] for r in log.result.to_json()["robots"]] == ["finished", "finished"]
+    assert sys.getrecursionlimit() == limit
 
 
 HONEST = """
