@@ -7,9 +7,9 @@ random stream and its log; anywhere else (the engine, the CLI) they call the ori
 
 What cannot run in simulated time, or would reach beyond the robot (other processes, threads,
 signals, the network, the state of the shared process), is refused at the call for that robot
-only: the table REFUSED below is the whole list. Waiting in a selector (asyncio's event loop)
-passes simulated time. Code a program compiles itself (exec, eval, compile) is instrumented like
-its modules, so its loops cost time too.
+only: the table REFUSED below is the whole list. Waiting in a selector (asyncio's event loop),
+on a lock, an event or a queue (engine/waits.py) passes simulated time. Code a program compiles
+itself (exec, eval, compile) is instrumented like its modules, so its loops cost time too.
 """
 
 from __future__ import annotations
@@ -40,6 +40,7 @@ from robocon.engine.instrument import CHECK, GUARD, ITER, TICK, compile_instrume
 from robocon.engine.process import SysModule
 from robocon.engine.scheduler import ProgramExit
 from robocon.engine.untrusted import refused
+from robocon.engine.waits import patch_waits
 from robocon.formats.records import Stream
 from robocon.formats.units import EPOCH_NS, NS
 from robocon.robot.context import current_context
@@ -800,9 +801,11 @@ def patched():
     # Each robot's sys.stdin, stdout and stderr are its own, on the real module too (process.py).
     replace(sys, "__class__", SysModule)
     time_orig = {name: getattr(time, name) for name in dir(time) if not name.startswith("_")}
-    for name, func in _make_time_functions(time_orig).items():
+    time_funcs = _make_time_functions(time_orig)
+    for name, func in time_funcs.items():
         replace(time, name, func)
     setattr(time.time, _PATCHED, True)
+    patch_waits(replace, time_orig, time_funcs)
     for name, func in _make_random_functions(random._inst).items():
         replace(random, name, func)
     replace(random, "Random", _SeededRandom)

@@ -393,3 +393,92 @@ def test_select_waits_in_simulated_time(simulate):
         print(len(select.select([b], [], [], 10)[0]), round(time.time() - start, 3))
     """, duration=2)
     assert prints(log, 1) == ["([], [], []) 1.5", "1 1.5"]
+
+
+WAITS = """
+    import queue
+    import sched
+    import threading
+    import time
+    import robot
+    R = robot.Robot()
+    def took(what, result, start):
+        print(what, result, round(time.monotonic() - start, 3))
+    start = time.monotonic()
+    took("event", threading.Event().wait(0.5), start)
+    lock = threading.Lock()
+    lock.acquire()
+    start = time.monotonic()
+    took("lock", lock.acquire(timeout=0.25), start)
+    took("held", lock.acquire(False), start)
+    lock.release()
+    with lock:
+        took("with", lock.locked(), start)
+    cond = threading.Condition()
+    with cond:
+        start = time.monotonic()
+        took("condition", cond.wait(0.25), start)
+        took("wait_for", cond.wait_for(lambda: False, timeout=0.125), start)
+    start = time.monotonic()
+    took("semaphore", threading.Semaphore(0).acquire(timeout=0.25), start)
+    q = queue.Queue()
+    start = time.monotonic()
+    try:
+        q.get(timeout=0.5)
+    except queue.Empty:
+        took("queue", "empty", start)
+    q.put(7)
+    took("queue", q.get(timeout=5), start)
+    start = time.monotonic()
+    try:
+        queue.SimpleQueue().get(timeout=0.25)
+    except queue.Empty:
+        took("simple", "empty", start)
+    s = sched.scheduler()
+    start = time.monotonic()
+    s.enter(0.5, 1, lambda: took("sched", "ran", start))
+    s.run()
+    e = threading.Event()
+    e.set()
+    start = time.monotonic()
+    took("set", e.wait(10), start)
+    print("waiting for good")
+    threading.Event().wait()
+    print("not reached")
+"""
+
+WAITED = ["event False 0.5", "lock False 0.25", "held False 0.25", "with True 0.25", "condition False 0.25",
+          "wait_for False 0.375", "semaphore False 0.25", "queue empty 0.5", "queue 7 0.5",
+          "simple empty 0.25", "sched ran 0.5", "set True 0.0", "waiting for good"]
+
+
+def test_waits_on_locks_events_and_queues_pass_simulated_time(simulate):
+    # A robot has no other thread, so nothing can set its event or release its lock while it
+    # waits: Event().wait(0.5) is a sleep of 0.5 s of the robot's own time (the clock reads
+    # exactly that, so no real time was waited), and a wait for good waits out the match with
+    # a warning at its line; the other robot is untouched.
+    log, bad = contained(simulate, WAITS, duration=5)
+    assert prints(log, 1) == WAITED and bad["status"] == "running"
+    [warning] = events(log, "warning", zone=1)
+    assert warning.data["line"] == WAITS.count("\n") - 1 and "waits for good" in warning.data["message"]
+
+
+def test_waits_pass_simulated_time_with_untrusted_too(simulate):
+    # queue is on --untrusted's allowlist (threading is not): its waits are sleeps there too.
+    log, bad = contained(simulate, """
+        import queue
+        import time
+        import robot
+        R = robot.Robot()
+        start = time.monotonic()
+        try:
+            queue.Queue().get(timeout=0.5)
+        except queue.Empty:
+            print("queue", round(time.monotonic() - start, 3))
+        try:
+            queue.SimpleQueue().get(timeout=0.25)
+        except queue.Empty:
+            print("simple", round(time.monotonic() - start, 3))
+    """, duration=3, extra="untrusted = true\n")
+    assert prints(log, 1) == ["queue 0.5", "simple 0.75"], bad.get("error")
+    assert bad["status"] == "finished"
