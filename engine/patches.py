@@ -210,13 +210,33 @@ def _own_stream(ctx, name, default):
     return default if view is None else view.streams.get(name, default)
 
 
-class _RobotStream:
+class _Shared:
+    """An object every robot shares (its sys.stdin, stdout and stderr): robot code cannot set
+    or delete its attributes (as a real stream's `write` is read-only), so no robot changes
+    another's."""
+
+    def _read_only(self, name):
+        if _ctx() is not None:
+            raise AttributeError(f"{self._what}'s attribute {name!r} is read-only (assign {self._what} "
+                                 "itself to a stream of your own: it stays this robot's)")
+
+    def __setattr__(self, name, value):
+        self._read_only(name)
+        object.__setattr__(self, name, value)
+
+    def __delattr__(self, name):
+        self._read_only(name)
+        object.__delattr__(self, name)
+
+
+class _RobotStream(_Shared):
     """sys.stdout / sys.stderr: a robot's writes go to its log (or to the stream its program
     assigned to sys.stdout), everything else passes through."""
 
     def __init__(self, name, real):
         self._name = name
         self._real = real
+        self._what = f"sys.{name}"
 
     def write(self, text):
         ctx = _ctx()
@@ -253,12 +273,13 @@ class _RobotStream:
         return getattr(self._real, name)
 
 
-class _RobotStdin:
+class _RobotStdin(_Shared):
     """sys.stdin: a robot has no keyboard, so it reads end-of-file (or from the stream its
     program assigned to sys.stdin); others read the real stdin."""
 
     def __init__(self, real):
         self._real = real
+        self._what = "sys.stdin"
 
     def _source(self):
         ctx = _ctx()

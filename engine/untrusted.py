@@ -13,9 +13,13 @@ eval and compile) is held to the rules below, kept in this one place:
 - ATTRIBUTES: none of FORBIDDEN_ATTRIBUTES of anything (frames, code, closures, the owner of a
   bound method, a function's globals, a class's subclasses); no private attribute (`_name`,
   `__dict__`; SAFE_DUNDERS are readable) of the engine's objects (its Robot and what it
-  returns, its streams and files); no changing the engine's classes or objects, and no
-  module's `__dict__`. The same through
-  getattr(), setattr(), delattr(), hasattr(), vars() and operator.attrgetter().
+  returns, its streams and files); no changing the engine's classes, objects or functions, and
+  no module's `__dict__` nor a built-in type's (object's and type's hold the raw setters). The
+  same through getattr(), setattr(), delattr(), hasattr(), vars(), operator.attrgetter() and
+  methodcaller() and string.Formatter; the generic setters (`object.__setattr__`,
+  `type.__setattr__`, `super().__setattr__`, however a program comes by them) check at the
+  call what they are asked to set, and the library functions that set a class's attributes
+  (dataclasses.dataclass, functools.total_ordering & co.) refuse the engine's.
 - NAMES: `globals()`, and `vars()` and `locals()` of a module's namespace, which hold the
   simulator's time-charging hooks; `__builtins__`. (No program may name the hooks themselves,
   `__robocon_*`, with or without --untrusted: engine/instrument.py refuses them.)
@@ -31,8 +35,13 @@ code that runs inside it): for code nobody can vouch for, run it in a machine of
 
 from __future__ import annotations
 
+import _string
+import abc
 import builtins
+import dataclasses
+import functools
 import operator
+import string
 import sys
 import types
 
@@ -102,6 +111,7 @@ def _engine_module(module) -> bool:
 # attribute set goes through (bounded: a program may make classes without end).
 _INSTANCES_OWNED: dict[type, bool] = {}
 _CACHED_TYPES = 10_000
+_FUNCTION = types.FunctionType   # never cached: whose a function is, is its own __module__
 
 
 def _engine_owned(obj) -> bool:
@@ -111,6 +121,8 @@ def _engine_owned(obj) -> bool:
     owned = _INSTANCES_OWNED.get(cls)
     if owned is not None:
         return owned
+    if cls is _FUNCTION:   # the engine's functions (their defaults, their __dict__): each its own
+        return _engine_module(obj.__module__)
     if isinstance(obj, types.ModuleType):
         return _engine_module(getattr(obj, "__name__", None))
     if isinstance(obj, type):
@@ -125,8 +137,11 @@ def check_attribute(obj, name: str, store: bool = False) -> None:
     """Raise the refusal if robot code may not get (store: set or delete) `obj.<name>`."""
     if name in FORBIDDEN_ATTRIBUTES or name.startswith("__robocon"):
         raise refused(f"the attribute {name}")
-    if (store or (name[:1] == "_" and name not in SAFE_DUNDERS)) and _engine_owned(obj):
-        owner = obj.__name__ if isinstance(obj, (type, types.ModuleType)) else type(obj).__name__
+    if (store or (name[:1] == "_" and name not in SAFE_DUNDERS)) and _engine_owned(
+            # super(C, x) reaches x's attributes (and its class's): it is x's for these rules
+            target := obj.__self__ if type(obj) is super and obj.__self__ is not None else obj):
+        owner = (target.__qualname__ if isinstance(target, types.FunctionType) else target.__name__
+                 if isinstance(target, (type, types.ModuleType)) else type(target).__name__)
         raise refused(f"{'changing ' if store else ''}{owner}.{name}")
     if name in _BY_TYPE:
         _BY_TYPE[name](obj, name, store)
@@ -139,25 +154,65 @@ def _code_replace(obj, name, store):
         raise refused("code.replace()")
 
 
-def _module_dict(obj, name, store):
+_HEAPTYPE = 1 << 9   # Py_TPFLAGS_HEAPTYPE: a class made by a class statement, not built into Python
+
+
+def _raw_dict(obj, name, store):
+    """A module's namespace, and the raw descriptors of Python's built-in types (object's and
+    type's hold __setattr__, __getattribute__, __reduce_ex__ and __subclasses__ unchecked)."""
     if isinstance(obj, types.ModuleType):
         raise refused(f"the __dict__ of module {obj.__name__}")
-
-
-def _type_setattr(obj, name, store):
-    if obj is type or obj is object:
-        raise refused(f"the attribute {name}")
+    if isinstance(obj, type) and not obj.__flags__ & _HEAPTYPE:
+        raise refused(f"the __dict__ of the built-in type {obj.__name__}")
 
 
 # Names refused of some objects only.
-_BY_TYPE = {"replace": _code_replace, "__dict__": _module_dict, "__setattr__": _type_setattr,
-            "__delattr__": _type_setattr}
+_BY_TYPE = {"replace": _code_replace, "__dict__": _raw_dict}
+
+# The generic setters (object.__setattr__, type.__setattr__ and what any class or super()
+# hands out of them) change whatever they are given: robot code gets them checked.
+SETTERS = frozenset({"__setattr__", "__delattr__"})
+
+
+def checked_setter(obj, name):
+    """`obj.<name>` (a SETTERS name) as robot code gets it: refusing, at the call, to set or
+    delete what a robot may not (an attribute of the engine's classes or objects, of type or
+    object), and doing anything else as the real one does: `object.__setattr__(self, ...)` in a
+    program's own class works."""
+    real = getattr(obj, name)
+    bound = isinstance(real, (types.MethodWrapperType, types.MethodType))
+    target = real.__self__ if bound else None
+
+    def setter(*args):
+        given = (target, *args) if bound else args
+        if len(given) > 1 and isinstance(given[1], str):
+            check_attribute(given[0], given[1], store=True)
+        return real(*args)
+
+    setter.__name__ = setter.__qualname__ = name
+    setter.__doc__ = getattr(real, "__doc__", None)
+    return setter
+
+
+class _Setter:
+    """What guard() hands robot code in place of an object whose SETTERS name it reads: its one
+    attribute (whatever name the code reads it by, which is that name) is the checked setter."""
+
+    __slots__ = ("_setter",)
+
+    def __init__(self, setter):
+        object.__setattr__(self, "_setter", setter)
+
+    def __getattribute__(self, name):
+        return object.__getattribute__(self, "_setter")
 
 
 def guard(obj, name, store=False):
     """What the instrumentation calls before a watched attribute (`__robocon_guard__`): `obj`,
-    if robot code may have its attribute `name`."""
+    if robot code may have its attribute `name` (a stand-in, for a setter it reads)."""
     check_attribute(obj, name, store)
+    if not store and name in SETTERS:
+        return _Setter(checked_setter(obj, name))
     return obj
 
 
@@ -252,6 +307,8 @@ class Guard:
         def getattr_(obj, name, default=missing):
             if isinstance(name, str):
                 check_attribute(obj, name)
+                if name in SETTERS and hasattr(obj, name):
+                    return checked_setter(obj, name)
             return getattr(obj, name) if default is missing else getattr(obj, name, default)
 
         def hasattr_(obj, name):
@@ -309,4 +366,62 @@ def _attrgetter(attr, *attrs):
 
 
 _attrgetter.__doc__ = operator.attrgetter.__doc__
-_OVERRIDES = {"operator": {"attrgetter": _attrgetter}}
+
+
+def _methodcaller(name, /, *args, **kwargs):
+    """operator.methodcaller, refusing the names a robot may not call by name (`__setattr__`)."""
+    if isinstance(name, str) and (name.startswith("_") or name in FORBIDDEN_ATTRIBUTES):
+        raise refused(f"operator.methodcaller({name!r})")
+    return operator.methodcaller(name, *args, **kwargs)
+
+
+_methodcaller.__doc__ = operator.methodcaller.__doc__
+
+
+class _Formatter(string.Formatter):
+    """string.Formatter, whose get_field (which hands out the object a field names, where
+    str.format only formats it) gets each attribute as robot code would."""
+
+    def get_field(self, field_name, args, kwargs):
+        first, rest = _string.formatter_field_name_split(field_name)
+        obj = self.get_value(first, args, kwargs)
+        for is_attribute, key in rest:
+            if is_attribute:
+                check_attribute(obj, key)
+                obj = getattr(obj, key)
+            else:
+                obj = obj[key]
+        return obj, first
+
+
+_Formatter.__module__, _Formatter.__qualname__ = "string", "Formatter"
+
+
+def _not_of_the_engine(what, func, decorator=False):
+    """`func` (a library function that sets attributes of the class it is given), refusing the
+    engine's classes; decorator: called without the class, it returns the decorator to check."""
+
+    def checked(*args, **kwargs):
+        if args and _engine_owned(args[0]):
+            raise refused(f"{what}() of {getattr(args[0], '__name__', type(args[0]).__name__)}")
+        result = func(*args, **kwargs)
+        return _not_of_the_engine(what, result) if decorator and not args else result
+
+    checked.__name__, checked.__qualname__, checked.__doc__ = func.__name__, func.__qualname__, func.__doc__
+    return checked
+
+
+_UPDATE_WRAPPER = _not_of_the_engine("functools.update_wrapper", functools.update_wrapper)
+
+# The robot's copies of allowed modules get these in place of the real names (what would
+# reach past the rules above from inside the standard library's own code).
+_OVERRIDES = {
+    "operator": {"attrgetter": _attrgetter, "methodcaller": _methodcaller},
+    "string": {"Formatter": _Formatter},
+    "dataclasses": {"dataclass": _not_of_the_engine("dataclasses.dataclass", dataclasses.dataclass, True)},
+    "functools": {"total_ordering": _not_of_the_engine("functools.total_ordering", functools.total_ordering),
+                  "update_wrapper": _UPDATE_WRAPPER,
+                  "wraps": lambda wrapped, assigned=functools.WRAPPER_ASSIGNMENTS, updated=functools.WRAPPER_UPDATES:
+                  functools.partial(_UPDATE_WRAPPER, wrapped=wrapped, assigned=assigned, updated=updated)},
+    "abc": {"update_abstractmethods": _not_of_the_engine("abc.update_abstractmethods", abc.update_abstractmethods)},
+}

@@ -482,3 +482,31 @@ def test_waits_pass_simulated_time_with_untrusted_too(simulate):
     """, duration=3, extra="untrusted = true\n")
     assert prints(log, 1) == ["queue 0.5", "simple 0.75"], bad.get("error")
     assert bad["status"] == "finished"
+
+
+def test_the_shared_streams_cannot_be_changed_by_a_robot(simulate):
+    # Every robot's sys.stdout is one object (it passes each robot's writes to its own log):
+    # replacing its `write` would silence the others, so it is read-only, as a real stream's is.
+    log, bad = contained(simulate, """
+        import sys
+        import robot
+        R = robot.Robot()
+        for name, stream in (("stdout", sys.stdout), ("stderr", sys.stderr), ("stdin", sys.stdin)):
+            try:
+                stream.write = lambda text: 0
+            except AttributeError as exc:
+                print(name, "refused:", exc)
+        try:
+            del sys.stdout.flush
+        except AttributeError as exc:
+            print("del refused")
+        print("still printing")
+    """)
+    assert prints(log, 1) == [
+        "stdout refused: sys.stdout's attribute 'write' is read-only (assign sys.stdout itself to a stream of "
+        "your own: it stays this robot's)",
+        "stderr refused: sys.stderr's attribute 'write' is read-only (assign sys.stderr itself to a stream of "
+        "your own: it stays this robot's)",
+        "stdin refused: sys.stdin's attribute 'write' is read-only (assign sys.stdin itself to a stream of "
+        "your own: it stays this robot's)",
+        "del refused", "still printing"]

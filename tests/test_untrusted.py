@@ -73,7 +73,26 @@ REFUSED = {
     "import builtins\nbuiltins.__import__('gc')": "import gc",
     "f = lambda: 0\nf.__code__": "the attribute __code__",
     "import asyncio\nasyncio.subprocess": "import asyncio.subprocess",
-    "type.__setattr__(robot.Robot, 'x', 1)": "the attribute __setattr__",
+    "type.__setattr__(robot.Robot, 'x', 1)": "changing Robot.x",
+    # The generic setters, however a program comes by them, are checked at the call; the raw
+    # descriptors of object and type, and the library functions that set a class's attributes
+    # or hand out an attribute, are refused.
+    "super(robot.Robot, R).__setattr__('zone', 9)": "Robot.__setattr__",
+    "class A: pass\nA.__setattr__(R, 'zone', 9)": "changing Robot.zone",
+    "str.__setattr__(R, 'zone', 9)": "changing Robot.zone",
+    "object.__delattr__(R, 'zone')": "changing Robot.zone",
+    "getattr(str, '__setattr__')(R, 'zone', 9)": "changing Robot.zone",
+    "class M(type): pass\nM.__setattr__(robot.Robot, 'see', None)": "changing Robot.see",
+    "import sys\ntype.__setattr__(type(sys.stdout), 'write', print)": "changing _RobotStream.write",
+    "import sys\ntype(sys.stdout).write.__defaults__ = (1,)": "changing _RobotStream.write.__defaults__",
+    "object.__dict__['__setattr__']": "the __dict__ of the built-in type object",
+    "type.__dict__['__subclasses__'](object)": "the __dict__ of the built-in type type",
+    "import operator\noperator.methodcaller('__setattr__', 'zone', 9)(R)": "operator.methodcaller('__setattr__')",
+    "import string\nstring.Formatter().get_field('0._ctx', [R], {})": "Robot._ctx",
+    "import dataclasses, sys\ndataclasses.dataclass(frozen=True)(type(sys.stdout))":
+        "dataclasses.dataclass() of _RobotStream",
+    "import functools, sys\nfunctools.total_ordering(type(sys.stdout))": "functools.total_ordering() of _RobotStream",
+    "import functools, sys\nfunctools.wraps(len)(type(sys.stdout).write)": "functools.update_wrapper() of write",
     "exec('y = 1', {})": "exec() in a namespace of the program's own",
     "import os\nos.sys._getframe": "sys._getframe",
 }
@@ -118,6 +137,32 @@ def test_a_robots_recursion_limit_is_its_own_with_untrusted(simulate):
     assert prints(log, 0) == ["too deep 100"] and prints(log, 1) == ["150 True"]
     assert [r["status"] for r in log.result.to_json()["robots"]] == ["finished", "finished"]
     assert sys.getrecursionlimit() == limit
+
+
+def test_a_programs_own_setters_work_with_untrusted(simulate):
+    # object.__setattr__ and super().__setattr__ on the program's own objects (a frozen class,
+    # a class that checks what is set) run as without --untrusted.
+    program = """
+        import string
+        import robot
+        R = robot.Robot()
+        class Frozen:
+            def __init__(self, x):
+                object.__setattr__(self, "x", x)
+            def __setattr__(self, name, value):
+                raise AttributeError("frozen")
+        class Doubled:
+            def __setattr__(self, name, value):
+                super().__setattr__(name, value * 2)
+        d = Doubled()
+        d.a = 2
+        getattr(Doubled, "__setattr__")(d, "b", 3)
+        object.__delattr__(d, "a")
+        print(Frozen(1).x, d.b, hasattr(d, "a"), string.Formatter().format("{0.zone} {1}", R, "z"))
+    """
+    for extra in ("", UNTRUSTED):
+        log, _ = simulate({"a.py": program}, duration=1, extra=extra)
+        assert prints(log, 0) == ["1 6 False 0 z"], log.result.to_json()["robots"][0].get("error")
 
 
 HONEST = """
