@@ -45,7 +45,7 @@ from robocon.engine.memory import RESERVE
 from robocon.formats.records import Abort, Result, Status
 from robocon.formats.stream import StreamError, StreamReplay
 from robocon.formats.partial import create_partial, mcap_writer, partial_path, publish
-from robocon.watchdog import POLL, Probe, TurnWatch, dumps, fatal_dump, robot_frame
+from robocon.watchdog import POLL, Probe, TurnWatch, blamed_zone, dumps, fatal_dump, robot_frame
 
 DUMP_BYTES = 4 << 20        # the dump file is emptied past this size (between two turns)
 MAX_FRAME = 1 << 30         # bytes in one frame from the simulation (a frame is ~1 MB; one record may be big)
@@ -332,6 +332,7 @@ class Job:
         if stuck is not None:
             file, line = self.child.stack_frame(self.turn_dumps_from, 2.0, self.dump_after + 1)
             where = f" at {file}:{line}" if file else ""
+            stuck = stuck.blaming(self._blame(stuck.zone, file))
             self.failure = Abort(stuck.zone, file, line, stuck.describe(where, self.limit))
         elif self.memory_limit is not None and sample.rss > self.memory_limit:
             # It may be allocating fast: its stack at once (if it can be asked for), then the end.
@@ -339,6 +340,7 @@ class Job:
             file, line = (None, None)
             if zone is not None:
                 file, line = self.child.stack_frame(self.turn_dumps_from, 0.5, 0.0)
+                zone = self._blame(zone, file)
             self.child.kill()
             where = f" at {file}:{line}" if file else ""
             who = f"robot {zone}" if zone is not None else "the simulation"
@@ -352,6 +354,13 @@ class Job:
             return False
         self.child.kill()
         return True
+
+    def _blame(self, zone: int | None, file: str | None) -> int | None:
+        """The robot to name: the heartbeat's `zone`, unless the stack at `file` says otherwise
+        (robocon.watchdog.blamed_zone)."""
+        config = self.job["config"]
+        programs = {robot["zone"]: robot["program"] for robot in config["robots"]}
+        return blamed_zone(zone, file, programs, bool(config.get("untrusted")))
 
     def _frames(self) -> bool:
         """Handle the frames waiting on the child's connection; True once the child is done
@@ -499,7 +508,8 @@ class Job:
             zone = self.child.heartbeat[sim.ZONE] - 1
             file, line = robot_frame(dump)
             where = f" at {file}:{line}" if file else ""
-            if zone >= 0:
+            zone = self._blame(zone if zone >= 0 else None, file)
+            if zone is not None:
                 return Status.ABORTED, Abort(zone, file, line,
                                              f"robot {zone} crashed the simulation process ({reason}){where}")
             return Status.ABORTED, Abort(None, file, line, f"the simulation process crashed ({reason}){where}")

@@ -20,6 +20,7 @@ import ntpath
 import posixpath
 import re
 import sys
+import dataclasses
 from dataclasses import dataclass
 
 import psutil
@@ -45,17 +46,20 @@ class Sample:
 class Stuck:
     """A turn over the limit: whose, and how its time was spent (seconds)."""
 
-    zone: int
+    zone: int | None   # None: the heartbeat and the stack disagree on whose (blamed_zone)
     cpu: float
     blocked: float
+
+    def blaming(self, zone: int | None) -> Stuck:
+        return dataclasses.replace(self, zone=zone)
 
     def describe(self, where: str, limit: float) -> str:
         if self.blocked > self.cpu:
             how = f"waited over {limit:g} s"
         else:
             how = f"ran over {limit:g} s of CPU time"
-        return (f"robot {self.zone}'s turn {how}{where} in one call that never returned "
-                f"(the limit is {limit:g} s a turn)")
+        whose = f"robot {self.zone}'s turn" if self.zone is not None else "a robot's turn"
+        return f"{whose} {how}{where} in one call that never returned (the limit is {limit:g} s a turn)"
 
 
 class Probe:
@@ -135,6 +139,26 @@ def robot_frame(dump: str) -> tuple[str | None, int | None]:
                     pass
             return name, int(match.group(2))
     return None, None
+
+
+def blamed_zone(heartbeat_zone: int | None, file: str | None, programs: dict[int, str],
+                untrusted: bool) -> int | None:
+    """The robot to blame for a turn stuck or a crash at `file` (robot code's innermost frame in
+    faulthandler's dump), whose turn the heartbeat says is `heartbeat_zone`. programs: zone ->
+    its program's path, relative to the match's folder (as the dump names robot code).
+
+    With --untrusted no robot can reach the heartbeat, so it decides. Without, a program that
+    sets out to can write it (it is shared memory in the robots' own process) to have another
+    robot blamed: then the stack decides where it contradicts the heartbeat, that is where the
+    file is some robots' program and not the heartbeat robot's. Those robots, if one; None
+    (nobody named) if several. A program can forge its stack too (code it compiles under
+    another's file name), which is why this only raises the bar: README "Trust"."""
+    if untrusted or file is None:
+        return heartbeat_zone
+    running = [zone for zone, program in programs.items() if program == file]
+    if not running or heartbeat_zone in running:
+        return heartbeat_zone
+    return running[0] if len(running) == 1 else None
 
 
 def dumps(text: str) -> list[str]:

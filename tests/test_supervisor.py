@@ -454,6 +454,46 @@ def test_garbage_from_the_simulation_is_refused_and_the_file_finished(tmp_path):
     only_files(tmp_path, "m.mcap")
 
 
+def test_a_forged_heartbeat_does_not_get_another_robot_blamed(tmp_path):
+    # The heartbeat is shared memory in the robots' own process: a program that finds it (gc)
+    # can say robot 0's turn is running, then block. The stack dump names its own file, which
+    # is robot 1's program and not robot 0's, so robot 1 is blamed (robocon.watchdog.blamed_zone).
+    programs = fault_programs(tmp_path, "good", "blamer")
+    done = robocon(["record", *programs, "-q", "-o", "m.mcap", "--wall-limit", "1.5"], tmp_path)
+    assert done.returncode == 1, done.stderr
+    assert "robot 1's turn waited over 1.5 s at blamer.py:8 in one call that never returned" in done.stderr
+    s = summary(tmp_path / "m.mcap")
+    assert (s["abort"]["zone"], s["abort"]["file"], s["abort"]["line"]) == (1, "blamer.py", 8)
+    finished_whole(tmp_path / "m.mcap", "aborted")
+    the_good_robot_went_on(tmp_path / "m.mcap", s["recorded_until"])
+
+
+def test_with_untrusted_the_heartbeat_is_out_of_reach(tmp_path):
+    # README "Trust": with --untrusted no program reaches the heartbeat, so it decides blame.
+    programs = fault_programs(tmp_path, "good", "blamer")
+    done = robocon(["record", *programs, "--duration", "3", "-q", "-o", "m.mcap", "--untrusted", "--json"],
+                   tmp_path)
+    assert done.returncode == 0, done.stderr
+    robots = json.loads(done.stdout)["robots"]
+    assert robots[1]["status"] == "crashed" and robots[1]["error"]["line"] == 2
+    assert robots[1]["error"]["message"].startswith("import gc: refused with --untrusted")
+    finished_whole(tmp_path / "m.mcap", "complete")
+    the_good_robot_went_on(tmp_path / "m.mcap", 3)
+
+
+def test_blame_follows_the_stack_where_it_contradicts_the_heartbeat():
+    from robocon.watchdog import blamed_zone
+    programs = {0: "good.py", 1: "bad.py", 2: "bots/main.py", 3: "bots/main.py"}
+    assert blamed_zone(0, "bad.py", programs, untrusted=False) == 1      # forged: the stack's robot
+    assert blamed_zone(None, "bad.py", programs, untrusted=False) == 1   # "between turns", forged
+    assert blamed_zone(1, "bad.py", programs, untrusted=False) == 1
+    assert blamed_zone(0, "helper.py", programs, untrusted=False) == 0   # no robot's program: the heartbeat
+    assert blamed_zone(0, None, programs, untrusted=False) == 0
+    assert blamed_zone(0, "bots/main.py", programs, untrusted=False) is None   # robot 2 or 3: nobody named
+    assert blamed_zone(2, "bots/main.py", programs, untrusted=False) == 2
+    assert blamed_zone(0, "bad.py", programs, untrusted=True) == 0       # nothing can write it then
+
+
 CHANGED = ("robocon: warning: m.mcap.partial was changed by another program while it was recorded (a robot?); "
            "m.mcap is finished from robocon's own copy")
 
