@@ -279,6 +279,60 @@ def test_ctrl_c_at_any_moment_is_one_line_and_130(tmp_path, delay):
         assert summary(tmp_path / "m.mcap")["status"] == "interrupted"
 
 
+def test_ctrl_c_while_robocon_loads_is_one_line_and_130(tmp_path):
+    # Ctrl-C in the first tenths of a second, many times: from robocon's first line on
+    # (robocon/__main__.py catches it before any import) it is one line and 130; before it,
+    # in Python's own start-up (site, finding robocon), Python's default applies, and its
+    # traceback, if any, holds none of robocon's code.
+    programs = fault_programs(tmp_path, "slow")
+    outcomes = []
+    for delay in [i * 0.02 for i in range(1, 16)]:
+        proc = start(["record", *programs, "-o", "m.mcap"], tmp_path)
+        time.sleep(delay)
+        os.killpg(proc.pid, signal.SIGINT)
+        out, err = proc.communicate(timeout=120)
+        if proc.returncode == 130:
+            (line,) = said(err)
+            assert line == "robocon: interrupted" or line.startswith("robocon: interrupted at "), line
+            outcomes.append("robocon")
+        else:
+            assert proc.returncode in (-signal.SIGINT, 1), (delay, proc.returncode, err)
+            assert not re.search(r"[/\\]robocon[/\\]\w+\.py", err), err   # Python's own start-up only
+            outcomes.append("python")
+        left = [p.name for p in tmp_path.iterdir() if not p.name.endswith(".py")]
+        assert left in ([], ["m.mcap"]), left
+        if left:
+            assert summary(tmp_path / "m.mcap")["status"] == "interrupted"
+            (tmp_path / "m.mcap").unlink()
+    assert "robocon" in outcomes, outcomes
+
+
+def test_ctrl_c_before_the_command_line_loads_and_after_it_is_done(tmp_path):
+    # The two ends of a command, made certain: a Ctrl-C while robocon/__main__.py is loading the
+    # command line is the one line and 130 at once (no KeyboardInterrupt for an import to turn
+    # into a traceback); one once the command is done leaves its exit status as it was (Python
+    # could otherwise die of it in its shutdown: status -2, nothing said).
+    early = subprocess.run([sys.executable, "-c", (
+        "import os, signal, time\n"
+        "import robocon.__main__ as m\n"
+        "m._ctrl_c_ends_at_once()\n"
+        "os.kill(os.getpid(), signal.SIGINT)\n"
+        "time.sleep(5)\n"
+        "print('not reached')\n")], cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    assert (early.returncode, early.stdout, early.stderr) == (130, "", "robocon: interrupted\n")
+    done = subprocess.run([sys.executable, "-c", (
+        "import os, signal, sys\n"
+        "from robocon.__main__ import main\n"
+        "sys.argv = ['robocon', '--version']\n"
+        "try:\n"
+        "    main()\n"
+        "except SystemExit as exc:\n"
+        "    os.kill(os.getpid(), signal.SIGINT)\n"
+        "    print('status', exc.code)\n"
+        "    raise\n")], cwd=tmp_path, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0 and done.stdout.endswith("status 0\n") and done.stderr == "", done
+
+
 def test_the_command_killed_still_finishes_the_file(tmp_path):
     # kill -9 of the command line: the recording process ends the match and finishes the file,
     # and nothing is printed after the command is gone.
