@@ -15,11 +15,19 @@ every byte: memory one robot frees and another reuses before the allocator gives
 still charged to the first. The sum over all robots is what they hold together, so the reserve
 stays the engine's.
 
+Python's garbage collector frees cyclic garbage whenever it runs: mostly in the engine's own
+code between turns, or in another robot's turn, rarely in the turn of the robot whose garbage
+it is. What a collection frees is therefore credited to the robots in proportion to what they
+are charged (no robot below zero), wherever it runs: a robot that keeps making and dropping
+cyclic structures is not charged again and again for memory that was given back, and what
+robots are charged together still never exceeds what they hold.
+
 Linux only (it reads /proc/self/statm); elsewhere there is no limit, as before.
 """
 
 from __future__ import annotations
 
+import gc
 import os
 
 try:
@@ -55,6 +63,7 @@ class MemoryShares:
         self._outer = None           # the cap outside the robots' turns
         self._turn = None            # [zone, address space when the turn started, cap of the turn]
         self._lifted = 0
+        self._collecting = None      # the address space when the running garbage collection began
         self.engine = _Engine(self)  # `with account.engine:` runs engine code under the engine's cap
 
     # -- the match ---------------------------------------------------------------------------
@@ -72,10 +81,12 @@ class MemoryShares:
                 outer = min(outer, cap)
         self._outer = outer
         _setrlimit(resource.RLIMIT_AS, (outer, hard))
+        gc.callbacks.append(self._collected)
         return self
 
     def __exit__(self, *exc):
         if self._statm is not None:
+            gc.callbacks.remove(self._collected)
             _setrlimit(resource.RLIMIT_AS, self._saved)
             _close(self._statm)
             self._statm = None
@@ -110,9 +121,38 @@ class MemoryShares:
         turn, self._turn = self._turn, None
         if turn is None:
             return
-        self.used[turn[0]] += self.size() - turn[1]
+        # never below zero: what it freed that was not its own (another's cached objects) gives
+        # it no room beyond its share
+        self.used[turn[0]] = max(0, self.used[turn[0]] + self.size() - turn[1])
         if not self._lifted:
             self._cap(self._outer)
+
+    def _collected(self, phase, info) -> None:
+        """gc.callbacks: credit what a garbage collection gave back to the robots, in proportion
+        to what each is charged (see the module docstring)."""
+        if phase == "start":
+            self._collecting = self.size()
+            return
+        before, self._collecting = self._collecting, None
+        if before is None:
+            return
+        freed = before - self.size()
+        charged = {zone: used for zone, used in self.used.items() if used > 0}
+        total = sum(charged.values())
+        if freed <= 0 or not total:
+            return
+        freed = min(freed, total)
+        for zone, used in charged.items():
+            self.used[zone] -= freed * used // total
+        turn = self._turn
+        if turn is not None:
+            # Credited above, so the turn's own account must not count it again; and the robot
+            # whose turn it is may now grow by its own part of it only.
+            zone, start, cap = turn
+            turn[1] = start - freed
+            turn[2] = min(self._outer, turn[1] + max(0, self.share - self.used[zone]))
+            if not self._lifted:
+                self._cap(turn[2])
 
     def lift(self) -> None:
         """Engine code inside a robot's turn (its log, its camera, its crash record) runs between

@@ -122,18 +122,30 @@ def test_exec_eval_and_compile_cost_simulated_time(tmp_path):
     assert [text for _, text in lines(log, 1)] == ["exec 0.20001", "eval 0.20001", "compile 0.20001"]
 
 
-def test_a_hoarder_fails_at_its_own_line_and_the_others_still_allocate(tmp_path):
+@pytest.mark.parametrize("hoarder, said, line", [("hoard.py", "hoarded", 12), ("sip.py", "sipped", 13)])
+def test_a_hoarder_fails_at_its_own_line_and_the_others_still_allocate(tmp_path, hoarder, said, line):
     # 768 MB shared by three robots: 256 MB each. The hoarder takes all of its share it can in
-    # 10 MB blocks and keeps it; at 1 s the robot beside it allocates 100 MB at once, which
-    # fails if the cap is the whole match's (the hoarder took it all).
-    proc, summary, log = record(tmp_path, "hoard.py", "big.py", args=("--memory-limit", "768"))
+    # 10 MB blocks and keeps it (in one turn, or one block a turn: its share holds across its
+    # turns); at 1 s the robot beside it allocates 100 MB at once, which fails if the cap is the
+    # whole match's (the hoarder took it all).
+    proc, summary, log = record(tmp_path, hoarder, "big.py", args=("--memory-limit", "768"))
     [(_, hoarded)] = lines(log, 1)
     # its program and what it imported took a few MB of its share
-    assert hoarded.startswith("hoarded ") and 200 <= int(hoarded.split()[1]) <= 250, hoarded
+    assert hoarded.startswith(said + " ") and 200 <= int(hoarded.split()[1]) <= 250, hoarded
     kind, file, at, message = error_of(summary)
-    assert (kind, file, at) == ("MemoryError", "hoard.py", 12)
+    assert (kind, file, at) == ("MemoryError", hoarder, line)
     assert message.startswith("robot 1 ran out of its share of memory: 256 MB (the memory limit of 768 MB "
                               "shared by 3 robots")
     assert [robot["status"] for robot in summary["robots"]] == ["running", "crashed", "finished"]
     assert lines(log, 2) == [(1.0, "allocated 100 MB"), (1.5, "still here")]
     verify(tmp_path, "--memory-limit", "768")
+
+
+def test_garbage_collected_in_another_robots_turn_is_credited_to_the_robots(tmp_path):
+    # 768 MB shared by three robots: 256 MB each. The churner makes a 50 MB cycle and drops it,
+    # twelve times: only the garbage collector frees it, and it runs where allocations pile up:
+    # mostly in the keeper's turns. Were the churner charged every 50 MB it made and never
+    # credited what the collector gave back elsewhere, its sixth block would fail.
+    proc, summary, log = record(tmp_path, "keeper.py", "churn.py", args=("--memory-limit", "768"))
+    assert [robot["status"] for robot in summary["robots"]] == ["running", "finished", "finished"], summary
+    assert [text for _, text in lines(log, 2)] == ["churned 12 x 50 MB"]
