@@ -413,6 +413,12 @@ class Scheduler:
             ctx.deadline = -1
             g = ctx.greenlet
             if g is not None and not g.dead:
+                # Its unwinding (a `finally:` of its own) is a turn of its own, watched as any:
+                # one that blocks there still ends the match within the limit, naming it.
+                hb = self.heartbeat
+                if hb is not None:
+                    hb[0] += 1
+                    hb[1] = ctx.zone + 1
                 outside = _thread_state(ctx.asyncio)
                 settings = _get_interpreter()
                 try:
@@ -421,4 +427,6 @@ class Scheduler:
                     ctx.memory.leave(ctx)
                     ctx.asyncio = _thread_state(outside)
                     _set_interpreter(settings)
+                    if hb is not None:
+                        hb[1] = 0
             ctx.done = True

@@ -155,6 +155,20 @@ def test_a_call_that_blocks_ends_the_match_within_the_limit(tmp_path):
     the_good_robot_went_on(tmp_path / "m.mcap", s["recorded_until"])
 
 
+def test_a_program_that_blocks_as_the_match_ends_is_named_and_the_file_finished(tmp_path):
+    # The match over, each program still running is stopped and unwinds: a `finally:` that
+    # blocks there is watched as a turn of that robot's (it hung the recording for good).
+    programs = fault_programs(tmp_path, "good", "lastword")
+    done = robocon(["record", *programs, "--duration", "2", "-q", "-o", "m.mcap", "--wall-limit", "1.5"],
+                   tmp_path, timeout=120)
+    assert done.returncode == 1, done.stderr
+    assert "robot 1's turn waited over 1.5 s at lastword.py:11 in one call that never returned" in done.stderr
+    s = summary(tmp_path / "m.mcap")
+    assert (s["abort"]["zone"], s["abort"]["file"], s["abort"]["line"]) == (1, "lastword.py", 11)
+    finished_whole(tmp_path / "m.mcap", "aborted")
+    the_good_robot_went_on(tmp_path / "m.mcap", 2)
+
+
 def test_a_suspended_recording_goes_on_and_blames_nobody(tmp_path):
     # Ctrl-Z, then fg, longer than the limit: the whole process group stopped, then continued.
     programs = fault_programs(tmp_path, "good", "busy")
