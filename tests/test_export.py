@@ -26,6 +26,7 @@ from robocon.cli import cli
 from robocon.formats.records import LogLine, Result
 from robocon.formats.writer import MatchWriter
 from robocon.viewer import geometry as G
+from robocon.viewer import panels as P
 from robocon.viewer.export import MAX_PRINTED_LINES, Gap, default_output, export_file, export_html, page_data, \
     thin_logs
 from robocon.viewer.model import MatchView
@@ -153,8 +154,43 @@ def test_header_has_the_facts_and_the_final_result_its_breakdown():
     header = text[text.index("<header"):text.index("</header>")]
     assert "<h1>m.mcap</h1>" in header and "180 s match" in header and "seed 0" in header
     assert "robot 0 \u00b7 bot0.py" in header and "robot 1 \u00b7 bot1.py" in header
-    final = text[text.index("<details id=\"final\">"):text.index("</details>")]
+    final = text[text.index("<details id=\"final\" open>"):text.index("</details>")]  # open: in sight
     assert "token 32 (ore)" in final and "+5" in final and "status: complete" in final
+
+
+def test_the_page_holds_the_story_strip_bars_score_causes_plot_range_and_banner(tmp_path):
+    """The story as the live viewer tells it: the strip's bars (panels.strip_bars, checked by hand
+    in test_viewer), each score change with why, the plot's range and the end banner."""
+    text = export_html(make_log(seconds=5), "m.mcap")
+    story = Page(text).data()["story"]
+    strip = story["strip"]
+    assert (strip["lo"], strip["hi"], strip["height"]) == (0, 5 * SEC, 46)
+    assert strip["rows"] == ["print", "see()", "error", "score"]
+    # 500 bins over 5 s, 2 units of the 1000 across each: robot 0's prints at 20 us and 1 s and
+    # robot 1's at 2 s (row 0, a lane of 2.5 each), the crash's error at 3 s (row 2), team 0's
+    # score change at 1 s and team 2's at 0.5 s (row 3).
+    yellow, green, red = (P.css_rgb(G.team_colour(z)) for z in (0, 1, 2))
+    assert [(row, x, y, w, h, colour, t) for row, x, y, w, h, colour, t, _ in strip["bars"]["all"]] == [
+        (0, 0.0, 0.0, 12.0, 2.5, yellow, 20_000), (0, 200.0, 0.0, 12.0, 2.5, yellow, SEC),
+        (0, 400.0, 2.5, 12.0, 2.5, green, 2 * SEC), (2, 600.0, 24.0, 12.0, 2.5, yellow, 3 * SEC),
+        (3, 200.0, 36.0, 12.0, 2.5, yellow, SEC), (3, 100.0, 41.0, 12.0, 2.5, red, SEC // 2)]
+    assert strip["bars"]["all"][-1][7] == ("0.500 s: team 2 red +1 (0 \u2192 1): robot 2 has been entirely "
+                                           "outside its zone (the left-zone point)")
+    # One robot's bars fill its rows: robot 1 printed once, at 2 s, and scored nothing.
+    assert [(row, y, h, t) for row, _, y, _, h, _, t, _ in strip["bars"]["1"]] == [(0, 0.0, 10.0, 2 * SEC)]
+    assert [t for *_, t, _ in strip["bars"]["0"]] == [20_000, SEC, 3 * SEC, SEC]
+    assert sorted(strip["bars"]) == ["0", "1", "all"]
+    assert story["score_events"] == [
+        [SEC // 2, 2, "team 2 red +1 (0 \u2192 1): robot 2 has been entirely outside its zone (the left-zone point)"],
+        [SEC, 0, "team 0 yellow +5 (0 \u2192 5): token 32 (ore) now in zone 0, now controlled by robot 0"]]
+    assert story["plot"]["y_range"] == [-1.0, 6.0] and story["recent"] == 4  # scores 0..5, a point of room
+    banner = text[text.index("<div id=\"banner\" hidden>"):]
+    banner = banner[:banner.index("</div></div></div>")]
+    assert "Match over: 0 yellow wins with 5" in banner
+    assert "0 yellow 5 \u00b7 1 green 0 \u00b7 2 red 1 \u00b7 3 blue 0" in banner
+    # A file without a result (cut off after 4 s) says where it ends instead.
+    text = export_file(write_match(tmp_path / "m.mcap", seconds=10, finish=False, until=4), tmp_path / "m.html").read_text()
+    assert "<b>The file ends at 4.00 s</b>: it holds no final result." in text
 
 
 # -- matches that end early ----------------------------------------------------------------------

@@ -8,21 +8,31 @@ scoreboard changes at the demo's first score change and a console line appears a
 was printed, not a nanosecond before; drives the keyboard shortcuts; and compares the page's
 answers (frame, scores, console lengths, robot states, next event) with MatchView's at many times.
 A hand-made match cut off after 4 s shows where it ends, and its crash at 3 s in the console at
-3 s, traceback highlighted. Skipped only when /usr/bin/chromium is absent.
+3 s, traceback highlighted. The whole hand-made match, at a laptop's 1366x768, tells its story as the
+live viewer does: the event strip's six bars (a click goes to robot 1's print at 2 s; the Events
+filters pick a robot's bars and dim the other kinds), the score plot (a click at 3/4 of it goes to
+7.5 s and its red cursor is drawn there), the latest score changes with why (a click on one goes to
+it), the teams named as the CLI names them, and at the end a banner with the winner, in sight. A
+long console line with numbers wraps at its spaces, never inside a number.
+Skipped only when /usr/bin/chromium is absent.
 """
 
 from __future__ import annotations
 
 import contextlib
 import random
+import re
 
 import numpy as np
 import pytest
 
 from robocon.formats.reader import read_match
-from robocon.viewer.export import export_file
-from robocon.viewer.model import MatchView
-from test_viewer import write_match
+from robocon.formats.records import LogLine
+from robocon.viewer import panels as P
+from robocon.viewer.export import export_file, export_html
+from robocon.viewer.model import MatchView, outcome_text
+from test_viewer import make_log, write_match
+from test_viewer_browser_story import in_view
 from test_viewer_browser import ARGS, CHROMIUM, WAIT_S, box_diff, png, pytestmark, settled_screenshot  # noqa: F401
 
 SEC = 1_000_000_000
@@ -36,7 +46,7 @@ def exported(demo_mcap, tmp_path_factory):
 
 
 @contextlib.contextmanager
-def opened(path):
+def opened(path, width=1400, height=860):
     """A page open in Chromium from file://, offline; yields (page, refused requests). Fails if
     the page raised an error."""
     from playwright.sync_api import sync_playwright
@@ -54,7 +64,7 @@ def opened(path):
     with sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
         try:
-            context = browser.new_context(viewport={"width": 1400, "height": 860}, offline=True)
+            context = browser.new_context(viewport={"width": width, "height": height}, offline=True)
             context.route("**/*", route)
             pg = context.new_page()
             pg.set_default_timeout(WAIT_S * 1000)  # every wait is for a condition; generous under load
@@ -233,3 +243,126 @@ def test_a_crash_and_a_cut_off_file_show_where_they_happen(tmp_path):
         pg.keyboard.press("End")
         assert state(pg)["t"] == 4 * SEC
     assert refused == []
+
+
+def bar_times(pg) -> list[str]:
+    return sorted(pg.locator("#strip rect[data-t]").evaluate_all("(rs) => rs.map((r) => r.dataset.t)"))
+
+
+def test_the_story_strip_plot_score_causes_and_end_banner(tmp_path):
+    """The hand-made 10 s match: prints at 20 us, 1 s (robot 0) and 2 s (robot 1), robot 0's crash
+    at 3 s, team 2's left-zone point at 0.5 s and team 0's five for ore 32 at 1 s."""
+    page = export_file(write_match(tmp_path / "m.mcap", seconds=10), tmp_path / "m.html")
+    with opened(page, 1366, 768) as (pg, refused):
+        # The strip: a bar per robot's lane per run of marks, as the live viewer's strip has them.
+        assert bar_times(pg) == ["0.000020", "0.500000", "1.000000", "1.000000", "2.000000", "3.000000"]
+        assert pg.locator("#strip-rows").inner_text().split() == ["print", "see()", "error", "score"]
+        assert not pg.locator("#banner").is_visible()  # not over yet
+        robot1 = pg.locator("#strip rect[data-t='2.000000']").bounding_box()
+        assert robot1["width"] >= 2, robot1  # a lone mark is wide enough to see and to hit
+        # A click a few pixels beside the bar still goes to its mark.
+        pg.mouse.click(robot1["x"] + robot1["width"] + 2, robot1["y"] + robot1["height"] / 2)
+        assert state(pg)["t"] == 2 * SEC
+        assert "robot one here" in pg.get_by_role("tab", name="Robot 1").evaluate(
+            "(tab) => { tab.click(); return new Promise((r) => requestAnimationFrame(() => "
+            "r(document.getElementById('console').innerText))); }")
+        # The Events filters: robot 1's bars only, filling its rows; a kind chosen dims the others.
+        pg.select_option("#event-robot", "1")
+        pg.wait_for_function("document.querySelectorAll('#strip rect[data-t]').length === 1")
+        assert bar_times(pg) == ["2.000000"]
+        assert pg.locator("#strip rect[data-t]").get_attribute("height") == "10"
+        pg.select_option("#event-kind", "see")
+        pg.wait_for_function("document.querySelector('#strip g[data-kind=print]').getAttribute('opacity') === '0.25'")
+        assert pg.locator("#strip g[data-kind=see]").get_attribute("opacity") == "1"
+        pg.select_option("#event-robot", "all")
+        pg.select_option("#event-kind", "")
+        pg.wait_for_function("document.querySelectorAll('#strip rect[data-t]').length === 6")
+
+        # The score plot: a step line per team; a click at 3/4 of it goes to 7.5 s of 10 s.
+        assert pg.locator("#plot polyline").count() == 4
+        plot = pg.locator("#plot").bounding_box()
+        pg.mouse.click(plot["x"] + 0.75 * plot["width"], plot["y"] + plot["height"] / 2)
+        assert abs(state(pg)["t"] - 7.5 * SEC) < 0.05 * SEC, state(pg)["t"]
+        assert state(pg)["playing"] is False
+        pg.mouse.move(5, 5)
+        shot = settled_screenshot(pg)
+        area = shot[int(plot["y"]) + 1:int(plot["y"] + plot["height"]) - 1, int(plot["x"]):int(plot["x"] + plot["width"])]
+        red = np.abs(area - np.array([224, 49, 49])).sum(axis=2) < 60  # the cursor, #e03131
+        columns = np.flatnonzero(red.sum(axis=0) > 0.8 * area.shape[0])
+        assert len(columns) and abs(columns.mean() - 0.75 * plot["width"]) < 3, (columns, plot)
+
+        # The latest score changes, the newest first, each saying why; a click on one goes there.
+        recent = pg.locator("#recent").inner_text().splitlines()
+        assert recent == [
+            "1.00 s team 0 yellow +5 (0 \u2192 5): token 32 (ore) now in zone 0, now controlled by robot 0",
+            "0.50 s team 2 red +1 (0 \u2192 1): robot 2 has been entirely outside its zone (the left-zone point)"]
+        pg.locator("#recent [data-seek]").last.click()
+        assert state(pg)["t"] == SEC // 2
+        pg.wait_for_function("document.getElementById('recent').innerText.split('\\n').length === 1")
+        assert pg.locator("#recent").inner_text().startswith("0.50 s team 2 red +1")
+        seek(pg, SEC // 2 - 1)
+        assert pg.locator("#recent").inner_text() == "no score change yet"
+        # The teams as the CLI names them.
+        names = pg.locator("#scoreboard tr td:first-child").all_inner_texts()
+        assert [n.strip() for n in names] == ["0 yellow", "1 green", "2 red", "3 blue"]
+
+        # The end: a banner with the winner over the arena, in sight, and the final result open.
+        pg.locator("#scene").click(position={"x": 300, "y": 300})
+        pg.keyboard.press("End")
+        assert state(pg)["t"] == 10 * SEC
+        banner = pg.locator("#banner")
+        banner.wait_for(state="visible")
+        assert banner.inner_text().splitlines() == ["Match over: 0 yellow wins with 5",
+                                                    "0 yellow 5 \u00b7 1 green 0 \u00b7 2 red 1 \u00b7 3 blue 0"]
+        for width, height in ((1366, 768), (1920, 1080)):
+            pg.set_viewport_size({"width": width, "height": height})
+            assert in_view(pg, banner), (width, height)
+        assert pg.locator("#final").get_attribute("open") is not None
+        assert "token 32 (ore) in zone 0: +5 to team 0 yellow" in pg.locator("#final").inner_text()
+        pg.keyboard.press("ArrowLeft")
+        banner.wait_for(state="hidden")
+    assert refused == []
+
+
+def test_the_demo_tells_its_story(page):
+    """The demo's strip has the bars the live viewer's has, and its end banner names the winner."""
+    pg, view, _ = page
+    bars = P.strip_bars(view, view.start_ns, view.end_ns)
+    assert len(bars) > 100
+    assert bar_times(pg) == sorted(f"{b.t_ns / 1e9:.6f}" for b in bars)
+    seek(pg, view.end_ns)
+    assert pg.locator("#banner").inner_text().splitlines()[0] == f"Match over: {outcome_text(view.final.all_scores())}"
+    shown = pg.locator("#recent").inner_text().splitlines()
+    assert shown == [f"{e.t_ns / 1e9:.2f} s {e.text}" for e in view.score_events_upto(view.end_ns, 4)]
+
+
+# Printed positions, as a student's program prints them; each number must stay on one line.
+LONG_LINE = ("pushing it via (-1.10, 0.38), (-2.80, 0.38) after (-0.3 / 8, 1.10) then (12.345, -6.789), "
+             "(-0.75, -0.74), (2.125, -1.875), (0.333, 1.667), (-2.50, 0.0625) and back")
+NUMBERS = re.findall(r"-?[\d.]*\d", LONG_LINE)
+
+
+def test_console_lines_wrap_at_spaces_not_inside_numbers(tmp_path):
+    log = make_log(seconds=3)
+    log.logs = sorted(log.logs + [LogLine(SEC // 2, 1, "stdout", LONG_LINE, "bot1.py", 12)], key=lambda line: line.t_ns)
+    page = tmp_path / "m.html"
+    page.write_text(export_html(log, "m.mcap"), encoding="utf-8")
+    with opened(page, 1366, 768) as (pg, _):
+        pg.get_by_role("tab", name="Robot 1").click()
+        seek(pg, SEC)
+        line = pg.locator("#console .line", has_text="pushing it via")
+        # For each number: how many lines it is drawn on; and how many lines the whole text takes.
+        measure = """(row, breakAll) => {
+            if (breakAll) row.style.wordBreak = "break-all";
+            const node = [...row.childNodes].find((n) => n.nodeType === 3 && n.data.includes("pushing"));
+            const lines = (a, b) => { const r = document.createRange(); r.setStart(node, a); r.setEnd(node, b);
+                                      return new Set([...r.getClientRects()].map((x) => Math.round(x.top))).size; };
+            const numbers = [...node.data.matchAll(/-?[\\d.]*\\d/g)].map((m) => lines(m.index, m.index + m[0].length));
+            return {whole: lines(0, node.data.length), numbers};
+        }"""
+        shown = line.evaluate(measure, False)
+        assert shown["whole"] >= 4, shown  # the line is long enough to wrap in the console, three times
+        assert shown["numbers"] == [1] * len(NUMBERS), shown  # no number is drawn across two lines
+        # The check can fail: wrapped anywhere (word-break: break-all, as the page once had it),
+        # the same line is broken inside a number.
+        assert max(line.evaluate(measure, True)["numbers"]) == 2

@@ -2,7 +2,8 @@
 over WebDriver BiDi, the protocol Firefox itself speaks (Playwright drives only its own Firefox
 build). It opens the page from file:// in a fresh profile with the network off, waits for it,
 checks that WebGL drew the arena (no "cannot be drawn" message, a canvas that is not blank),
-seeks, and checks the scores and a console line at that time against MatchView. Skipped when
+seeks, and checks the scores and a console line at that time against MatchView, the event strip's
+bars against the live viewer's (panels.strip_bars) and the end banner's winner. Skipped when
 firefox-esr or xvfb-run is absent (.ci/run installs both).
 """
 
@@ -23,7 +24,8 @@ import pytest
 
 from robocon.formats.reader import read_match
 from robocon.viewer.export import export_file
-from robocon.viewer.model import MatchView
+from robocon.viewer import panels as P
+from robocon.viewer.model import MatchView, outcome_text
 
 FIREFOX, XVFB_RUN = shutil.which("firefox-esr"), shutil.which("xvfb-run")
 pytestmark = pytest.mark.skipif(not (FIREFOX and XVFB_RUN), reason="firefox-esr or xvfb-run is not installed")
@@ -126,6 +128,12 @@ def test_the_exported_demo_plays_in_firefox(demo_mcap, tmp_path):
         x, y, w, h = box
         region = pixels[y:y + h, x:x + w]
         assert w > 500 and region.std() > 10 and len(np.unique(region.reshape(-1, 3), axis=0)) > 50, "blank canvas"
+        bars = await bidi.value("[...document.querySelectorAll('#strip rect[data-t]')].map((r) => r.dataset.t).sort()")
+        assert bars == sorted(f"{b.t_ns / 1e9:.6f}" for b in P.strip_bars(view, view.start_ns, view.end_ns))
+        assert await bidi.value("document.getElementById('banner').hidden") is True
+        await bidi.value(f"robocon.seek({view.end_ns})")
+        banner = await bidi.value("document.getElementById('banner').innerText")
+        assert banner.splitlines()[0] == f"Match over: {outcome_text(view.final.all_scores())}"
 
     try:
         asyncio.run(asyncio.wait_for(drive(page_path, port, check), timeout=240))

@@ -2,9 +2,10 @@
 
 The page is the viewer without a server. Everything it shows is computed here, from the same
 MatchView and geometry the live viewer uses: the arena's boxes, every box of every body and its
-colour, each see()'s beams and rejection labels, the consoles, the score samples, the timeline's
-events, the final result. A small WebGL player (the files in page/) draws and plays it in the
-browser: it only looks things up by time, as MatchView does for the live viewer.
+colour, each see()'s beams and rejection labels, the consoles, the score samples and changes with
+their causes, the timeline's events and the event strip's bars, the final result and its banner.
+A small WebGL player (the files in page/) draws and plays it in the browser: it only looks things
+up by time, as MatchView does for the live viewer.
 
 One file, nothing fetched: the player's scripts and styles are inlined; the data (JSON) and the
 arrays (the poses of every body at every physics step, the instance table, the beams) are two
@@ -45,7 +46,7 @@ from . import panels as P
 from .model import KINDS, MatchView
 
 PAGE = Path(__file__).with_name("page")
-SCRIPTS = ("gl.js", "timeline.js", "player.js")  # inlined in this order
+SCRIPTS = ("gl.js", "timeline.js", "story.js", "player.js")  # inlined in this order
 FORMAT = 1  # of the page's data, for scripts that read it (window.robocon.data.format)
 ZLIB_LEVEL = 6  # level 9 is three times slower for 1 % less
 MAX_PRINTED_LINES = 20_000  # a robot's printed lines (stdout, stderr) a page holds at most
@@ -245,6 +246,26 @@ def _marks(view: MatchView) -> list[list]:
     return [[m.t_ns, -1 if m.zone is None else m.zone, m.kind, m.text] for m in view.marks()]
 
 
+def _story(view: MatchView) -> dict:
+    """What tells the story of the match beside the scene, as the live viewer has it: the event
+    strip's bars for all robots and for each robot (panels.strip_bars), the score plot's ranges
+    and the score changes with their causes ([t, team, text], in time order)."""
+    lo, hi = view.start_ns, max(view.end_ns, view.start_ns + 1)
+
+    def bars(zone):
+        return [[KINDS.index(b.kind), round(b.x, 2), round(b.y, 2), round(b.width, 2), round(b.height, 2),
+                 b.colour, b.t_ns, b.title] for b in P.strip_bars(view, lo, hi, zone)]
+
+    return {
+        "strip": {"lo": lo, "hi": hi, "height": P.STRIP_HEIGHT, "row": P.STRIP_ROW, "gap": P.STRIP_GAP,
+                  "rows": [P.STRIP_ROW_NAMES[k] for k in KINDS],
+                  "bars": {"all": bars(None), **{str(z): bars(z) for z in view.zones}}},
+        "plot": {"y_range": list(P.ScorePlot([view]).y_range)},  # over the strip's time span
+        "score_events": [[e.t_ns, e.team, e.text] for e in view.score_events],
+        "recent": P.RECENT_SCORE_EVENTS,
+    }
+
+
 # -- the static parts of the page -----------------------------------------------------------
 
 
@@ -289,6 +310,7 @@ def page_data(view: MatchView, title: str, gaps: list[Gap] = ()) -> tuple[dict, 
         "consoles": _consoles(view, list(gaps)),
         "scores": _scores(view),
         "marks": _marks(view),
+        "story": _story(view),
         "kinds": list(KINDS),
         "kind_labels": {label: kind for label, kind in P.KIND_LABELS.items()},
         "speeds": list(P.SPEEDS),
@@ -323,6 +345,7 @@ def export_html(log: MatchLog, title: str) -> str:
         "style": (PAGE / "page.css").read_text(encoding="utf-8"),
         "header": _header_html(view, title, gaps),
         "final": P.final_html(view),
+        "banner": P.banner_html(view),
         "data": _encoded(text.encode("ascii")),
         "blob": blob.encoded(),
         "scripts": "\n".join((PAGE / name).read_text(encoding="utf-8") for name in SCRIPTS),

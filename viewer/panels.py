@@ -5,6 +5,8 @@ the same final-result table.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from robocon.formats import text as html  # html.escape: markup escaped and bidi overrides neutralised
 
 import numpy as np
@@ -71,12 +73,29 @@ def _strip_runs(bins: np.ndarray) -> list[tuple[int, int, int]]:
     return [(int(bins[a]), int(bins[b]), int(a)) for a, b in zip(starts.tolist(), ends.tolist())]
 
 
-def strip_html(v: MatchView, lo_ns: int, hi_ns: int, zone: int | None = None, kind: str | None = None,
-               divergence_ns: int | None = None, divergence_text: str = "") -> str:
-    """The event strip under the time slider: prints, see() calls, errors and score changes, each in
-    its robot's (or team's) colour, for the robot `zone` (None: all) and of `kind` (None: all; the
-    other kinds are dimmed). A click on it goes to the nearest mark (links.py); `divergence_ns`
-    marks where two matches part."""
+@dataclass(frozen=True)
+class StripBar:
+    """One bar of the event strip, in the strip's units (1000 across, STRIP_ROW per row): a run of
+    neighbouring marks of one kind in one robot's lane, and the time and words of its first mark
+    ("" for a row with too many bars to title)."""
+
+    kind: str  # one of KINDS: the row
+    x: float
+    y: float
+    width: float
+    height: float
+    colour: str
+    t_ns: int
+    title: str
+
+
+STRIP_HEIGHT = len(KINDS) * (STRIP_ROW + STRIP_GAP) - STRIP_GAP
+
+
+def strip_bars(v: MatchView, lo_ns: int, hi_ns: int, zone: int | None = None) -> list[StripBar]:
+    """The event strip's bars over [lo, hi]: prints, see() calls, errors and score changes, each in
+    its robot's (or team's) colour, a lane per robot in each row (one lane filling the row for the
+    robot `zone`; None: all robots). What the live viewer's strip_html and the exported page draw."""
     span = max(int(hi_ns) - int(lo_ns), 1)
     unit = 1000 / STRIP_BINS
     times, zones, kinds = v.mark_arrays(zone)
@@ -85,15 +104,9 @@ def strip_html(v: MatchView, lo_ns: int, hi_ns: int, zone: int | None = None, ki
     bins = np.clip(np.floor(where), 0, STRIP_BINS - 1).astype(np.int64)
     lanes = [zone] if zone is not None else list(TEAMS)
     lane_h = STRIP_ROW / len(lanes)
-    height = len(KINDS) * (STRIP_ROW + STRIP_GAP) - STRIP_GAP
-    parts = [f"<svg {STRIP_ATTRIBUTE} data-lo='{lo_ns / NS:.6f}' data-hi='{hi_ns / NS:.6f}' viewBox='0 0 1000 {height}' "
-             f"preserveAspectRatio='none' shape-rendering='crispEdges' "
-             f"style='flex:1;height:{height + 6}px;cursor:pointer;display:block'>"]
+    bars = []
     for r, name in enumerate(KINDS):
         y0 = r * (STRIP_ROW + STRIP_GAP)
-        dim = kind is not None and kind != name
-        parts.append(f"<g opacity='{0.25 if dim else 1}'><rect x='0' y='{y0}' width='1000' height='{STRIP_ROW}' "
-                     "fill='#f1f3f5'/>")
         in_row = kinds == KINDS.index(name)
         for lane, z in enumerate(lanes + [-1]):
             sel = np.flatnonzero(in_row & (zones == (z if z is not None else -1)))
@@ -111,10 +124,32 @@ def strip_html(v: MatchView, lo_ns: int, hi_ns: int, zone: int | None = None, ki
                 title = ""
                 if titled:
                     texts = [m.text for m in v.marks_at(t, None if z < 0 else z, name)]
-                    title = f"<title>{html.escape(seconds(t))} s: {html.escape(texts[0] if texts else name)}</title>"
-                width = max((b - a + 1) * unit, STRIP_MIN_WIDTH)
-                parts.append(f"<rect x='{a * unit:.1f}' y='{y:.2f}' width='{width:.1f}' "
-                             f"height='{h:.2f}' fill='{colour}' data-t='{t / NS:.6f}'>{title}</rect>")
+                    title = f"{seconds(t)} s: {texts[0] if texts else name}"
+                bars.append(StripBar(name, a * unit, y, max((b - a + 1) * unit, STRIP_MIN_WIDTH), h, colour, t, title))
+    return bars
+
+
+def strip_html(v: MatchView, lo_ns: int, hi_ns: int, zone: int | None = None, kind: str | None = None,
+               divergence_ns: int | None = None, divergence_text: str = "") -> str:
+    """The event strip under the time slider (strip_bars) for the robot `zone` (None: all), the
+    kinds other than `kind` dimmed (None: none). A click on it goes to the nearest mark
+    (links.py); `divergence_ns` marks where two matches part."""
+    span = max(int(hi_ns) - int(lo_ns), 1)
+    height = STRIP_HEIGHT
+    parts = [f"<svg {STRIP_ATTRIBUTE} data-lo='{lo_ns / NS:.6f}' data-hi='{hi_ns / NS:.6f}' viewBox='0 0 1000 {height}' "
+             f"preserveAspectRatio='none' shape-rendering='crispEdges' "
+             f"style='flex:1;height:{height + 6}px;cursor:pointer;display:block'>"]
+    bars = strip_bars(v, lo_ns, hi_ns, zone)
+    for r, name in enumerate(KINDS):
+        y0 = r * (STRIP_ROW + STRIP_GAP)
+        dim = kind is not None and kind != name
+        parts.append(f"<g opacity='{0.25 if dim else 1}'><rect x='0' y='{y0}' width='1000' height='{STRIP_ROW}' "
+                     "fill='#f1f3f5'/>")
+        for bar in bars:
+            if bar.kind == name:
+                title = f"<title>{html.escape(bar.title)}</title>" if bar.title else ""
+                parts.append(f"<rect x='{bar.x:.1f}' y='{bar.y:.2f}' width='{bar.width:.1f}' "
+                             f"height='{bar.height:.2f}' fill='{bar.colour}' data-t='{bar.t_ns / NS:.6f}'>{title}</rect>")
         parts.append("</g>")
     if divergence_ns is not None:
         x = (int(divergence_ns) - int(lo_ns)) * 1000 / span

@@ -1,6 +1,7 @@
 /* player.js: the exported page's player. One playback state (the cursor, playing, speed and what
    is shown), the controls and keys that change it, and the parts of the page that show it: the
-   3D scene (boxes, labels, beams, camera) and the panels (time, consoles, scoreboard, events).
+   3D scene (boxes, labels, beams, camera) and the panels (time, consoles, scoreboard, events, and
+   story.js's event strip, score plot, latest score changes and end banner).
    Each panel is a function of (match, state) in PANELS, called whenever the state changes, that
    redraws only when what it shows has changed; a new panel is one more entry there.
 
@@ -210,6 +211,7 @@ class Player {
     this.dirty = true;
     this.last = null;
     this.buildControls(d);
+    this.story = new RC.Story(this);
     this.overview();
     $("stage-message").textContent = this.scene.error ? `The arena cannot be drawn: ${this.scene.error}.` : "";
     new ResizeObserver(() => {
@@ -246,11 +248,11 @@ class Player {
     const robots = [["all", "all robots"],
       ...m.data.robots.map((r) => [String(r.zone), `robot ${r.zone} · ${r.program}`])];
     for (const [value, text] of robots) $("event-robot").append(el("option", { value }, text));
-    $("event-robot").addEventListener("change", (e) => { s.eventZone = zoneOf(e.target.value); });
+    $("event-robot").addEventListener("change", (e) => { s.eventZone = zoneOf(e.target.value); this.changed(); });
     for (const [label, kind] of Object.entries(d.kind_labels)) {
       $("event-kind").append(el("option", { value: kind || "" }, label));
     }
-    $("event-kind").addEventListener("change", (e) => { s.eventKind = e.target.value || null; });
+    $("event-kind").addEventListener("change", (e) => { s.eventKind = e.target.value || null; this.changed(); });
     $("event-prev").addEventListener("click", () => this.jumpEvent(-1));
     $("event-next").addEventListener("click", () => this.jumpEvent(1));
 
@@ -583,12 +585,17 @@ function scorePanel(player, m, s) {
   const programs = {};
   for (const r of m.data.robots) programs[r.zone] = r.program;
   $("scoreboard").replaceChildren(...m.data.scores.teams.map(({ team, name, colour }, i) => el("tr", { "data-team": String(team) },
-    el("td", {}, el("span", { class: "chip", style: `background:${colour}` }), `team ${name || team}`),
+    el("td", {}, el("span", { class: "chip", style: `background:${colour}` }), name || String(team)),
     el("td", { class: "program" }, programs[team] || "-"),
     el("td", { class: "points" }, String(scores[i])))));
 }
 
-const PANELS = [timePanel, visionPanel, consolePanel, scorePanel];
+/** The event strip, the score plot's cursor, the latest score changes and the end banner (story.js). */
+function storyPanel(player, m, s) {
+  player.story.render(m, s);
+}
+
+const PANELS = [timePanel, visionPanel, consolePanel, scorePanel, storyPanel];
 
 // -- start ---------------------------------------------------------------------------------------
 
