@@ -10,6 +10,8 @@ and two matches' as a ratio to one's, since the machines are shared and noisy):
 - seek to a random time [median and p95 < 20 ms]: ViewerApp.seek, server side;
 - server cost per frame at 16x [< 2 ms with one match, < 4 ms with two]: one playback tick (1/30 s
   of wall time at 16x, about 34 physics steps further on) with every scene and GUI update sent;
+  in wall time, and in CPU time of the whole process (every thread: viser's event loop too), which
+  a loaded machine's waits for a core do not inflate;
 - `robocon diff A B` [< 1 s]: the command as a user runs it, a new process each time (its
   interpreter start and imports included), and the same comparison in this process.
 
@@ -106,12 +108,14 @@ def measure_viewer(a: Path, b: Path | None, seeks: list[int], frames: int, brows
     view = app.view
     with app._lock:
         app.playing, app.speed, app.loop, app.cursor = True, 16.0, True, view.start_ns
-    frame_ms = []
+    frame_ms, frame_cpu_ms = [], []
     for _ in range(frames):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         app.advance(1 / 30)
         frame_ms.append((time.perf_counter() - t0) * 1e3)
+        frame_cpu_ms.append((time.process_time() - c0) * 1e3)
     out["frame"] = (statistics.median(frame_ms), percentile(frame_ms, 0.95))
+    out["frame_cpu"] = (statistics.median(frame_cpu_ms), percentile(frame_cpu_ms, 0.95))
     out["messages"] = len(app.server._websock_server._broadcast_buffer.message_from_id)
     if close_browser is not None:
         close_browser()
@@ -175,6 +179,8 @@ def main() -> int:
     row("seek, p95", one["seek"][1], two["seek"][1], 20, 20)
     row("16x frame, median", one["frame"][0], two["frame"][0], 2, 4)
     row("16x frame, p95", one["frame"][1], two["frame"][1], 2, 4)
+    row("16x frame CPU, median", one["frame_cpu"][0], two["frame_cpu"][0], 2, 4)
+    row("16x frame CPU, p95", one["frame_cpu"][1], two["frame_cpu"][1], 2, 4)
     print(f"  viser persistent messages: {one['messages']} and {two['messages']}")
     print(f"\n  robocon diff a b (new process, median of {args.diffs}): {diff['cli'] * 1e3:.0f} ms "
           f"({diff['cli']:.2f} of the 1 s target); in this process: reading both "

@@ -292,6 +292,16 @@ def test_the_score_plot_arrays_and_its_cursor():
     assert cursor.tolist() == [-1, -1, -1, -1, 6, -1, -1, -1]
     x, *_, cursor = plot.data(0)
     assert x.tolist()[:4] == [0.0, 0.0, 0.0, 0.0] and cursor.tolist()[:4] == [-1, -1, 6, -1]
+    # Samples where nothing changes, between others where nothing changes, are left out: the
+    # lines drawn through the points kept are the lines through every sample.
+    log = make_log(seconds=5)
+    log.scores += [(k * SEC // 4, {0: 5, 1: 0, 2: 1, 3: 0}) for k in range(5, 21)]  # 1.25 s to 5 s, as at 1 s
+    v = MatchView(log)
+    plot = P.ScorePlot([v])
+    assert (plot.times / SEC).tolist() == [0.0, 0.25, 0.5, 0.75, 1.0, 5.0]
+    every, values = v.score_series()
+    for team in range(4):
+        np.testing.assert_array_equal(np.interp(every, plot.times, plot.columns[team]), values[:, team])
 
 
 def test_console_lines_up_to_a_time_with_file_and_line():
@@ -835,6 +845,59 @@ def test_app_event_strip_and_score_plot_follow_the_cursor_and_the_filters(viser_
         app.close()
 
 
+def test_app_playing_fast_redoes_the_plot_cursor_as_often_in_wall_time_as_at_4x(viser_server):
+    """The plot's cursor moves in steps of 1/400 of the timeline (12.5 ms of this 5 s match): at
+    16x, four times fewer of them while playing, every one once paused."""
+    app = make_app(viser_server, make_log(seconds=5))
+    try:
+        app._stop.set()
+        app._thread.join()  # the ticks by hand
+        app.seek(0)
+        app.speed, app.playing = 16.0, True
+        shown = []
+        for _ in range(12):
+            app.advance(0.001)  # 16 ms of match a tick at 16x
+            shown.append(round(float(app.plot.data[0][int(np.argmax(app.plot.data[-1]))]), 6))
+        # Redone when the cursor enters a new step of 50 ms (4 x 12.5 ms): at 16, 64, 112, 160 ms.
+        assert shown == [0.016] * 3 + [0.064] * 3 + [0.112] * 3 + [0.16] * 3
+        app.toggle_play()  # paused: the cursor's own time
+        assert round(float(app.plot.data[0][int(np.argmax(app.plot.data[-1]))]), 6) == app.cursor / SEC == 0.192
+        app.toggle_play()
+        app.speed = 2.0
+        app.advance(0.01)  # 20 ms at 2x: into the next step of 12.5 ms, shown at once
+        assert round(float(app.plot.data[0][int(np.argmax(app.plot.data[-1]))]), 6) == 0.212
+    finally:
+        app.close()
+
+
+def test_app_sends_a_mesh_array_only_when_it_changed_and_makes_a_console_row_once(viser_server, monkeypatch):
+    from robocon.viewer.model import MatchView
+
+    app = make_app(viser_server, make_log(seconds=5))
+    try:
+        # The hand-made robots drive straight on: from one frame to the next nothing turns, so only
+        # the positions are sent.
+        app.seek(2 * SEC)
+        sent = []
+        mesh = type(app._bodies_mesh)
+        queue = mesh._queue_update
+        monkeypatch.setattr(mesh, "_queue_update", lambda h, name, value: (sent.append(name), queue(h, name, value)))
+        app.seek(2 * SEC + STEP)
+        assert sent == ["batched_positions"]
+        app.seek(2 * SEC + STEP)  # the same frame: nothing
+        assert sent == ["batched_positions"]
+        # A console line becomes HTML once while it is shown: a seek on renders only new lines.
+        made = []
+        entry = MatchView.console_entry
+        monkeypatch.setattr(MatchView, "console_entry", lambda v, k: (made.append(k), entry(v, k))[1])
+        app.seek(SEC - 1)
+        app.seek(SEC)  # robot 0 printed "tick 0" at 1 s
+        assert len(made) == 1 and "tick 0" in app.console_html[0].content
+        assert "hello" in app.console_html[0].content
+    finally:
+        app.close()
+
+
 def test_app_beams_follow_the_chosen_robot_and_its_camera_view_has_an_image_frame(viser_server):
     from types import SimpleNamespace
 
@@ -848,10 +911,12 @@ def test_app_beams_follow_the_chosen_robot_and_its_camera_view_has_an_image_fram
         app._on_event_filter(SimpleNamespace(client=object()))
         assert app.beams_dropdown.value == "robot 1" and app._beams.visible
         assert app._beams.points.shape == (12, 2, 3)
+        beams = app._beams
         # Robot 1's own camera: no frustum or lines from the eye (the X of the rejected marker
         # stays), the image frame at the camera, and the wall marker outlined in the image.
         app._on_camera(SimpleNamespace(client=object(), target=SimpleNamespace(value="robot 1's camera")))
-        assert app._beams.points.shape == (2, 2, 3)
+        assert app._beams.points.shape == (2, 2, 3) and app._beams.colors.shape == (2, 2, 3)
+        assert app._beams is beams  # the same node, given new points: none is made per see()
         assert app._camera_view is not None and app._camera_view.visible
         np.testing.assert_allclose(app._camera_view.position, [0.0, 2 - 0.2 * 3 - 0.2, 0.2], atol=1e-5)
         assert app._camera_view_outlines is not None and app._camera_view_outlines.points.shape == (4, 2, 3)

@@ -29,6 +29,11 @@ from .model import MatchView
 FPS = 30.0
 DIFFERENCES_FRAMES = 16  # the Differences panel's "at the cursor" part is redone every 16 steps (0.25 s)
 PLOT_STEPS = 400  # the score plot's cursor moves in steps of 1/400 of the timeline
+# Playing fast, the Differences panel is redone as often in wall time as at 1x (4 times a second)
+# and the score plot's cursor as at PLOT_PLAIN_SPEED (about 9 times a second): redone every frame
+# at 16x, each cost about as much as the rest of the frame, for changes faster than anyone reads.
+# Paused, both show the cursor's own time at once.
+PLOT_PLAIN_SPEED = 4.0
 PLOT_HEIGHT = 130
 ALL_ROBOTS = "all robots"
 LIVE_LAG_NS = 2 * NS  # a following cursor further behind the newest data catches up
@@ -110,6 +115,7 @@ class ViewerApp:
     def _reset_caches(self, keep_scene: bool = False) -> None:
         self._shown_frame = None
         self._console_key: dict[int, tuple] = {}
+        self._console_rows: dict = {}  # console -> (its view, {console_window key: HTML row})
         self._score_key = None
         self._banner_key = None
         self._ghost_frame = None
@@ -574,6 +580,7 @@ class ViewerApp:
                                                         position=tuple(p), font_screen_scale=0.7,
                                                         anchor="bottom-center", visible=shown))
         # Every box of every body: one batched mesh.
+        self._sent: dict[int, tuple] = {}  # id(mesh) -> (positions, wxyzs) last sent (_send_changed)
         self._inst = G.build_instances(view.scene)
         n = len(self._inst)
         self._positions = np.zeros((n, 3), np.float32)
@@ -625,8 +632,7 @@ class ViewerApp:
                     self._shown_frame = f
                     poses = v.poses[f]
                     self._inst.place(poses, self._positions, self._wxyzs)
-                    self._bodies_mesh.batched_positions = self._positions
-                    self._bodies_mesh.batched_wxyzs = self._wxyzs
+                    self._send_changed(self._bodies_mesh, self._positions, self._wxyzs)
                     self._place_labels(poses)
                     if self._camera_mode[0] != "overview":
                         self._place_cameras(v, poses)
@@ -638,6 +644,21 @@ class ViewerApp:
             self._render_score(v, t)
             self._render_banner(v, t)
 
+    def _send_changed(self, mesh, positions: np.ndarray, wxyzs: np.ndarray) -> None:
+        """Give a batched mesh its instances' positions and rotations, each only if it changed
+        since it was last sent (no body turns while all drive straight, none moves at the end)."""
+        sent = self._sent.get(id(mesh))
+        if sent is None or not np.array_equal(sent[0], positions):
+            mesh.batched_positions = positions
+        if sent is None or not np.array_equal(sent[1], wxyzs):
+            mesh.batched_wxyzs = wxyzs
+        self._sent[id(mesh)] = (positions.copy(), wxyzs.copy())
+
+    def _stride(self, plain: float) -> int:
+        """How many times fewer a part shown at `plain` speed and faster is redone while playing:
+        as often in wall time as at that speed (1 when paused or slower)."""
+        return max(1, int(self.speed / plain)) if self.playing else 1
+
     def _render_other(self, pair: MatchPair, t: int) -> None:
         """Match b at the cursor: its bodies as ghosts, its consoles, the Differences panel."""
         b = pair.b
@@ -646,15 +667,15 @@ class ViewerApp:
             if g != self._ghost_frame:
                 self._ghost_frame = g
                 self._ghost_inst.place(b.poses[g], self._ghost_positions, self._ghost_wxyzs)
-                self._ghosts.batched_positions = self._ghost_positions
-                self._ghosts.batched_wxyzs = self._ghost_wxyzs
+                self._send_changed(self._ghosts, self._ghost_positions, self._ghost_wxyzs)
         for z, handle in self.other_console_html.items():
             state = b.robot_state(z, t)
             key = ("b", b.console_count(z, t), state.status)
             if self._console_key.get(("b", z)) != key:
                 self._console_key[("b", z)] = key
-                handle.content = self._console_html(b, z, t, state)
-        key = (self.view.frame_at(t) // DIFFERENCES_FRAMES, b.frame_at(t) // DIFFERENCES_FRAMES)
+                handle.content = self._console_html(b, z, t, state, ("b", z))
+        every = DIFFERENCES_FRAMES * self._stride(1.0)
+        key = (every, self.view.frame_at(t) // every, b.frame_at(t) // every)
         if self.differences_html is not None and key != self._differences_key:
             self._differences_key = key
             self.differences_html.content = differences_html(pair, t)
@@ -745,10 +766,7 @@ class ViewerApp:
             if own_rec is not None:
                 own_segs, own_cols = G.beam_segments([own_rec], from_camera=False)
                 segs, cols = np.concatenate([segs, own_segs]), np.concatenate([cols, own_cols])
-            if len(segs):
-                self._beams = self.server.scene.add_line_segments("/beams/lines", segs, cols, thickness=0.008)
-            elif self._beams is not None:
-                self._beams.visible = False
+            self._beams = self._show_segments(self._beams, "/beams/lines", segs, cols, thickness=0.008)
             self._render_outlines(own_rec)
             shown_recs = recs + ([own_rec] if own_rec is not None else [])
             labels = G.rejected_labels(shown_recs, v.bodies, v.min_pixels,
@@ -775,21 +793,38 @@ class ViewerApp:
                     self._reject_shown[k] = None
         codes, bodies = v.seen_recently(t) if on else (frozenset(), frozenset())
         if (codes, bodies) != self._highlight_key:
+            # Each array is sent only when what it shows changed: the markers' colours when the
+            # codes seen did, the halos (the bodies' scales) when the tokens seen did.
+            old_codes, old_bodies = self._highlight_key or (None, None)
             self._highlight_key = (codes, bodies)
-            if self._markers is not None:
+            if self._markers is not None and codes != old_codes:
                 self._markers.batched_colors = G.wall_marker_colours(self._marker_codes, codes)
-            self._bodies_mesh.batched_scales = self._inst.scales_with_halos(bodies)
+            if bodies != old_bodies:
+                self._bodies_mesh.batched_scales = self._inst.scales_with_halos(bodies)
+
+    def _show_segments(self, handle, name: str, segs: np.ndarray, colours, **options):
+        """Show line segments at `name`: the node is made once and then given new points and colours
+        (a new node per see() cost a millisecond a time at 16x, mostly viser making its handle);
+        with no segments it is hidden. Returns the node's handle (None until there is one)."""
+        if not len(segs):
+            if handle is not None:
+                handle.visible = False
+            return handle
+        if handle is None:
+            return self.server.scene.add_line_segments(name, segs, colours, **options)
+        handle.points = segs
+        handle.colors = colours
+        handle.visible = True
+        return handle
 
     def _render_outlines(self, rec) -> None:
         """Outline in the robot-camera view's image every marker its see() returned."""
         if self._camera_view is None:
             return
         segs = G.image_outlines(rec) if rec is not None else np.zeros((0, 2, 3), np.float32)
-        if len(segs):
-            self._camera_view_outlines = self.server.scene.add_line_segments(
-                "/camera_view/outlines", segs, G._rgb8(G.SEEN_COLOUR), thickness=2.0, thickness_units="screen")
-        elif self._camera_view_outlines is not None:
-            self._camera_view_outlines.visible = False
+        self._camera_view_outlines = self._show_segments(
+            self._camera_view_outlines, "/camera_view/outlines", segs, G._rgb8(G.SEEN_COLOUR), thickness=2.0,
+            thickness_units="screen")
 
     def _render_time(self, v: MatchView, t: int) -> None:
         key = (t, self.playing, self.speed, self.live, self.following, v.end_ns)
@@ -810,8 +845,8 @@ class ViewerApp:
 
     def _render_plot_cursor(self, v: MatchView, t: int) -> None:
         lo, hi = self._score_plot.x_range
-        step = max(round((hi - lo) * NS / PLOT_STEPS), 1)
-        key = (id(self._score_plot), (t - round(lo * NS)) // step)
+        step = max(round((hi - lo) * NS / PLOT_STEPS), 1) * self._stride(PLOT_PLAIN_SPEED)
+        key = (id(self._score_plot), step, (t - round(lo * NS)) // step)
         if key != self._plot_key:
             self._plot_key = key
             self.plot.data = self._score_plot.data(t)
@@ -871,8 +906,30 @@ class ViewerApp:
             self._console_key[z] = key
             handle.content = self._console_html(v, z, t, state)
 
-    def _console_html(self, v: MatchView, zone: int, t: int, state) -> str:
-        lines, n = v.console(zone, t, P.CONSOLE_LINES)
+    def _console_rows_html(self, v: MatchView, zone: int, t: int, console) -> tuple[list[str], int]:
+        """(the HTML rows of the console lines shown at t, how many lines there are). A row is made
+        once and kept while it is shown in that `console` (a's robot zone or ("b", zone)), so that
+        playing on renders only the lines printed since (at 16x a console changes every few frames
+        and would decode and escape 200 lines each time)."""
+        keys, n = v.console_window(zone, t, P.CONSOLE_LINES)
+        view, made = self._console_rows.get(console, (None, {}))
+        if view is not v:
+            made = {}
+        rows = {}
+        for k in keys:
+            row = made.get(k)
+            if row is None:
+                line = v.console_entry(k)
+                where = (f"<span style='color:#6cb6ff'>{html.escape(line.where)}</span> " if line.where else "")
+                row = (f"<div style='{P.STREAM_STYLE.get(line.stream, '')}'><span style='color:#7d8590'>"
+                       f"{P.seconds(line.t_ns)}</span> {where}{html.escape(line.text)}</div>")
+            rows[k] = row
+        self._console_rows[console] = (v, rows)
+        return list(rows.values()), n
+
+    def _console_html(self, v: MatchView, zone: int, t: int, state, console=None) -> str:
+        """Robot `zone`'s console at t; `console` names the panel it is shown in (default: a's)."""
+        lines, n = self._console_rows_html(v, zone, t, zone if console is None else console)
         colour = P.css_rgb(G.team_colour(zone))
         status_colour = {RobotStatus.CRASHED: "#e03131", RobotStatus.FINISHED: "#2f9e44"}.get(state.status, "#555")
         detail = f" ({html.escape(state.detail)})" if state.status == RobotStatus.FINISHED else ""
@@ -894,10 +951,7 @@ class ViewerApp:
         rows = []
         if n > len(lines):
             rows.append(f"<div style='color:#888'>\u2026 {n - len(lines)} earlier lines</div>")
-        for line in lines:
-            where = (f"<span style='color:#6cb6ff'>{html.escape(line.where)}</span> " if line.where else "")
-            rows.append(f"<div style='{P.STREAM_STYLE.get(line.stream, '')}'><span style='color:#7d8590'>"
-                        f"{P.seconds(line.t_ns)}</span> {where}{html.escape(line.text)}</div>")
+        rows += lines
         if not rows:
             rows.append("<div style='color:#7d8590'>(nothing printed yet)</div>")
         parts.append(

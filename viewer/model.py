@@ -439,6 +439,7 @@ class MatchView:
                 lines.t_ns[mine], mine, note_t[notes], -notes - 1)
 
     def _console_line(self, k: int) -> ConsoleLine:
+        """Console entry k (see console_window): a printed line (k >= 0) or a lifecycle note."""
         if k < 0:
             return self._notes[-k - 1]
         line = self.lines[k]
@@ -455,9 +456,19 @@ class MatchView:
 
     def console(self, zone: int, t_ns: int, limit: int = 200) -> tuple[list[ConsoleLine], int]:
         """(the last `limit` console lines of robot `zone` at or before t, how many there are)."""
+        entries, n = self.console_window(zone, t_ns, limit)
+        return [self._console_line(k) for k in entries], n
+
+    def console_window(self, zone: int, t_ns: int, limit: int = 200) -> tuple[list[int], int]:
+        """(keys of the last `limit` console lines of robot `zone` at or before t, how many there
+        are): console_entry(key) is the line. A key names the same line for as long as this view
+        lives, so that a caller can keep what it made of a line (the viewer, its HTML row)."""
         n = self.console_count(zone, t_ns)
-        entries = self._console_entries.get(zone, np.zeros(0, np.int64))[max(0, n - limit):n]
-        return [self._console_line(int(k)) for k in entries], n
+        return self._console_entries.get(zone, np.zeros(0, np.int64))[max(0, n - limit):n].tolist(), n
+
+    def console_entry(self, key: int) -> ConsoleLine:
+        """The console line a console_window key names."""
+        return self._console_line(int(key))
 
     def robot_state(self, zone: int, t_ns: int) -> RobotState:
         program = next((r.program or "" for r in self.robots if r.zone == zone), "")

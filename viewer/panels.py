@@ -166,17 +166,28 @@ def strip_html(v: MatchView, lo_ns: int, hi_ns: int, zone: int | None = None, ki
 class ScorePlot:
     """The score over time of one or two matches as the score plot's arrays, with a cursor: a line
     from the bottom of the plot up to its top and back down at the current time (the cursor
-    series runs along the plot's bottom edge elsewhere, where the axis hides it)."""
+    series runs along the plot's bottom edge elsewhere, where the axis hides it).
+
+    Only the samples the drawing needs are kept: the first and the last, and those on either side
+    of a change. The plot draws straight lines between its points, so the line is the same as
+    through every sample (a score is sampled 4 times a second and changes a few dozen times a
+    match), and the arrays sent whenever the cursor moves are a tenth of the size."""
 
     def __init__(self, views: list[MatchView]):
         series = [v.score_series() for v in views]
-        self.times = np.unique(np.concatenate([t for t, _ in series]))
+        times = np.unique(np.concatenate([t for t, _ in series]))
         columns = []
         for t, values in series:
-            idx = np.searchsorted(t, self.times, "right") - 1
+            idx = np.searchsorted(t, times, "right") - 1
             column = np.where(idx[:, None] >= 0, values[np.maximum(idx, 0)], 0).astype(np.float64)
             columns += [column[:, team] for team in TEAMS]
-        self.columns = np.stack(columns) if columns else np.zeros((0, len(self.times)))
+        columns = np.stack(columns) if columns else np.zeros((0, len(times)))
+        keep = np.zeros(len(times), bool)
+        if len(times):
+            keep[[0, -1]] = True
+        changed = np.flatnonzero((np.diff(columns, axis=1) != 0).any(axis=0))  # between k and k + 1
+        keep[changed] = keep[changed + 1] = True
+        self.times, self.columns = times[keep], columns[:, keep]
         top = float(self.columns.max()) if self.columns.size else 0.0
         bottom = float(self.columns.min()) if self.columns.size else 0.0
         self.y_range = (min(bottom, 0.0) - 1.0, top + 1.0)
