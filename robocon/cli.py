@@ -447,22 +447,26 @@ def diff(a, b):
 
 @cli.command()
 @click.argument("file", type=click.Path(dir_okay=False))
+@click.argument("other", required=False, type=click.Path(dir_okay=False))
 @click.option("-o", "--output", type=click.Path(dir_okay=False),
-              help="Where to write the page (default: FILE with .html in place of its suffix).")
-def export(file, output):
+              help="Where to write the page (default: FILE with .html in place of its suffix; "
+                   "with OTHER, FILE-vs-OTHER.html).")
+def export(file, other, output):
     """Write a match file as one HTML page that plays it in any browser, offline.
 
     The page needs nothing else (no robocon, no Python, no network): send it to someone and they
-    double-click it to watch the match, scrub it, read the consoles and the score.
+    double-click it to watch the match, scrub it, read the consoles and the score. With a second
+    file (OTHER, match b), the page plays both as `robocon replay FILE OTHER` does.
     """
     from robocon.viewer.export import default_output, export_file
 
-    target = Path(output) if output else default_output(file)
-    if target.absolute() == Path(file).absolute():
-        raise BadInput(f"{target}: is the match file itself; choose another name with -o")
+    target = Path(output) if output else default_output(file, other)
+    for source in (file, other):
+        if source is not None and target.absolute() == Path(source).absolute():
+            raise BadInput(f"{target}: is the match file itself; choose another name with -o")
     _check_writable(str(target), "the page")
     try:
-        written = export_file(file, target)  # a MatchFileError is shown as replay shows it
+        written = export_file(file, target, other)  # a MatchFileError is shown as replay shows it
     except OSError as exc:
         raise BadInput(f"{target}: cannot write the page: {exc.strerror or exc}") from None
     click.echo(f"{written}: {written.stat().st_size / 1e6:.1f} MB, opens in a browser without robocon")

@@ -23,6 +23,7 @@ import pytest
 from click.testing import CliRunner
 
 from robocon.cli import cli
+from robocon.formats.reader import read_match
 from robocon.formats.records import LogLine, Result
 from robocon.formats.writer import MatchWriter
 from robocon.viewer import geometry as G
@@ -319,6 +320,47 @@ def test_cli_export_writes_beside_the_file_or_to_o(tmp_path, monkeypatch):
     assert done.output.startswith("m.html: ")
     done = runner.invoke(cli, ["export", "m.mcap", "-o", "other.html"])
     assert done.exit_code == 0 and (tmp_path / "other.html").read_bytes() == (tmp_path / "m.html").read_bytes()
+
+
+def test_a_page_of_two_matches_holds_b_where_they_part_and_what_differs(tmp_path, monkeypatch):
+    """test_viewer's match a and its match b (robot 0 faster after 1.5 s, robot 1 printing
+    "robot one there" at 2 s): b's poses and boxes, consoles and scores, the divergence at robot 0's
+    first differing step (97, 1.515625 s) and, every 16 steps, what differs."""
+    a, b = write_match(tmp_path / "a.mcap", seconds=5), write_match(tmp_path / "b.mcap", seconds=5, variant=True)
+    monkeypatch.chdir(tmp_path)
+    done = CliRunner().invoke(cli, ["export", "a.mcap", "b.mcap"])
+    assert done.exit_code == 0, done.output
+    assert default_output("a.mcap", "b.mcap") == Path("a-vs-b.html") and done.output.startswith("a-vs-b.html: ")
+    text = (tmp_path / "a-vs-b.html").read_text()
+    page = Page(text)
+    other, arrays = page.data()["other"], page.arrays()
+    view_b = MatchView(read_match(b))
+    np.testing.assert_array_equal(arrays["b_poses"].transpose(2, 0, 1), view_b.poses)
+    np.testing.assert_array_equal(arrays["b_inst_body"], G.build_instances(view_b.scene).body)
+    # Robot 0 at 4 s: x = -2 + 1.6 = -0.4 in a, -2 + 0.6 + 0.5 * 2.5 = -0.15 in b.
+    k = [round(t) for t in arrays["b_times"]].index(4 * SEC)
+    assert arrays["b_poses"][0, :, k].tolist() == pytest.approx([-0.15, 0.0, 0.0], abs=1e-6)
+    assert other["title"] == "b.mcap" and other["divergence"] == 97 * STEP
+    assert other["divergence_title"].startswith("1.516 s: a and b part: ")
+    assert [line[2] for line in other["consoles"]["1"] if line[1] == "stdout"] == ["robot one there"]
+    assert other["scores"]["values"][-1] == [5, 0, 1, 0]
+    at = other["at"]
+    assert at["times"] == list(range(0, 5 * SEC + 1, 16 * STEP))  # every 16 steps of a: 0.25 s
+    assert at["lines"][16] == ["robot 0 is 0.25 m apart", "the scores are the same"]  # 4 s
+    assert at["lines"][0] == ["every body is in the same place in both", "the scores are the same"]
+    differences = text[text.index("<section id='differences'>"):]
+    differences = differences[:differences.index("</section>")]
+    assert "<button id='jump-divergence'>Jump to divergence</button>" in differences
+    assert "First divergence at <span data-seek='1.515625'" in differences
+    assert "<b>In the end</b>: a: 0 yellow wins with 5; b: 0 yellow wins with 5" in differences
+    assert "b: 0 yellow wins with 5 (0 yellow 5 \u00b7 1 green 0 \u00b7 2 red 1 \u00b7 3 blue 0)" in text  # the banner
+    # A page of one match has none of it.
+    one = export_html(read_match(a), "a.mcap")
+    assert Page(one).data()["other"] is None and "id='differences'" not in one and "b_poses" not in Page(one).data()["arrays"]
+    # Bad input: the second file is named in the error, as for the first.
+    (tmp_path / "bad.mcap").write_bytes(b"not a match file at all")
+    done = CliRunner().invoke(cli, ["export", "a.mcap", "bad.mcap"])
+    assert done.exit_code == 2 and "bad.mcap" in done.output and "Traceback" not in done.output
 
 
 def run_cli(*args, cwd):

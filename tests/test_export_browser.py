@@ -31,7 +31,7 @@ from robocon.formats.records import LogLine
 from robocon.viewer import panels as P
 from robocon.viewer.export import export_file, export_html
 from robocon.viewer.model import MatchView, outcome_text
-from test_viewer import make_log, write_match
+from test_viewer import STEP, make_log, write_match
 from test_viewer_browser_story import in_view
 from test_viewer_browser import ARGS, CHROMIUM, WAIT_S, box_diff, png, pytestmark, settled_screenshot  # noqa: F401
 
@@ -366,3 +366,51 @@ def test_console_lines_wrap_at_spaces_not_inside_numbers(tmp_path):
         # The check can fail: wrapped anywhere (word-break: break-all, as the page once had it),
         # the same line is broken inside a number.
         assert max(line.evaluate(measure, True)["numbers"]) == 2
+
+
+def test_a_page_of_two_matches_draws_b_as_ghosts_and_jumps_to_where_they_part(tmp_path):
+    """test_viewer's match a and b (robot 0 faster after 1.5 s: at 4 s it is at x -0.4 in a and
+    -0.15 in b; robot 1 prints "robot one there" at 2 s in b): b's robot 0 is drawn where b has it,
+    the strip's red mark and the Jump button go to 1.515625 s, the Differences panel says what
+    differs at the cursor, b's consoles have tabs of their own and the scoreboard a column for b."""
+    a, b = write_match(tmp_path / "a.mcap", seconds=5), write_match(tmp_path / "b.mcap", seconds=5, variant=True)
+    shots = {}
+    for name, other in (("one", None), ("two", b)):
+        with opened(export_file(a, tmp_path / f"{name}.html", other), 1366, 768) as (pg, refused):
+            pg.uncheck("#labels-on")
+            seek(pg, 4 * SEC)
+            shots[name] = settled_screenshot(pg)
+            # Beyond the nose of a's robot 0 (x -0.4 + 0.2) and within b's (x -0.15 +- 0.2).
+            shots["at"] = [round(v) for v in pg.evaluate("robocon.project([-0.1, 0.0, 0.12])")]
+            if other is None:
+                assert pg.locator("#differences").count() == 0
+                continue
+            assert state(pg)["otherFrame"] == 4 * 64 and state(pg)["otherScores"] == [5, 0, 1, 0]
+            assert pg.locator("#at-head").inner_text() == "At 4.00 s"
+            assert pg.locator("#at-lines").inner_text().splitlines() == ["robot 0 is 0.25 m apart",
+                                                                        "the scores are the same"]
+            assert pg.locator("#scoreboard tr.ab").inner_text().split() == ["a", "b"]
+            # The divergence on the strip: a click on it goes there.
+            mark = pg.locator("#strip rect.divergence")
+            assert mark.get_attribute("data-t") == "1.515625"
+            pg.locator("#strip").scroll_into_view_if_needed()  # the panel scrolled down to the Labels box
+            box = mark.bounding_box()
+            pg.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+            assert state(pg)["t"] == 97 * STEP
+            # What differs there: the 16-step sample at or before it, drawn on the next frame.
+            pg.wait_for_function("document.getElementById('at-head').textContent === 'At 1.50 s'")
+            seek(pg, 4 * SEC)
+            pg.get_by_role("button", name="Jump to divergence").click()
+            assert state(pg)["t"] == 97 * STEP and state(pg)["playing"] is False
+            # b's console: robot 1's own line at 2 s.
+            pg.get_by_role("tab", name="b 1").click()
+            seek(pg, 2 * SEC)
+            console = pg.locator("#console").inner_text()
+            assert "robot 1 (b)" in console and "robot one there" in console and "robot one here" not in console
+            pg.get_by_role("tab", name="Robot 1").click()
+            pg.wait_for_function("document.getElementById('console').innerText.includes('robot one here')")
+            seek(pg, 5 * SEC)
+            assert "b: 0 yellow wins with 5" in pg.locator("#banner").inner_text()
+        assert refused == []
+    # b's robot 0, drawn see-through, where only b has it.
+    assert box_diff(shots["one"], shots["two"], shots["at"], half=6) > 8

@@ -805,8 +805,8 @@ def test_app_plays_two_matches_with_ghosts_both_consoles_and_the_divergence(vise
         assert "First divergence at <span data-seek='1.515625'" in panel
         assert "the state hashes part in second 2 (1-2 s)" in panel
         assert "robot 1&#x27;s output differs at line 1: in a stdout &#x27;robot one here&#x27;" in panel
-        assert "At 4.00 s</div><div style='font-size:0.85em'><div>robot 0 is 0.25 m apart</div></div>" in panel
-        assert "the scores are the same" in panel
+        assert ("At 4.00 s</div><div style='font-size:0.85em'><div>robot 0 is 0.25 m apart</div>"
+                "<div>the scores are the same</div></div>") in panel
         # The scoreboard has b's column; the plot a's four teams, b's four dashed, and the cursor.
         assert app.score_html.content.count("<td style='text-align:right'>b</td>") == 1
         labels = [s.get("label") for s in app.plot.series]
@@ -816,7 +816,7 @@ def test_app_plays_two_matches_with_ghosts_both_consoles_and_the_divergence(vise
         app.toggle_play()
         app.jump_divergence()
         assert app.cursor == 97 * STEP and not app.playing
-        assert "At 1.52 s</div><div style='font-size:0.85em'><div>robot 0 is 1.6 mm apart</div></div>" in \
+        assert "At 1.52 s</div><div style='font-size:0.85em'><div>robot 0 is 1.6 mm apart</div><div>the scores" in \
             app.differences_html.content
         app.seek(5 * SEC)
         assert "b: 0 yellow wins with 5" in app.banner_html.content and app.banner_html.visible

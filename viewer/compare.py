@@ -76,8 +76,42 @@ class MatchPair:
 
 def differences_html(pair: MatchPair, t_ns: int) -> str:
     """The Differences panel: the files, how their inputs differ, the first divergence (a link to
-    it) and what differs there, then what differs at the cursor: the bodies furthest apart and the
-    scores."""
+    it) and what differs there (divergence_html), then what differs at the cursor: the bodies
+    furthest apart and the scores (at_cursor_lines), and how each match ended."""
+    lines = "".join(f"<div>{html.escape(text)}</div>" for text in at_cursor_lines(pair, t_ns))
+    return (divergence_html(pair) + f"<div style='margin-top:8px;font-weight:bold'>At {t_ns / NS:.2f} s</div>"
+            f"<div style='font-size:0.85em'>{lines}</div>" + ending_html(pair))
+
+
+def at_cursor_lines(pair: MatchPair, t_ns: int) -> list[str]:
+    """What differs at t, a line each: the bodies furthest apart (or that every body is in the
+    same place), then each team whose score differs (or that the scores are the same)."""
+    apart = pair.apart_at(t_ns)
+    lines = [f"{name} is {_metres(m)} apart" for name, m in apart[:APART_LINES]]
+    if len(apart) > APART_LINES:
+        lines.append(f"and {len(apart) - APART_LINES} more bodies")
+    if not apart:
+        lines.append("every body is in the same place in both")
+    sa, sb = pair.a.score_at(t_ns), pair.b.score_at(t_ns)
+    differ = [team for team in sorted(sa) if sa[team] != sb.get(team)]
+    lines += [f"{team_name(team)}: {sa[team]} in a, {sb.get(team)} in b" for team in differ]
+    if not differ:
+        lines.append("the scores are the same")
+    return lines
+
+
+def ending_html(pair: MatchPair) -> str:
+    """How each match ended, if both have a result."""
+    fa, fb = pair.a.final, pair.b.final
+    if fa is None or fb is None:
+        return ""
+    return (f"<div style='font-size:0.85em;margin-top:8px'><b>In the end</b>: a: "
+            f"{html.escape(outcome_text(fa.all_scores()))}; b: {html.escape(outcome_text(fb.all_scores()))}</div>")
+
+
+def divergence_html(pair: MatchPair) -> str:
+    """The Differences panel's head: the files, how their inputs differ, the first divergence (a
+    link to it) and what differs there."""
     d = pair.divergence
     na, nb = (html.escape(n) for n in pair.names)
     parts = [f"<div style='font-size:0.85em;color:#495057'><b>a</b> = {na} &nbsp; <b>b</b> = {nb} "
@@ -100,28 +134,6 @@ def differences_html(pair: MatchPair, t_ns: int) -> str:
         later = (f"<div style='color:#868e96;margin-top:2px'>and {len(d.later)} more differences later</div>"
                  if d.later else "")
         parts.append(head + f"<div style='font-size:0.8em;line-height:1.35'>{rows}{later}</div>")
-    parts.append(f"<div style='margin-top:8px;font-weight:bold'>At {t_ns / NS:.2f} s</div>")
-    apart = pair.apart_at(t_ns)
-    if apart:
-        rows = "".join(f"<div>{html.escape(name)} is {_metres(m)} apart</div>" for name, m in apart[:APART_LINES])
-        more = (f"<div style='color:#868e96'>and {len(apart) - APART_LINES} more bodies</div>"
-                if len(apart) > APART_LINES else "")
-        parts.append(f"<div style='font-size:0.85em'>{rows}{more}</div>")
-    else:
-        parts.append("<div style='font-size:0.85em;color:#868e96'>every body is in the same place in both</div>")
-    sa, sb = pair.a.score_at(t_ns), pair.b.score_at(t_ns)
-    differ = [team for team in sorted(sa) if sa[team] != sb.get(team)]
-    if differ:
-        rows = "".join(f"<div>{html.escape(team_name(team))}: {sa[team]} in a, {sb.get(team)} in b</div>"
-                       for team in differ)
-        parts.append(f"<div style='font-size:0.85em;margin-top:2px'>{rows}</div>")
-    else:
-        parts.append("<div style='font-size:0.85em;color:#868e96'>the scores are the same</div>")
-    fa, fb = pair.a.final, pair.b.final
-    if fa is not None and fb is not None:
-        parts.append(f"<div style='font-size:0.85em;margin-top:8px'><b>In the end</b>: a: "
-                     f"{html.escape(outcome_text(fa.all_scores()))}; b: {html.escape(outcome_text(fb.all_scores()))}"
-                     "</div>")
     return "".join(parts)
 
 

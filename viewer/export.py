@@ -43,6 +43,7 @@ from robocon.formats.units import NS, team_name
 
 from . import geometry as G
 from . import panels as P
+from .compare import MatchPair, at_cursor_lines, divergence_html, divergence_title, ending_html
 from .model import KINDS, MatchView
 
 PAGE = Path(__file__).with_name("page")
@@ -146,13 +147,7 @@ def _scene(view: MatchView, blob: Blob) -> dict:
     blob.add("static_scale", scale)
     blob.add("static_colour", colour)
 
-    inst = G.build_instances(view.scene)
-    body_offset = np.zeros((len(inst), 4), np.float32)
-    body_offset[:, :3], body_offset[:, 3] = inst.offset, inst.yaw
-    blob.add("inst_body", inst.body.astype(np.int32))
-    blob.add("inst_offset", body_offset)
-    blob.add("inst_scale", inst.scale)
-    blob.add("inst_colour", inst.colour)
+    inst = _instances(view, blob, "inst_")
 
     heights = G.label_anchor_heights(view.scene)
     bodies = [{"kind": b.kind, "ident": b.ident, "label_z": round(float(heights[i]), 4),
@@ -181,10 +176,23 @@ def _scene(view: MatchView, blob: Blob) -> dict:
     }
 
 
-def _poses(view: MatchView, blob: Blob) -> None:
+def _instances(view: MatchView, blob: Blob, prefix: str) -> G.Instances:
+    """Every box of every body (geometry.build_instances) as arrays named prefix + body, offset
+    (x, y, z, yaw), scale, colour."""
+    inst = G.build_instances(view.scene)
+    offset = np.zeros((len(inst), 4), np.float32)
+    offset[:, :3], offset[:, 3] = inst.offset, inst.yaw
+    blob.add(prefix + "body", inst.body.astype(np.int32))
+    blob.add(prefix + "offset", offset)
+    blob.add(prefix + "scale", inst.scale)
+    blob.add(prefix + "colour", inst.colour)
+    return inst
+
+
+def _poses(view: MatchView, blob: Blob, prefix: str = "") -> None:
     """Every body's pose at every physics step, body-major: poses[b, (x, y, theta), step]."""
-    blob.add("times", view.times.astype(np.float64))
-    blob.add("poses", np.asarray(view.poses, np.float32).reshape(view.n_frames, len(view.bodies), 3)
+    blob.add(prefix + "times", view.times.astype(np.float64))
+    blob.add(prefix + "poses", np.asarray(view.poses, np.float32).reshape(view.n_frames, len(view.bodies), 3)
              .transpose(1, 2, 0))
 
 
@@ -292,8 +300,31 @@ def _header_html(view: MatchView, title: str, gaps: list[Gap]) -> str:
     return "".join(parts)
 
 
-def page_data(view: MatchView, title: str, gaps: list[Gap] = ()) -> tuple[dict, Blob]:
-    """(the page's JSON data, its arrays) for a match; `gaps` are the printed lines left out."""
+# -- match b ----------------------------------------------------------------------------------
+
+DIFFERENCES_STEPS = 16  # what differs at the cursor is tabulated every 16 physics steps of a (0.25 s)
+
+
+def _other(pair: MatchPair, blob: Blob, gaps: list[Gap]) -> dict:
+    """Match b, played on a's timeline: its poses and boxes (drawn as ghosts), consoles, robots
+    and scores, where the two part, and what differs at every DIFFERENCES_STEPS-th step of a."""
+    b = pair.b
+    _poses(b, blob, "b_")
+    _instances(b, blob, "b_inst_")
+    at = pair.a.times[::DIFFERENCES_STEPS].tolist()
+    return {
+        "title": pair.names[1], "n_bodies": len(b.bodies), "start": b.start_ns, "end": b.end_ns,
+        "consoles": _consoles(b, gaps), "robots": _robots(b), "scores": _scores(b),
+        "divergence": pair.divergence_ns, "divergence_title": divergence_title(pair),
+        "ghost_opacity": G.GHOST_OPACITY,
+        "at": {"times": at, "lines": [at_cursor_lines(pair, t) for t in at]},
+    }
+
+
+def page_data(view: MatchView, title: str, gaps: list[Gap] = (), pair: MatchPair | None = None,
+              other_gaps: list[Gap] = ()) -> tuple[dict, Blob]:
+    """(the page's JSON data, its arrays) for a match; `gaps` are the printed lines left out; with
+    `pair` (view as its a), match b too."""
     blob = Blob()
     _poses(view, blob)
     data = {
@@ -316,6 +347,7 @@ def page_data(view: MatchView, title: str, gaps: list[Gap] = ()) -> tuple[dict, 
         "speeds": list(P.SPEEDS),
         "console_lines": P.CONSOLE_LINES,
         "stream_style": dict(P.STREAM_STYLE),
+        "other": _other(pair, blob, list(other_gaps)) if pair is not None else None,
     }
     data["arrays"] = blob.table
     return data, blob
@@ -332,11 +364,16 @@ def _bidi_safe_texts(obj):
     return obj
 
 
-def export_html(log: MatchLog, title: str) -> str:
-    """The whole page for a match file's log, titled `title` (the file's name)."""
+def export_html(log: MatchLog, title: str, other: MatchLog | None = None, other_title: str = "b") -> str:
+    """The whole page for a match file's log, titled `title` (the file's name); with `other`
+    (match b, named `other_title`), both on the first's timeline, as `robocon replay A B` plays them."""
     log, gaps = thin_logs(log)
     view = MatchView(log)
-    data, blob = page_data(view, title, gaps)
+    pair, other_gaps = None, []
+    if other is not None:
+        other, other_gaps = thin_logs(other)
+        pair = MatchPair.of(view, MatchView(other), (title, other_title))
+    data, blob = page_data(view, title, gaps, pair, other_gaps)
     # ASCII with escapes: a lone surrogate (undecodable output a program printed) stays exact.
     text = json.dumps(_bidi_safe_texts(data), sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False)
     parts = {
@@ -345,7 +382,8 @@ def export_html(log: MatchLog, title: str) -> str:
         "style": (PAGE / "page.css").read_text(encoding="utf-8"),
         "header": _header_html(view, title, gaps),
         "final": P.final_html(view),
-        "banner": P.banner_html(view),
+        "banner": P.banner_html(view, pair.b if pair is not None else None),
+        "differences": _differences_html(pair),
         "data": _encoded(text.encode("ascii")),
         "blob": blob.encoded(),
         "scripts": "\n".join((PAGE / name).read_text(encoding="utf-8") for name in SCRIPTS),
@@ -355,18 +393,34 @@ def export_html(log: MatchLog, title: str) -> str:
     return re.sub(r"\{\{(\w+)\}\}", lambda m: parts[m.group(1)], template)
 
 
-def default_output(path) -> Path:
-    """Where `robocon export FILE` writes: FILE with its suffix replaced by .html."""
-    return Path(str(path)).with_suffix(".html")
+def _differences_html(pair: MatchPair | None) -> str:
+    """The Differences section of a page of two matches (empty for one): compare.py's head, a
+    place for what differs at the cursor (the player fills it in from data.other.at) and the end."""
+    if pair is None:
+        return ""
+    button = "" if pair.divergence_ns is None else "<div class='row'><button id='jump-divergence'>Jump to divergence</button></div>"
+    return (f"<section id='differences'><h2>Differences</h2>{button}{divergence_html(pair)}"
+            "<div id='at-head' style='margin-top:8px;font-weight:bold'></div><div id='at-lines' style='font-size:0.85em'>"
+            f"</div>{ending_html(pair)}</section>")
 
 
-def export_file(path, output=None) -> Path:
-    """Read the match file `path` and write its page to `output` (default: default_output);
-    MatchFileError (one line) if it cannot be read. The page is written beside its final name
-    and renamed, so an older page of that name survives until the new one is whole."""
+def default_output(path, other=None) -> Path:
+    """Where `robocon export FILE [OTHER]` writes: FILE with its suffix replaced by .html, or
+    FILE-vs-OTHER.html beside FILE."""
+    path = Path(str(path))
+    if other is None:
+        return path.with_suffix(".html")
+    return path.with_name(f"{path.stem}-vs-{Path(str(other)).stem}.html")
+
+
+def export_file(path, output=None, other=None) -> Path:
+    """Read the match file `path` (and `other`, match b) and write its page to `output` (default:
+    default_output); MatchFileError (one line) if one cannot be read. The page is written beside
+    its final name and renamed, so an older page of that name survives until the new one is whole."""
     log = read_match(path)
-    target = Path(str(output)) if output is not None else default_output(path)
-    text = export_html(log, Path(str(path)).name)
+    other_log = read_match(other) if other is not None else None
+    target = Path(str(output)) if output is not None else default_output(path, other)
+    text = export_html(log, Path(str(path)).name, other_log, Path(str(other)).name if other is not None else "b")
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".partial", dir=target.absolute().parent)
     try:
         with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:

@@ -2,7 +2,8 @@
    x east, y north) with orbit controls, and a small WebGL2 renderer that draws two things: boxes,
    every one an instance of a unit cube carried by a body pose (x, y, theta) with an offset in the
    body's frame, an extra yaw, a size and a colour (the arena's static boxes have pose 0), and thick
-   line segments (the vision beams). */
+   line segments (the vision beams). A second set of boxes, if asked for, is drawn see-through over
+   the first: match b's bodies as ghosts, when two matches are compared. */
 "use strict";
 window.RC = window.RC || {};
 (function (RC) {
@@ -158,8 +159,9 @@ void main() {
 const FS = `#version 300 es
 precision mediump float;
 in vec3 v_colour;
+uniform float u_alpha;
 out vec4 colour;
-void main() { colour = vec4(v_colour, 1.0); }`;
+void main() { colour = vec4(v_colour, u_alpha); }`;
 
 function compile(gl, vs, fs) {
   const program = gl.createProgram();
@@ -194,8 +196,9 @@ function cube() {
 }
 
 class Renderer {
-  /** A renderer on `canvas` for `nBoxes` boxes; throws if the browser has no WebGL2. */
-  constructor(canvas, nBoxes) {
+  /** A renderer on `canvas` for `nBoxes` boxes and `nGhosts` see-through ones (drawn with
+      `ghostAlpha`); throws if the browser has no WebGL2. */
+  constructor(canvas, nBoxes, nGhosts = 0, ghostAlpha = 0.35) {
     const gl = canvas.getContext("webgl2", { antialias: true });
     if (!gl) throw new Error("this browser cannot draw 3D here (no WebGL2)");
     this.gl = gl;
@@ -206,17 +209,10 @@ class Renderer {
     this.boxProgram = compile(gl, BOX_VS, FS);
     this.lineProgram = compile(gl, LINE_VS, FS);
 
-    this.boxVao = gl.createVertexArray();
-    gl.bindVertexArray(this.boxVao);
-    const [positions, normals] = cube();
-    this.attribute(0, positions, 3, 0);
-    this.attribute(1, normals, 3, 0);
-    this.buffers = {
-      pose: this.attribute(2, new Float32Array(4 * nBoxes), 4, 1, gl.DYNAMIC_DRAW),
-      offset: this.attribute(3, new Float32Array(4 * nBoxes), 4, 1),
-      scale: this.attribute(4, new Float32Array(3 * nBoxes), 3, 1, gl.DYNAMIC_DRAW),
-      colour: this.attribute(5, new Uint8Array(3 * nBoxes), 3, 1, gl.DYNAMIC_DRAW, gl.UNSIGNED_BYTE),
-    };
+    this.boxes = this.boxSet(nBoxes);
+    this.buffers = this.boxes.buffers;
+    this.ghosts = nGhosts ? this.boxSet(nGhosts) : null;
+    this.ghostAlpha = ghostAlpha;
 
     this.lineVao = gl.createVertexArray();
     gl.bindVertexArray(this.lineVao);
@@ -229,11 +225,29 @@ class Renderer {
     gl.bindVertexArray(null);
     this.uniforms = {
       box: { vp: gl.getUniformLocation(this.boxProgram, "u_view_projection"),
-        light: gl.getUniformLocation(this.boxProgram, "u_light") },
+        light: gl.getUniformLocation(this.boxProgram, "u_light"), alpha: gl.getUniformLocation(this.boxProgram, "u_alpha") },
       line: { vp: gl.getUniformLocation(this.lineProgram, "u_view_projection"),
         viewport: gl.getUniformLocation(this.lineProgram, "u_viewport"),
-        width: gl.getUniformLocation(this.lineProgram, "u_width") },
+        width: gl.getUniformLocation(this.lineProgram, "u_width"), alpha: gl.getUniformLocation(this.lineProgram, "u_alpha") },
     };
+  }
+
+  /** A set of n boxes: its vertex array and its per-box buffers. */
+  boxSet(n) {
+    const gl = this.gl;
+    const vao = gl.createVertexArray();
+    gl.bindVertexArray(vao);
+    const [positions, normals] = cube();
+    this.attribute(0, positions, 3, 0);
+    this.attribute(1, normals, 3, 0);
+    const buffers = {
+      pose: this.attribute(2, new Float32Array(4 * n), 4, 1, gl.DYNAMIC_DRAW),
+      offset: this.attribute(3, new Float32Array(4 * n), 4, 1),
+      scale: this.attribute(4, new Float32Array(3 * n), 3, 1, gl.DYNAMIC_DRAW),
+      colour: this.attribute(5, new Uint8Array(3 * n), 3, 1, gl.DYNAMIC_DRAW, gl.UNSIGNED_BYTE),
+    };
+    gl.bindVertexArray(null);
+    return { vao, buffers, n };
   }
 
   attribute(location, data, size, divisor, usage, type) {
@@ -248,9 +262,9 @@ class Renderer {
   }
 
   /** Replace one per-box array: "pose" (4 floats a box), "offset" (4), "scale" (3) or "colour" (3 bytes). */
-  setBoxes(name, data) {
+  setBoxes(name, data, ghosts = false) {
     const gl = this.gl;
-    gl.bindBuffer(gl.ARRAY_BUFFER, this.buffers[name]);
+    gl.bindBuffer(gl.ARRAY_BUFFER, (ghosts ? this.ghosts : this.boxes).buffers[name]);
     gl.bufferData(gl.ARRAY_BUFFER, data, gl.DYNAMIC_DRAW);
   }
 
@@ -287,14 +301,26 @@ class Renderer {
     gl.useProgram(this.boxProgram);
     gl.uniformMatrix4fv(this.uniforms.box.vp, false, vp);
     gl.uniform3fv(this.uniforms.box.light, norm([-0.35, -0.55, 0.75]));
-    gl.bindVertexArray(this.boxVao);
+    gl.uniform1f(this.uniforms.box.alpha, 1);
+    gl.bindVertexArray(this.boxes.vao);
     gl.drawArraysInstanced(gl.TRIANGLES, 0, 36, this.nBoxes);
+    if (this.ghosts) {  // see-through over what is drawn, hiding nothing behind them
+      gl.enable(gl.BLEND);
+      gl.blendFuncSeparate(gl.SRC_ALPHA, gl.ONE_MINUS_SRC_ALPHA, gl.ZERO, gl.ONE);  // the canvas stays opaque
+      gl.depthMask(false);
+      gl.uniform1f(this.uniforms.box.alpha, this.ghostAlpha);
+      gl.bindVertexArray(this.ghosts.vao);
+      gl.drawArraysInstanced(gl.TRIANGLES, 0, 36, this.ghosts.n);
+      gl.depthMask(true);
+      gl.disable(gl.BLEND);
+    }
     if (this.nSegments) {
       gl.disable(gl.CULL_FACE);  // a segment's quad faces either way, as the view turns
       gl.useProgram(this.lineProgram);
       gl.uniformMatrix4fv(this.uniforms.line.vp, false, vp);
       gl.uniform2f(this.uniforms.line.viewport, w / 2, h / 2);
       gl.uniform1f(this.uniforms.line.width, this.lineWidth * (window.devicePixelRatio || 1) / 2);
+      gl.uniform1f(this.uniforms.line.alpha, 1);
       gl.bindVertexArray(this.lineVao);
       gl.drawArraysInstanced(gl.TRIANGLES, 0, 6, this.nSegments);
     }

@@ -50,8 +50,10 @@ function unpack(buffer, table) {
 // -- the 3D scene --------------------------------------------------------------------------------
 
 class Scene {
-  constructor(match, canvas, labelLayer) {
+  /** The scene of `match`, and of `other` (match b, or null) as ghosts over it. */
+  constructor(match, canvas, labelLayer, other) {
     this.match = match;
+    this.other = other;
     this.canvas = canvas;
     const d = match.data.scene, a = match.arrays;
     this.nStatic = a.static_scale.length / 3;
@@ -76,9 +78,17 @@ class Scene {
     this.camera = new RC.Camera();
     this.camera.fov = d.camera.fov;
     this.renderer = null;
+    this.nGhosts = other ? a.b_inst_scale.length / 3 : 0;
+    this.ghostPose = new Float32Array(4 * this.nGhosts);
+    this.shownGhostFrame = null;
     try {
-      this.renderer = new RC.Renderer(canvas, n);
+      this.renderer = new RC.Renderer(canvas, n, this.nGhosts, other ? match.data.other.ghost_opacity : undefined);
       this.renderer.setBoxes("offset", this.offset);
+      if (this.nGhosts) {
+        this.renderer.setBoxes("offset", a.b_inst_offset, true);
+        this.renderer.setBoxes("scale", a.b_inst_scale, true);
+        this.renderer.setBoxes("colour", a.b_inst_colour, true);
+      }
     } catch (error) {
       this.error = String(error.message || error);
     }
@@ -103,20 +113,22 @@ class Scene {
   placeBodies(f) {
     if (f === this.shownFrame) return;
     this.shownFrame = f;
-    const m = this.match, body = m.arrays.inst_body, base = 4 * this.nStatic;
-    const poses = [];
-    for (let b = 0; b < m.nBodies; b++) poses.push(m.pose(b, f));
-    for (let i = 0; i < this.nInst; i++) {
-      const p = poses[body[i]], k = base + 4 * i;
-      const shown = !(Number.isNaN(p[0]) || Number.isNaN(p[1]) || Number.isNaN(p[2]));
-      this.pose[k] = shown ? p[0] : 0; this.pose[k + 1] = shown ? p[1] : 0;
-      this.pose[k + 2] = shown ? p[2] : 0; this.pose[k + 3] = shown ? 1 : 0;
-    }
+    const m = this.match, base = 4 * this.nStatic;
+    const poses = posesAt(m, f);
+    placeInstances(poses, m.arrays.inst_body, this.pose, base, this.nInst);
     m.data.scene.bodies.forEach((b, i) => {
       const p = poses[i];
       this.bodyLabels[i].position = Number.isNaN(p[0]) ? null : [p[0], p[1], b.label_z];
     });
     if (this.renderer) this.renderer.setBoxes("pose", this.pose);
+  }
+
+  /** Put match b's bodies (the ghosts) where they are at its frame g. */
+  placeGhosts(g) {
+    if (!this.nGhosts || g === this.shownGhostFrame) return;
+    this.shownGhostFrame = g;
+    placeInstances(posesAt(this.other, g), this.match.arrays.b_inst_body, this.ghostPose, 0, this.nGhosts);
+    if (this.renderer) this.renderer.setBoxes("pose", this.ghostPose, true);
   }
 
   /** Draw the beams of the see() records `sees`, their rejection labels if `readable`, and the
@@ -190,6 +202,23 @@ class Scene {
   }
 }
 
+/** Every body's [x, y, theta] at frame f of match m. */
+function posesAt(m, f) {
+  const poses = [];
+  for (let b = 0; b < m.nBodies; b++) poses.push(m.pose(b, f));
+  return poses;
+}
+
+/** Write n instances' poses (x, y, theta, 1 if shown) from their bodies' into `out` from `base`. */
+function placeInstances(poses, body, out, base, n) {
+  for (let i = 0; i < n; i++) {
+    const p = poses[body[i]], k = base + 4 * i;
+    const shown = !(Number.isNaN(p[0]) || Number.isNaN(p[1]) || Number.isNaN(p[2]));
+    out[k] = shown ? p[0] : 0; out[k + 1] = shown ? p[1] : 0;
+    out[k + 2] = shown ? p[2] : 0; out[k + 3] = shown ? 1 : 0;
+  }
+}
+
 function hexBytes(hex) {
   return new Uint8Array([1, 3, 5].map((i) => parseInt(hex.slice(i, i + 2), 16)));
 }
@@ -197,15 +226,17 @@ function hexBytes(hex) {
 // -- the player ----------------------------------------------------------------------------------
 
 class Player {
-  constructor(match) {
+  /** The player of `match`, with `other` (match b, or null) on its timeline. */
+  constructor(match, other) {
     this.match = match;
+    this.other = other;
     const d = match.data;
     this.state = {
       t: match.start, playing: false, speed: 1, loop: false, beams: true, beamsOf: null, labels: true,
       camera: { mode: "overview", zone: null }, consoleZone: match.zones.length ? match.zones[0] : null,
-      eventZone: null, eventKind: null,
+      consoleOf: "a", eventZone: null, eventKind: null,
     };
-    this.scene = new Scene(match, $("scene"), $("labels"));
+    this.scene = new Scene(match, $("scene"), $("labels"), other);
     this.keys = {};  // what each panel last showed
     this.userMoved = false;  // whether the overview camera was moved by hand
     this.dirty = true;
@@ -277,14 +308,19 @@ class Player {
     });
 
     const tabs = $("console-tabs");
-    this.tabs = {};
-    for (const r of m.data.robots) {
-      const tab = el("button", { role: "tab", "aria-selected": String(r.zone === s.consoleZone) },
-        el("span", { class: "chip", style: `background:${r.colour}` }), `Robot ${r.zone}`);
-      tab.addEventListener("click", () => { s.consoleZone = r.zone; this.changed(); });
-      tabs.append(tab);
-      this.tabs[r.zone] = tab;
+    this.tabs = {};  // "a0", "b0", ...: match and robot
+    for (const [which, match] of [["a", m], ["b", this.other]]) {
+      for (const r of match ? match.data.robots : []) {
+        const tab = el("button", { role: "tab", "aria-selected": String(which === "a" && r.zone === s.consoleZone) },
+          el("span", { class: "chip", style: `background:${r.colour}` }), which === "b" ? `b ${r.zone}` : `Robot ${r.zone}`);
+        if (which === "b") tab.title = `robot ${r.zone} of match b`;
+        tab.addEventListener("click", () => { s.consoleZone = r.zone; s.consoleOf = which; this.changed(); });
+        tabs.append(tab);
+        this.tabs[which + r.zone] = tab;
+      }
     }
+    const jump = $("jump-divergence");
+    if (jump) jump.addEventListener("click", () => { this.pause(); this.seek(d.other.divergence); });
     this.bindPointer();
     document.addEventListener("keydown", (e) => this.onKey(e));
   }
@@ -467,6 +503,7 @@ class Player {
   render() {
     const m = this.match, s = this.state;
     this.scene.placeBodies(m.frameAt(s.t));
+    if (this.other) this.scene.placeGhosts(this.other.frameAt(s.t));
     this.placeCamera();
     for (const panel of PANELS) panel(this, m, s);
     this.scene.draw(s.labels);
@@ -503,7 +540,9 @@ class Player {
     return {
       data: this.match.data,
       match: this.match,
-      state: () => ({ ...this.state, frame: this.match.frameAt(this.state.t), scores: this.match.scoreAt(this.state.t) }),
+      other: this.other,
+      state: () => ({ ...this.state, frame: this.match.frameAt(this.state.t), scores: this.match.scoreAt(this.state.t),
+        ...(this.other ? { otherFrame: this.other.frameAt(this.state.t), otherScores: this.other.scoreAt(this.state.t) } : {}) }),
       seek: (t) => { this.pause(); this.seek(t); this.render(); this.dirty = false; },
       project: (p) => {
         const q = this.scene.project(p), box = stage.getBoundingClientRect();
@@ -542,23 +581,26 @@ function visionPanel(player, m, s) {
   player.scene.showVision(sees, readable, seen);
 }
 
-function consolePanel(player, m, s) {
+function consolePanel(player, a, s) {
   const zone = s.consoleZone;
-  for (const z of m.zones) {
-    const crashed = m.robotState(z, s.t).status === "crashed";
-    const tab = player.tabs[z];
-    tab.setAttribute("aria-selected", String(z === zone));
-    tab.classList.toggle("status-crashed", crashed);
+  for (const [which, match] of [["a", a], ["b", player.other]]) {
+    for (const z of match ? match.zones : []) {
+      const crashed = match.robotState(z, s.t).status === "crashed";
+      const tab = player.tabs[which + z];
+      tab.setAttribute("aria-selected", String(z === zone && which === s.consoleOf));
+      tab.classList.toggle("status-crashed", crashed);
+    }
   }
   if (zone === null) return;
+  const m = s.consoleOf === "b" ? player.other : a;  // the console shown is of match a or b
   const n = m.consoleCount(zone, s.t), state = m.robotState(zone, s.t);
-  const key = [zone, n, state.status].join();
+  const key = [s.consoleOf, zone, n, state.status].join();
   if (player.keys.console === key) return;
   player.keys.console = key;
   const robot = m.data.robots.find((r) => r.zone === zone);
   const [lines] = m.console(zone, s.t, m.data.console_lines);
   const head = el("div", { class: "console-head" }, el("span", { class: "chip", style: `background:${robot.colour}` }),
-    el("b", {}, `robot ${zone}`), ` · ${robot.program} · `, el("span", { class: `status-${state.status}` }, state.status),
+    el("b", {}, `robot ${zone}${s.consoleOf === "b" ? " (b)" : ""}`), ` · ${robot.program} · `, el("span", { class: `status-${state.status}` }, state.status),
     state.status === "finished" ? ` (${state.detail})` : "", ` · ${n} line${n === 1 ? "" : "s"}`);
   const parts = [head];
   if (state.status === "crashed") {
@@ -578,16 +620,31 @@ function consolePanel(player, m, s) {
 }
 
 function scorePanel(player, m, s) {
-  const scores = m.scoreAt(s.t);
-  const key = scores.join();
+  const scores = m.scoreAt(s.t), other = player.other ? player.other.scoreAt(s.t) : null;
+  const key = scores.join() + "|" + (other ? other.join() : "");
   if (player.keys.score === key) return;
   player.keys.score = key;
   const programs = {};
   for (const r of m.data.robots) programs[r.zone] = r.program;
-  $("scoreboard").replaceChildren(...m.data.scores.teams.map(({ team, name, colour }, i) => el("tr", { "data-team": String(team) },
+  // With match b: a column of its scores beside a's, red where they differ.
+  const head = other ? [el("tr", { class: "ab" }, el("td"), el("td"), el("td", { class: "points" }, "a"),
+    el("td", { class: "points" }, "b"))] : [];
+  $("scoreboard").replaceChildren(...head, ...m.data.scores.teams.map(({ team, name, colour }, i) => el("tr", { "data-team": String(team) },
     el("td", {}, el("span", { class: "chip", style: `background:${colour}` }), name || String(team)),
     el("td", { class: "program" }, programs[team] || "-"),
-    el("td", { class: "points" }, String(scores[i])))));
+    el("td", { class: "points" }, String(scores[i])),
+    ...(other ? [el("td", { class: `points b${other[i] !== scores[i] ? " differs" : ""}` }, String(other[i]))] : []))));
+}
+
+/** What differs between a and b at the cursor (data.other.at, tabulated every 16 steps of a). */
+function differencesPanel(player, m, s) {
+  const o = m.data.other;
+  if (!o) return;
+  const k = Math.max(RC.bisectRight(o.at.times, s.t) - 1, 0);
+  if (player.keys.differences === k) return;
+  player.keys.differences = k;
+  $("at-head").textContent = `At ${(o.at.times[k] / NS).toFixed(2)} s`;
+  $("at-lines").replaceChildren(...(o.at.lines[k] || []).map((text) => el("div", {}, text)));
 }
 
 /** The event strip, the score plot's cursor, the latest score changes and the end banner (story.js). */
@@ -595,9 +652,18 @@ function storyPanel(player, m, s) {
   player.story.render(m, s);
 }
 
-const PANELS = [timePanel, visionPanel, consolePanel, scorePanel, storyPanel];
+const PANELS = [timePanel, visionPanel, consolePanel, scorePanel, differencesPanel, storyPanel];
 
 // -- start ---------------------------------------------------------------------------------------
+
+/** Match b of a page of two, indexed as match a is (its consoles, robots, scores and poses). */
+function otherMatch(data, arrays) {
+  const o = data.other;
+  const d = { scene: { bodies: new Array(o.n_bodies) }, start: o.start, end: o.end, second: data.second,
+    robots: o.robots, consoles: o.consoles, sees: [], marks: [], scores: o.scores, stream_style: data.stream_style,
+    console_lines: data.console_lines };
+  return new RC.Match(d, { times: arrays.b_times, poses: arrays.b_poses });
+}
 
 async function start() {
   if (typeof DecompressionStream === "undefined") {
@@ -608,8 +674,9 @@ async function start() {
     inflate($("robocon-arrays").textContent.trim())]);
   const data = JSON.parse(new TextDecoder().decode(text));
   NS = data.second;
-  const match = new RC.Match(data, unpack(buffer, data.arrays));
-  const player = new Player(match);
+  const arrays = unpack(buffer, data.arrays);
+  const match = new RC.Match(data, arrays);
+  const player = new Player(match, data.other ? otherMatch(data, arrays) : null);
   return player.api();
 }
 

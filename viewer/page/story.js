@@ -97,6 +97,18 @@ class Story {
       }
       groups[row].append(rect);
     }
+    // Where two matches part: a red bar across every row.
+    const other = this.player.match.data.other;
+    if (other && other.divergence !== null) {
+      const x = (other.divergence - this.lo) / (this.hi - this.lo) * 1000;
+      const mark = svg(strip, "rect", { class: "divergence", x: (x - 3).toFixed(1), y: 0, width: 6, height: d.height,
+        fill: "#e03131", "data-t": (other.divergence / this.player.match.second).toFixed(6) });
+      const tip = svg(strip, "title");
+      tip.textContent = other.divergence_title;
+      mark.append(tip);
+      groups.push(mark);
+      this.shownBars = [...bars, [null, 0, 0, 0, 0, "", other.divergence, ""]];
+    }
     strip.replaceChildren(...groups);
   }
 
