@@ -57,7 +57,8 @@ class _RulesetAttr(ctypes.Structure):
 
 
 class _PathBeneathAttr(ctypes.Structure):
-    _pack_ = 1   # the kernel's struct is packed: 12 bytes
+    _layout_ = "ms"   # with _pack_: what Python 3.14 asks for a packed struct (earlier ones ignore it)
+    _pack_ = 1        # the kernel's struct is packed: 12 bytes
     _fields_ = [("allowed_access", ctypes.c_uint64), ("parent_fd", ctypes.c_int32)]
 
 
