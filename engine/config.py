@@ -891,6 +891,12 @@ def load_match(path: str | Path) -> MatchConfig:
                         f"allowed: a path to the robot's program, relative to {name}")
         entries.append(RobotEntry(zones[i], program, program_path, cfg))
 
+    return _match_config(data, arena, entries, base_dir, files, warnings)
+
+
+def _match_config(data: dict, arena: ArenaConfig, entries: list, base_dir: Path, files, warnings) -> MatchConfig:
+    """A MatchConfig from a validated match document's top-level keys (defaults filled in) and
+    its resolved parts; the robots in zone order."""
     top = _defaults(MATCH_SCHEMA, data)
     cpu = _defaults(CPU_SCHEMA, data.get("cpu", {}))
     return MatchConfig(
@@ -902,7 +908,7 @@ def load_match(path: str | Path) -> MatchConfig:
         robots=tuple(sorted(entries, key=lambda e: e.zone)),
         cpu=CpuCosts(**{k: float(v) for k, v in cpu.items()}),
         base_dir=base_dir,
-        files=tuple(files),
+        files=tuple((p, t) for p, t in files),
         warnings=tuple(warnings),
     )
 
@@ -1011,16 +1017,4 @@ def from_dict(d: dict, base_dir: Path) -> MatchConfig:
         cfg, meta = _resolve_robot([(rsrc, row["config"])] if "config" in row else [])
         _check_start(cfg, meta, arena, zones[i], rsrc)
         entries.append(RobotEntry(zones[i], row["program"], base_dir / row["program"], cfg))
-    top = _defaults(MATCH_SCHEMA, d)
-    return MatchConfig(
-        seed=int(top["seed"]),
-        duration=float(top["duration"]),
-        mode=str(top["mode"]),
-        untrusted=bool(top["untrusted"]),
-        arena=arena,
-        robots=tuple(sorted(entries, key=lambda e: e.zone)),
-        cpu=CpuCosts(**{k: float(v) for k, v in _defaults(CPU_SCHEMA, d.get("cpu", {})).items()}),
-        base_dir=base_dir,
-        files=tuple((p, t) for p, t in files),
-        warnings=tuple(warnings),
-    )
+    return _match_config(d, arena, entries, base_dir, files, warnings)

@@ -11,7 +11,6 @@ MCAP files whose records have the wrong shape, wrong pose payloads and huge decl
 
 from __future__ import annotations
 
-import io
 import json
 import math
 import struct
@@ -25,10 +24,9 @@ import zstandard
 from click.testing import CliRunner
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from mcap.records import Channel, Chunk, Message
 from mcap.reader import make_reader
-from mcap.stream_reader import StreamReader, breakup_chunk
 
+from hostile import messages
 from robocon.cli import cli
 from robocon.engine.config import load_match
 from robocon.engine.match import run_match
@@ -85,17 +83,6 @@ class Real:
             cls._cache = cls()
         return cls._cache
 
-
-def messages(data: bytes):
-    reader = StreamReader(io.BytesIO(data), emit_chunks=True)
-    topics, out = {}, []
-    for record in reader.records:
-        for r in breakup_chunk(record) if isinstance(record, Chunk) else [record]:
-            if isinstance(r, Channel):
-                topics[r.id] = r.topic
-            elif isinstance(r, Message):
-                out.append((topics[r.channel_id], r.log_time, r.data))
-    return out
 
 
 def write(path: Path, msgs) -> bytes:
