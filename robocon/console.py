@@ -19,10 +19,7 @@ import sys
 import time
 from typing import Callable, TextIO
 
-from rich.console import Console
-from rich.progress import BarColumn, ProgressColumn, TaskProgressColumn, TextColumn, TimeRemainingColumn
-from rich.progress import Progress as Bar
-from rich.text import Text
+# rich is imported only where a bar is drawn: every other command starts faster without it.
 
 COLOR_CHOICES = ("auto", "always", "never")
 
@@ -93,6 +90,8 @@ class Progress:
         prints it where it goes."""
         if self._bar is None or not (err or self.stdout_is_terminal):
             return False
+        from rich.text import Text
+
         self._bar.console.print(Text.from_ansi(line), soft_wrap=True, highlight=False, markup=False)
         return True
 
@@ -136,6 +135,10 @@ class Progress:
         self._bar.update(self._task, completed=done, total=total)
 
     def _start(self, total: float) -> None:
+        from rich.console import Console
+        from rich.progress import Progress as Bar
+        from rich.progress import TextColumn, TimeRemainingColumn
+
         console = Console(file=_Through(self.write), force_terminal=True, no_color=not self.colour,
                           color_system="auto" if self.colour else None, highlight=False,
                           width=shutil.get_terminal_size().columns)
@@ -148,8 +151,10 @@ class Progress:
 
     def _columns(self) -> list:
         """The bar's columns before the ETA."""
+        from rich.progress import BarColumn, TaskProgressColumn, TextColumn
+
         return [TextColumn("recording"), BarColumn(), TaskProgressColumn(),
-                TextColumn("{task.completed:>4.0f}/{task.total:.0f} s"), _Rate()]
+                TextColumn("{task.completed:>4.0f}/{task.total:.0f} s"), _rate_column()]
 
     def _fields(self) -> dict:
         """The values the bar's columns show besides its progress (task.fields)."""
@@ -190,9 +195,11 @@ class BatchProgress(Progress):
         return f"{done:.0f} of {total:.0f} matches, {self.failed} failed, {60 * rate:.1f} matches/min"
 
     def _columns(self) -> list:
+        from rich.progress import BarColumn, TaskProgressColumn, TextColumn
+
         return [TextColumn("batch"), BarColumn(), TaskProgressColumn(),
                 TextColumn("{task.fields[finished]:>3d}/{task.total:.0f} matches, {task.fields[failed]} failed"),
-                _Rate(per_minute=True)]
+                _rate_column(per_minute=True)]
 
     def _fields(self) -> dict:
         return {"finished": self.finished, "failed": self.failed}
@@ -212,15 +219,17 @@ class _Through(io.TextIOBase):
         return True
 
 
-class _Rate(ProgressColumn):
-    """Simulated seconds per real second (or matches per minute), as rich estimates the task's speed."""
+def _rate_column(per_minute: bool = False):
+    """A bar column of simulated seconds per real second (or matches per minute), as rich
+    estimates the task's speed."""
+    from rich.progress import ProgressColumn
+    from rich.text import Text
 
-    def __init__(self, per_minute: bool = False):
-        super().__init__()
-        self.per_minute = per_minute
+    class Rate(ProgressColumn):
+        def render(self, task) -> Text:
+            speed, unit = task.speed, "sim-s/s"
+            if per_minute:
+                speed, unit = None if speed is None else 60 * speed, "matches/min"
+            return Text(f"  ... {unit}" if speed is None else f"{speed:5.1f} {unit}", style="progress.data.speed")
 
-    def render(self, task) -> Text:
-        speed, unit = task.speed, "sim-s/s"
-        if self.per_minute:
-            speed, unit = None if speed is None else 60 * speed, "matches/min"
-        return Text(f"  ... {unit}" if speed is None else f"{speed:5.1f} {unit}", style="progress.data.speed")
+    return Rate()
