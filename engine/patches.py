@@ -40,7 +40,7 @@ from robocon.engine.instrument import CHECK, GUARD, ITER, TICK, compile_instrume
 from robocon.engine.process import SysModule
 from robocon.engine.scheduler import ProgramExit
 from robocon.engine.untrusted import refused
-from robocon.engine.waits import patch_waits
+from robocon.engine.waits import patch_waits, wait
 from robocon.formats.records import Stream
 from robocon.formats.units import EPOCH_NS, NS
 from robocon.robot.context import current_context
@@ -656,8 +656,8 @@ def _patch_signals(replace):
 
 
 def _patch_selectors(replace):
-    """A selector's wait (asyncio's event loop waits in one), and select.select(), pass simulated
-    time in a robot:
+    """A selector's wait (asyncio's event loop waits in one), select.select(), and poll() of
+    select.poll() and select.epoll() objects pass simulated time in a robot:
     nothing but the robot itself can make one of its descriptors ready (it has no threads, no
     other processes and no network), so waiting up to `timeout` is sleeping that long, and
     waiting without one is sleeping for the rest of the match."""
@@ -706,6 +706,58 @@ def _patch_selectors(replace):
 
     f_select.__doc__ = real_select.__doc__
     replace(select, "select", f_select)
+
+    # select.poll() and select.epoll() objects made in a robot, the same way.
+    for name, unit in (("poll", 1e-3), ("epoll", 1.0), ("devpoll", 1e-3)):   # their timeouts' units
+        real_poller = getattr(select, name, None)
+        if real_poller is not None:
+            replace(select, name, _robot_poller(real_poller, unit))
+
+
+class _Poller:
+    """A select.poll() or select.epoll() object made in robot code: its poll(timeout) waits in
+    the robot's simulated time (tried once a turn: engine/waits.py), everything else is the
+    real one's."""
+
+    __slots__ = ("_real", "_unit")
+
+    def __init__(self, real, unit):
+        self._real, self._unit = real, unit
+
+    def poll(self, timeout=None, *more):
+        ctx = _ctx()
+        if ctx is None:
+            return self._real.poll(timeout, *more)
+        seconds = None if timeout is None or timeout < 0 else timeout * self._unit
+        found = [self._real.poll(0, *more)]
+        if found[0] or seconds == 0:
+            return found[0]
+
+        def ready():
+            found[0] = self._real.poll(0, *more)
+            return bool(found[0])
+
+        wait(ctx, ready, seconds)
+        return found[0]
+
+    def __enter__(self):
+        self._real.__enter__()
+        return self
+
+    def __exit__(self, *exc):
+        return self._real.__exit__(*exc)
+
+    def __getattr__(self, name):
+        return getattr(self._real, name)
+
+
+def _robot_poller(real, unit):
+    def make(*args, **kwargs):
+        poller = real(*args, **kwargs)
+        return poller if _ctx() is None else _Poller(poller, unit)
+
+    make.__name__, make.__doc__ = real.__name__, real.__doc__
+    return make
 
 
 # --------------------------------------------------------------------------------------------------

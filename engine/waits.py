@@ -27,8 +27,8 @@ from robocon.robot.context import current_context as _ctx
 _allocate = _thread.allocate_lock   # bound before any patching
 _REAL_SIMPLE_QUEUE = _queue.SimpleQueue
 
-FOREVER = ("waits for good on a lock, event, condition or queue that nothing can release: a robot "
-           "has no other thread, so it waits for the rest of the match")
+FOREVER = ("waits for good on a lock, event, condition, queue or descriptor that nothing can release "
+           "or make ready: a robot has no other thread, so it waits for the rest of the match")
 
 
 def wait(ctx, ready, timeout) -> bool:

@@ -395,6 +395,29 @@ def test_select_waits_in_simulated_time(simulate):
     assert prints(log, 1) == ["([], [], []) 1.5", "1 1.5"]
 
 
+def test_poll_and_epoll_wait_in_simulated_time(simulate):
+    # The same for select.poll() (milliseconds) and select.epoll() (seconds): a wait for what
+    # nothing else can make ready is a sleep; what is ready is seen at once.
+    log, bad = contained(simulate, """
+        import select
+        import socket
+        import time
+        import robot
+        R = robot.Robot()
+        a, b = socket.socketpair()
+        start = time.time()
+        p = select.poll()
+        p.register(b, select.POLLIN)
+        print(p.poll(500), round(time.time() - start, 3))
+        with select.epoll() as e:
+            e.register(b.fileno(), select.EPOLLIN)
+            print(e.poll(0.25), round(time.time() - start, 3))
+            a.send(b"x")
+            print(len(e.poll(10)), len(p.poll()), round(time.time() - start, 3))
+    """, duration=2)
+    assert prints(log, 1) == ["[] 0.5", "[] 0.75", "1 1 0.75"]
+
+
 WAITS = """
     import queue
     import sched
