@@ -254,6 +254,7 @@ def test_the_story_strip_plot_score_causes_and_end_banner(tmp_path):
     at 3 s, team 2's left-zone point at 0.5 s and team 0's five for ore 32 at 1 s."""
     page = export_file(write_match(tmp_path / "m.mcap", seconds=10), tmp_path / "m.html")
     with opened(page, 1366, 768) as (pg, refused):
+        assert pg.locator("#beams-of").input_value() == "0"  # the first robot's beams
         # The strip: a bar per robot's lane per run of marks, as the live viewer's strip has them.
         assert bar_times(pg) == ["0.000020", "0.500000", "1.000000", "1.000000", "2.000000", "3.000000"]
         assert pg.locator("#strip-rows").inner_text().split() == ["print", "see()", "error", "score"]
@@ -277,6 +278,13 @@ def test_the_story_strip_plot_score_causes_and_end_banner(tmp_path):
         pg.select_option("#event-robot", "all")
         pg.select_option("#event-kind", "")
         pg.wait_for_function("document.querySelectorAll('#strip rect[data-t]').length === 6")
+        # The beams: the first robot's by default; choosing a robot under Events shows its beams,
+        # unless every robot's are asked for.
+        assert pg.locator("#beams-of").input_value() == "1"  # robot 1, chosen under Events above
+        pg.select_option("#beams-of", "all")
+        pg.select_option("#event-robot", "0")
+        assert pg.locator("#beams-of").input_value() == "all"
+        pg.select_option("#event-robot", "all")
 
         # The score plot: a step line per team; a click at 3/4 of it goes to 7.5 s of 10 s.
         assert pg.locator("#plot polyline").count() == 4

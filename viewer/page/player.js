@@ -232,7 +232,9 @@ class Player {
     this.other = other;
     const d = match.data;
     this.state = {
-      t: match.start, playing: false, speed: 1, loop: false, beams: true, beamsOf: null, labels: true,
+      // The first robot's beams, as in the live viewer: four robots' at once are a tangle.
+      t: match.start, playing: false, speed: 1, loop: false, beams: true,
+      beamsOf: match.zones.length ? match.zones[0] : null, labels: true,
       camera: { mode: "overview", zone: null }, consoleZone: match.zones.length ? match.zones[0] : null,
       consoleOf: "a", eventZone: null, eventKind: null,
     };
@@ -279,7 +281,11 @@ class Player {
     const robots = [["all", "all robots"],
       ...m.data.robots.map((r) => [String(r.zone), `robot ${r.zone} · ${r.program}`])];
     for (const [value, text] of robots) $("event-robot").append(el("option", { value }, text));
-    $("event-robot").addEventListener("change", (e) => { s.eventZone = zoneOf(e.target.value); this.changed(); });
+    $("event-robot").addEventListener("change", (e) => {
+      s.eventZone = zoneOf(e.target.value);
+      if (s.eventZone !== null) this.selectBeams(s.eventZone);
+      this.changed();
+    });
     for (const [label, kind] of Object.entries(d.kind_labels)) {
       $("event-kind").append(el("option", { value: kind || "" }, label));
     }
@@ -288,9 +294,10 @@ class Player {
     $("event-next").addEventListener("click", () => this.jumpEvent(1));
 
     $("beams").addEventListener("change", (e) => { s.beams = e.target.checked; this.changed(); });
-    for (const [value, text] of [["all", "of all robots"], ...m.zones.map((z) => [String(z), `of robot ${z}`])]) {
+    for (const [value, text] of [...m.zones.map((z) => [String(z), `of robot ${z}`]), ["all", "of all robots"]]) {
       $("beams-of").append(el("option", { value }, text));
     }
+    $("beams-of").value = s.beamsOf === null ? "all" : String(s.beamsOf);
     $("beams-of").addEventListener("change", (e) => { s.beamsOf = zoneOf(e.target.value); this.changed(); });
     $("labels-on").addEventListener("change", (e) => { s.labels = e.target.checked; this.changed(); });
     const cameras = [["overview", "overview"], ...m.zones.map((z) => [`follow/${z}`, `follow robot ${z}`]),
@@ -393,9 +400,17 @@ class Player {
     }
   }
 
+  /** Show robot `zone`'s beams, unless every robot's are asked for (as the live viewer does). */
+  selectBeams(zone) {
+    if (this.state.beamsOf === null) return;
+    this.state.beamsOf = zone;
+    $("beams-of").value = String(zone);
+  }
+
   setCamera(value) {
     const [mode, zone] = value.split("/");
     this.state.camera = { mode, zone: zone === undefined ? null : Number(zone) };
+    if (zone !== undefined) this.selectBeams(Number(zone));
     $("camera").value = value;
     if (mode === "overview") this.overview();
     this.changed();
