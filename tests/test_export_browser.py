@@ -422,3 +422,34 @@ def test_a_page_of_two_matches_draws_b_as_ghosts_and_jumps_to_where_they_part(tm
         assert refused == []
     # b's robot 0, drawn see-through, where only b has it.
     assert box_diff(shots["one"], shots["two"], shots["at"], half=6) > 8
+
+
+def test_the_robot_camera_view_frames_the_cameras_whole_image_at_its_own_aspect(tmp_path):
+    """Robot 1's see() at 2.5 s took a 640 x 480 image (fx = fy = 463): in its camera view the
+    page frames that image, 4:3 in a canvas of another shape, its corner where the corner pixel's
+    ray meets the screen, and shades what lies outside it."""
+    from test_viewer import SEEN_WALL, see_record
+
+    log = make_log(seconds=5, sees=[see_record(1, 2_500_000_000, [SEEN_WALL])])
+    page = tmp_path / "m.html"
+    page.write_text(export_html(log, "m.mcap"), encoding="utf-8")
+    with opened(page, 1366, 768) as (pg, _):
+        seek(pg, 3 * SEC)
+        assert not pg.locator("#image-frame").is_visible()
+        pg.select_option("#camera", "robot/1")
+        frame = pg.locator("#image-frame")
+        frame.wait_for(state="visible")
+        box, canvas = frame.bounding_box(), pg.locator("#scene").bounding_box()
+        assert canvas["width"] / canvas["height"] < 4 / 3  # narrower than the image: its width fits
+        assert abs(box["width"] - canvas["width"]) < 1.5 and abs(box["width"] / box["height"] - 4 / 3) < 0.01
+        assert abs(box["y"] + box["height"] / 2 - (canvas["y"] + canvas["height"] / 2)) < 1.5
+        # Robot 1 at 3 s: at (0, 1.4) heading south; its lens 0.2 m ahead and up, at (0, 1.2, 0.2).
+        # Pixel (0, 0)'s ray: forward (south) + 320/463 to its left (east) + 240/463 up.
+        corner = pg.evaluate(f"robocon.project([{320 / 463}, 0.2, {0.2 + 240 / 463}])")
+        assert abs(corner[0] - box["x"]) < 2 and abs(corner[1] - box["y"]) < 2, (corner, box)
+        # Above the image, within the canvas: shaded.
+        shot = settled_screenshot(pg)
+        band = shot[int(canvas["y"]) + 2:int(box["y"]) - 4, int(canvas["x"]) + 10:int(canvas["x"] + canvas["width"]) - 10]
+        assert band.size and band.mean() < 60, band.mean()
+        pg.select_option("#camera", "overview")
+        frame.wait_for(state="hidden")

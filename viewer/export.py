@@ -172,7 +172,8 @@ def _scene(view: MatchView, blob: Blob) -> dict:
         "halos": [[int(b), int(i), *_round(inst.halo_scale[b])] for b, i in sorted(inst.halo_of.items())],
         "colours": {"seen": P.css_rgb(G.SEEN_COLOUR), "rejected": P.css_rgb(G.REJECTED_COLOUR)},
         "camera": {"fov": G.VIEW_FOV, "overview": fits, "look_at": _round(look_at, 5),
-                   "follow": dict(G.FOLLOW_CAMERA), "default_fov": G.vertical_fov(G.DEFAULT_INTRINSICS)},
+                   "follow": dict(G.FOLLOW_CAMERA), "default_fov": G.vertical_fov(G.DEFAULT_INTRINSICS),
+                   "default_image": list(G.DEFAULT_INTRINSICS)},
     }
 
 
@@ -212,6 +213,7 @@ def _sees(view: MatchView, blob: Blob) -> list[dict]:
             "codes": sorted({int(m["code"]) for m in rec.seen if m.get("body") is None}),
             "bodies": sorted({int(m["body"]) for m in rec.seen if m.get("body") is not None}),
             "fov": G.vertical_fov(rec.camera),
+            "image": [int(rec.camera.width), int(rec.camera.height), float(rec.camera.fx), float(rec.camera.fy)],
         })
         segments.append(segs)
         colours.append(cols[:, 0, :])

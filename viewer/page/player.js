@@ -526,6 +526,7 @@ class Player {
 
   placeCamera() {
     const { mode, zone } = this.state.camera;
+    if (mode !== "robot") this.showImageFrame(null);
     if (mode === "overview") return;
     const m = this.match, d = m.data;
     const b = d.scene.bodies.findIndex((body) => body.kind === "robot" && body.ident === zone);
@@ -542,11 +543,30 @@ class Player {
       const cam = (robot && robot.camera) || {}, fwd = cam.forward === undefined ? 0.2 : cam.forward;
       const height = cam.height === undefined ? 0.2 : cam.height, pitch = (cam.pitch || 0) * Math.PI / 180;
       const position = [x + fwd * c, y + fwd * s, height];
+      // The whole image at its own aspect, whatever the canvas's shape (geometry.camera_view_fov):
+      // the camera's vertical field where the canvas is wider than the image, more where narrower.
       const see = m.latestSee(zone, this.state.t, Infinity);
-      const fov = see && see.fov ? see.fov : d.scene.camera.default_fov;
+      const [w, h, fx, fy] = see && see.image ? see.image : d.scene.camera.default_image;
+      const canvas = $("scene"), aspect = canvas.clientWidth / Math.max(canvas.clientHeight, 1);
+      const tanV = h / 2 / fy, tanH = w / 2 / fx, half = Math.max(tanV, tanH / aspect);
       this.scene.camera.place(position, [position[0] + Math.cos(pitch) * c, position[1] + Math.cos(pitch) * s,
-        position[2] + Math.sin(pitch)], fov);
+        position[2] + Math.sin(pitch)], 2 * Math.atan(half));
+      this.showImageFrame([tanH / (half * aspect), tanV / half]);
     }
+  }
+
+  /** Frame the camera's image: [its width, its height] as fractions of the canvas's, centred
+      (the image's centre is on the optical axis); null hides the frame. */
+  showImageFrame(size) {
+    const key = size ? size.map((v) => v.toFixed(5)).join() : "";
+    if (key === this.frameKey) return;
+    this.frameKey = key;
+    const frame = $("image-frame");
+    frame.hidden = !size;
+    if (!size) return;
+    const [fw, fh] = size;
+    Object.assign(frame.style, { left: `${(1 - fw) / 2 * 100}%`, top: `${(1 - fh) / 2 * 100}%`,
+      width: `${fw * 100}%`, height: `${fh * 100}%` });
   }
 
   /** The page's interface for scripts and tests (window.robocon). */
