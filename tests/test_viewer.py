@@ -422,6 +422,11 @@ def test_truncated_notice():
                            "its last complete second."]
     assert v.notices(cut_off=False) == []
     assert MatchView(make_log(seconds=3)).notices() == []
+    # A warning several robots got at the same line is said once, naming them; others on their own.
+    same = {"message": "see(res=(1920, 1440)) hung", "file": "bot.py", "line": 7}
+    events = [Event(0, z, "warning", same) for z in (2, 0, 1, 0)] + [Event(0, None, "warning", {"message": "late"})]
+    assert MatchView(make_log(seconds=3, events=events)).notices() == [
+        "Warning (robots 0, 1 and 2, bot.py:7): see(res=(1920, 1440)) hung", "Warning: late"]
 
 
 def _last_chunk_end(data: bytes) -> int:

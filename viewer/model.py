@@ -628,6 +628,14 @@ class MatchView:
                        f"{abort.message if abort is not None else ''}" + (f" ({where})" if where else ""))
         elif result is not None and result.status == Status.INTERRUPTED:
             out.append(f"The recording was interrupted at {result.recorded_until:g} s.")
+        # A warning that several robots got (the same line of the same program) is said once.
+        said: dict[tuple, list] = {}
         for e in self.warnings:
-            out.append(f"Warning: {e.data.get('message', '')}")
+            key = (str(e.data.get("message", "")), _where(e.data.get("file"), e.data.get("line")))
+            said.setdefault(key, [])
+            if e.zone is not None and e.zone not in said[key]:
+                said[key].append(e.zone)
+        for (message, where), zones in said.items():
+            source = ", ".join(x for x in (_robots(sorted(zones)) if zones else "", where) if x)
+            out.append(f"Warning ({source}): {message}" if source else f"Warning: {message}")
         return out
