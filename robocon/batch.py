@@ -244,7 +244,7 @@ def run_batch(planned: list[Planned], output: Path, *, jobs: int = 1, pool=None,
     on local workers, as the sum of the fraction of each done. Matches interrupted by Ctrl-C get no row;
     their files (marked interrupted) are recorded again by --resume. on_file(path): each finished
     match file and then the table, once written (a RemoteFolder's put)."""
-    from robocon.results import CSV_NAME, JSON_NAME, failed_row, resumable, row_from_file, write_table
+    from robocon.results import CSV_NAME, JSON_NAME, failed_row, resumable, row_from_file, row_from_result, write_table
     from robocon.supervisor import _Signals
     from robocon.workers import job_for, run_local
 
@@ -267,6 +267,8 @@ def run_batch(planned: list[Planned], output: Path, *, jobs: int = 1, pool=None,
             row = failed_row(p.name, p.match, outcome.error)
         elif outcome.result is not None and outcome.result.status == Status.INTERRUPTED:
             return
+        elif outcome.result is not None and outcome.result.status == Status.COMPLETE:
+            row = row_from_result(p.name, outcome.path.read_bytes(), outcome.result, p.match.seed, p.match.duration)
         else:
             row = row_from_file(p.name, outcome.path.read_bytes())
         rows[p.name] = row

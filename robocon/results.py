@@ -1,7 +1,9 @@
 """robocon batch, what comes out: a row per match, results.csv and results.json, the summary.
 
 A row is read from the match file itself (formats.summary, what `robocon info --json` shows), so
-the table says what the files say, however and wherever they were recorded. `resumable` tells
+the table says what the files say, however and wherever they were recorded; a match that
+recorded complete is summarised from the result its recording reported instead (what `robocon
+record --json` shows, the same summary), which saves reading every file back. `resumable` tells
 whether a file already in the output folder is that planned match, finished, from the same
 inputs (config, program sources and data files, robocon version), so `--resume` can keep it.
 """
@@ -19,8 +21,8 @@ from pathlib import Path
 import robocon
 from robocon.engine.config import MatchConfig, to_dict
 from robocon.formats.reader import MatchFileError, MatchLog, read_match_bytes
-from robocon.formats.records import RobotStatus, Status
-from robocon.formats.summary import summarize
+from robocon.formats.records import Result, RobotStatus, Status
+from robocon.formats.summary import summarize, summarize_result
 from robocon.formats.units import TEAMS
 
 CSV_NAME = "results.csv"
@@ -41,6 +43,19 @@ def row_from_file(name: str, data: bytes, log: MatchLog | None = None) -> dict:
     if log is None:
         log = read_match_bytes(data, name, essentials_only=True)
     summary = summarize(log)
+    return _row(name, data, summary, float(summary.get("recorded_until", log.recorded_until)))
+
+
+def row_from_result(name: str, data: bytes, result: Result, seed: int, duration: float) -> dict:
+    """The table row of a match file that its recording finished complete, from the result the
+    recording reported (formats.summary.summarize_result: the summary of the file, without
+    reading it back); row_from_file of the same bytes gives the same row."""
+    if result.status != Status.COMPLETE:
+        raise ValueError("only a complete recording's row comes from its result; read the file")
+    return _row(name, data, summarize_result(result, seed, duration), float(result.recorded_until))
+
+
+def _row(name: str, data: bytes, summary: dict, recorded_until: float) -> dict:
     breakdown: dict[str, dict[str, int]] = {str(t): {} for t in TEAMS}
     for item in summary["breakdown"]:
         if item["team"] is not None:
@@ -54,7 +69,7 @@ def row_from_file(name: str, data: bytes, log: MatchLog | None = None) -> dict:
         "seed": summary["seed"],
         "duration": summary["duration"],
         "status": summary["status"],
-        "recorded_until": float(summary.get("recorded_until", log.recorded_until)),
+        "recorded_until": recorded_until,
         "zones": {str(r["zone"]): r["program"] for r in robots},
         "programs": sorted({r["program"] for r in robots}),
         "scores": summary["scores"],

@@ -95,6 +95,27 @@ def test_csv_and_json_match_info_json_of_each_file(eight):
     assert all(r["zone2_program"] == "" and r["zone3_program"] == "" for r in rows)
 
 
+def test_a_complete_matchs_row_from_its_result_is_its_row_from_the_file(eight):
+    """Catches a row built from the recording's result that says other than the file: for every
+    file of the batch, the row from its result record equals the row read from the file, and a
+    result that is not complete is refused (such a row must come from the file)."""
+    import dataclasses
+
+    from robocon.formats.reader import read_match_bytes
+    from robocon.formats.records import Status
+    from robocon.results import row_from_file, row_from_result
+
+    folder, _ = eight
+    for name in NAMES:
+        data = (folder / "out" / name).read_bytes()
+        log = read_match_bytes(data, name)
+        assert log.result.status == Status.COMPLETE
+        config = log.inputs["config"]
+        assert row_from_result(name, data, log.result, config["seed"], config["duration"]) == row_from_file(name, data)
+    with pytest.raises(ValueError):
+        row_from_result(name, data, dataclasses.replace(log.result, status=Status.ABORTED), 0, 10.0)
+
+
 def test_end_summary_per_program(eight):
     folder, done = eight
     lines = done.stdout.splitlines()
