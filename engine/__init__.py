@@ -22,7 +22,7 @@ match       run_match(): the whole match, writing the file
 child       the simulation process of a supervised recording (robocon.recorder starts it)
 confine     the box a stranger's programs run in under verify (Landlock, seccomp, where there are)
 landlock    the kernel's Landlock system calls through ctypes (confine's rules for files)
-waits       a robot's waits on locks, events, conditions and queues, in simulated time
+waits       a robot's waits on locks, events, conditions, queues and polls, in simulated time
 
 It may import robocon.formats (the records, units and file format it writes) and robocon.robot
 (the module it installs for programs, whose context protocol it implements); nothing of the
