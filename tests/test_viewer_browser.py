@@ -86,9 +86,9 @@ def box_diff(a, b, centre, half=14):
     return float(np.abs(a[y - half:y + half, x - half:x + half] - b[y - half:y + half, x - half:x + half]).mean())
 
 
-@pytest.fixture
-def served(tmp_path, monkeypatch):
-    """(url, app) of serve() running a 10 s hand-made match on port 0 in a thread."""
+def serving(monkeypatch, path, **serve_kwargs):
+    """Run serve(path, port=0, **serve_kwargs) in a thread: yield (url, app) once it is ready,
+    then stop it (a generator for the fixtures to `yield from`)."""
     from robocon.viewer import server as viewer_server
 
     apps = []
@@ -99,16 +99,21 @@ def served(tmp_path, monkeypatch):
         return apps[-1]
 
     monkeypatch.setattr(viewer_server, "ViewerApp", capture)
-    path = write_match(tmp_path / "match.mcap", seconds=10)
     urls, stop = [], threading.Event()
     thread = threading.Thread(target=viewer_server.serve, args=(path,),
-                              kwargs=dict(port=0, ready=urls.append, stop=stop), daemon=True)
+                              kwargs=dict(port=0, ready=urls.append, stop=stop, **serve_kwargs), daemon=True)
     thread.start()
     wait_for(lambda: urls, what="the server to be ready")
     yield urls[0], apps[0]
     stop.set()
     thread.join(timeout=10)
     assert not thread.is_alive()
+
+
+@pytest.fixture
+def served(tmp_path, monkeypatch):
+    """(url, app) of serve() running a 10 s hand-made match on port 0 in a thread."""
+    yield from serving(monkeypatch, write_match(tmp_path / "match.mcap", seconds=10))
 
 
 def test_page_connects_renders_and_scrubbing_changes_the_robots(served):

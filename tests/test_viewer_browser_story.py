@@ -24,11 +24,9 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 
-import threading
-
 from test_viewer import SEC, STEP, write_match
 from test_viewer_browser import (ARGS, CHROMIUM, box_diff, new_page, png, project, pytestmark, served,  # noqa: F401
-                                 settled_screenshot, wait_for)
+                                 serving, settled_screenshot, wait_for)
 
 FINAL = "Match over: 0 yellow wins with 5"
 
@@ -175,27 +173,9 @@ def test_timeline_strip_plot_end_banner_and_camera_frame(served, tmp_path):
 @pytest.fixture
 def served_pair(tmp_path, monkeypatch):
     """(url, app) of serve() playing match a with match b (test_viewer's variant), port 0."""
-    from robocon.viewer import server as viewer_server
-
-    apps = []
-    original = viewer_server.ViewerApp
-
-    def capture(*args, **kwargs):
-        apps.append(original(*args, **kwargs))
-        return apps[-1]
-
-    monkeypatch.setattr(viewer_server, "ViewerApp", capture)
     a = write_match(tmp_path / "a.mcap", seconds=10)
     b = write_match(tmp_path / "b.mcap", seconds=10, variant=True)
-    urls, stop = [], threading.Event()
-    thread = threading.Thread(target=viewer_server.serve, args=(a,),
-                              kwargs=dict(port=0, ready=urls.append, stop=stop, other=b), daemon=True)
-    thread.start()
-    wait_for(lambda: urls, what="the server to be ready")
-    yield urls[0], apps[0]
-    stop.set()
-    thread.join(timeout=10)
-    assert not thread.is_alive()
+    yield from serving(monkeypatch, a, other=b)
 
 
 def test_two_matches_divergence_mark_jump_differences_and_ghosts(served_pair):
