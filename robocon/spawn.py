@@ -29,11 +29,20 @@ def start(ctx, target, args, *, name: str, daemon: bool):
 @contextlib.contextmanager
 def _for_spawning():
     main_thread = _in_main_thread()
-    mask = None
+    if os.name == "posix":
+        # Started now, outside the window below: multiprocessing starts its resource tracker at
+        # the first process start, and unblocks SIGINT and SIGTERM when it has, so a Ctrl-C
+        # waiting in the window would come in while ignored, and be lost.
+        from multiprocessing import resource_tracker
+
+        resource_tracker.ensure_running()
+    mask = early = None
     if main_thread and hasattr(signal, "pthread_sigmask"):
         # Blocked, a signal that arrives now waits for us instead of being lost; the child
-        # starts with these ignored (dispositions set to SIG_IGN survive exec).
+        # starts with these ignored (dispositions set to SIG_IGN survive exec). One already
+        # waiting would be discarded by SIG_IGN: it is raised again when the window closes.
         mask = signal.pthread_sigmask(signal.SIG_BLOCK, _BLOCKED)
+        early = signal.sigpending() & set(_TERMINAL_SIGNALS)
     handlers = {}
     if main_thread:
         handlers = {s: signal.signal(s, signal.SIG_IGN) for s in _TERMINAL_SIGNALS}
@@ -59,6 +68,8 @@ def _for_spawning():
             _windows_ignore_ctrl_c(False)
         for s, handler in handlers.items():
             signal.signal(s, handler)
+        for s in early or ():
+            signal.raise_signal(s)      # blocked: it waits for the unblocking below
         if mask is not None:
             signal.pthread_sigmask(signal.SIG_SETMASK, mask)
 

@@ -321,6 +321,43 @@ def test_ctrl_c_while_robocon_loads_is_one_line_and_130(tmp_path):
     assert "robocon" in outcomes, outcomes
 
 
+CTRL_C_WHILE_STARTING = """
+import os, signal, sys, time
+from multiprocessing import get_context
+from robocon import spawn
+got = []
+signal.signal(signal.SIGINT, lambda *_: got.append(1))
+ctx = get_context("spawn")
+real_start, real_mask = ctx.Process.start, signal.pthread_sigmask
+def start_with_ctrl_c(self):
+    if sys.argv[1] == "while starting":
+        os.kill(os.getpid(), signal.SIGINT)
+    real_start(self)
+def mask_then_ctrl_c(how, signals):   # robocon.spawn's block (the resource tracker's has no SIGHUP)
+    old = real_mask(how, signals)
+    if sys.argv[1] == "as the window opens" and how == signal.SIG_BLOCK and signal.SIGHUP in signals:
+        os.kill(os.getpid(), signal.SIGINT)
+    return old
+ctx.Process.start = start_with_ctrl_c
+spawn.signal.pthread_sigmask = mask_then_ctrl_c
+process = spawn.start(ctx, time.sleep, (0,), name="t", daemon=False)
+process.join()
+print(len(got), process.exitcode)
+"""
+
+
+@pytest.mark.parametrize("when", ["while starting", "as the window opens"])
+def test_a_ctrl_c_while_a_process_starts_reaches_the_command_line(tmp_path, when):
+    # robocon.spawn ignores Ctrl-C while it starts a process (so the process is born immune),
+    # with it blocked, so that one pressed then waits instead. The first start also starts
+    # multiprocessing's resource tracker, which unblocks SIGINT when it has: a Ctrl-C pressed
+    # while starting then came in while ignored, and was lost (1 start in 3 of the test above).
+    # One pending as the window opens would be discarded by the ignoring itself.
+    done = subprocess.run([sys.executable, "-c", CTRL_C_WHILE_STARTING, when], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=60)
+    assert (done.returncode, done.stdout, done.stderr) == (0, "1 0\n", "")
+
+
 def test_ctrl_c_before_the_command_line_loads_and_after_it_is_done(tmp_path):
     # The two ends of a command, made certain: a Ctrl-C while robocon/__main__.py is loading the
     # command line is the one line and 130 at once (no KeyboardInterrupt for an import to turn

@@ -136,11 +136,26 @@ def test_timeline_strip_plot_end_banner_and_camera_frame(served, tmp_path):
             page.get_by_label("Camera", exact=True).click()  # viser's dropdown: a Mantine combobox
             page.get_by_role("option", name="robot 0's camera", exact=True).click()
             wait_for(lambda: app._camera_mode == ("robot", 0), what="robot 0's camera chosen")
-            canvas = largest_canvas(page)
+            seen = {}
+
+            def fitted():
+                """The canvas once the browser's camera has the field of view that shows the whole
+                image at the shape the browser reports. (It reports its drawing buffer's shape:
+                viser lowers the pixel ratio when frames are slow, to 0.75 here under load, and
+                the buffer's whole pixels then differ from the canvas's shape by up to 0.3 %.)"""
+                box = largest_canvas(page)
+                shape = box["width"] / box["height"]
+                fov, reported = client.camera.fov, client.camera.aspect
+                seen.update(canvas=box, fov=fov, reported=reported)
+                return (abs(fov - G.camera_view_fov(G.DEFAULT_INTRINSICS, reported)) < 1e-4
+                        and abs(reported - shape) < 0.01 * shape and box)
+
+            try:
+                canvas = wait_for(fitted, what="the camera view's field of view")
+            except AssertionError as e:
+                raise AssertionError(f"{e}: {seen}") from None
             aspect = canvas["width"] / canvas["height"]
             want = G.camera_view_fov(G.DEFAULT_INTRINSICS, aspect)
-            wait_for(lambda: abs(client.camera.fov - want) < 1e-3 and abs(client.camera.aspect - aspect) < 0.02,
-                     what="the camera view's field of view")
             intr = G.DEFAULT_INTRINSICS
             # Where the image's edges fall in the canvas: its half-size over the canvas's, by tangents.
             tan_v = math.tan(want / 2)
