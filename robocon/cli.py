@@ -354,10 +354,12 @@ def run(programs, match_file, seed, duration, output, as_json, quiet, wall_limit
     The viewer can be paused and scrubbed back while the match goes on. When the match is over
     the viewer stays up until Ctrl-C.
     """
+    from robocon import spawn
     from robocon.viewer.server import start_live
 
     match = _load(programs, match_file, seed, duration, output, untrusted)
-    live = start_live(output, host, port, ready=_announce(open_browser, "robocon: viewer at {url}", err=True))
+    with spawn.ctrl_c_to_the_main_thread():
+        live = start_live(output, host, port, ready=_announce(open_browser, "robocon: viewer at {url}", err=True))
     status = 1
     try:
         status = _record(match, output, as_json, quiet, wall_limit, memory_limit, pace=speed, progress_bar=False)

@@ -19,6 +19,8 @@ import sys
 import time
 from typing import Callable, TextIO
 
+from robocon.spawn import ctrl_c_to_the_main_thread
+
 # rich is imported only where a bar is drawn: every other command starts faster without it.
 
 COLOR_CHOICES = ("auto", "always", "never")
@@ -147,7 +149,8 @@ class Progress:
         self._bar = Bar(*self._columns(), TextColumn("ETA"), TimeRemainingColumn(),
                         console=console, transient=True, redirect_stdout=False, redirect_stderr=False)
         self._task = self._bar.add_task("progress", total=total, **self._fields())
-        self._bar.start()
+        with ctrl_c_to_the_main_thread():   # the bar's refresh thread (a batch starts processes later)
+            self._bar.start()
 
     def _columns(self) -> list:
         """The bar's columns before the ETA."""

@@ -74,6 +74,22 @@ def _for_spawning():
             signal.pthread_sigmask(signal.SIG_SETMASK, mask)
 
 
+@contextlib.contextmanager
+def ctrl_c_to_the_main_thread():
+    """Threads started inside (a viewer's server, its playback) inherit the terminal's signals
+    blocked, so that a Ctrl-C always comes to the main thread. The kernel gives a signal to any
+    thread that does not block it, and one that came to another thread while start() ignores
+    Ctrl-C would be lost."""
+    if not (hasattr(signal, "pthread_sigmask") and _in_main_thread()):
+        yield
+        return
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, _BLOCKED)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+
+
 def _in_main_thread() -> bool:
     import threading
 

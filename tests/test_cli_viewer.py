@@ -1,5 +1,6 @@
 """`robocon replay` and `robocon run` as a user types them (SPEC 8 and 9)."""
 
+import os
 import re
 import signal
 import socket
@@ -7,6 +8,7 @@ import subprocess
 import sys
 import time
 import urllib.request
+from pathlib import Path
 
 
 def start(args, cwd):
@@ -85,6 +87,15 @@ def test_run_records_the_same_file_as_record(tmp_path):
     proc = start(["run", "bot.py", "--duration", "3", "--speed", "8", "--port", "0", "-o", "live.mcap"], tmp_path)
     url = wait_for(proc.stderr, r"viewer at (http://127\.0\.0\.1:\d+)").group(1)
     assert b"<html" in urllib.request.urlopen(url, timeout=10).read().lower()
+    if sys.platform == "linux":
+        # The viewer's threads block Ctrl-C: it comes to the main thread, never to one of them
+        # while robocon.spawn ignores it (it would be lost, and the match would go on).
+        others = [tid for tid in os.listdir(f"/proc/{proc.pid}/task") if int(tid) != proc.pid]
+        assert len(others) >= 2, others
+        for tid in others:
+            status = dict(line.split(":\t", 1) for line in Path(f"/proc/{proc.pid}/task/{tid}/status").read_text()
+                          .splitlines() if ":\t" in line)
+            assert int(status["SigBlk"], 16) & (1 << (signal.SIGINT - 1)), (tid, status["Name"])
     wait_for(proc.stderr, r"match over")
     proc.send_signal(signal.SIGINT)
     out, _ = proc.communicate(timeout=30)
