@@ -270,6 +270,13 @@ def test_a_signal_from_the_terminal_finishes_the_file(tmp_path, signame, status)
     only_files(tmp_path, "m.mcap")
 
 
+def in_pythons_own_start_up(proc, out, err):
+    """A Ctrl-C that came before robocon's first line: Python's default, death by SIGINT or
+    Python's own traceback from its start-up (site, finding robocon), with none of our code."""
+    assert proc.returncode in (-signal.SIGINT, 1), (proc.returncode, err)
+    assert out == "" and not re.search(r"[/\\]robocon[/\\]\w+\.py", err), err
+
+
 @pytest.mark.parametrize("delay", [0.0, 0.3, 0.5, 0.8, 1.2, 2.0])
 def test_ctrl_c_at_any_moment_is_one_line_and_130(tmp_path, delay):
     # From the moment robocon's own code runs (the interpreter's start-up, some tens of
@@ -280,8 +287,8 @@ def test_ctrl_c_at_any_moment_is_one_line_and_130(tmp_path, delay):
     time.sleep(delay)
     os.killpg(proc.pid, signal.SIGINT)
     out, err = proc.communicate(timeout=120)
-    if delay == 0.0 and proc.returncode == -signal.SIGINT:
-        assert out == "" and said(err) == []
+    if delay == 0.0 and proc.returncode != 130:
+        in_pythons_own_start_up(proc, out, err)
     else:
         assert proc.returncode == 130, (out, err)
         (line,) = said(err)
@@ -310,8 +317,7 @@ def test_ctrl_c_while_robocon_loads_is_one_line_and_130(tmp_path):
             assert line == "robocon: interrupted" or line.startswith("robocon: interrupted at "), line
             outcomes.append("robocon")
         else:
-            assert proc.returncode in (-signal.SIGINT, 1), (delay, proc.returncode, err)
-            assert not re.search(r"[/\\]robocon[/\\]\w+\.py", err), err   # Python's own start-up only
+            in_pythons_own_start_up(proc, out, err)
             outcomes.append("python")
         left = [p.name for p in tmp_path.iterdir() if not p.name.endswith(".py")]
         assert left in ([], ["m.mcap"]), left
