@@ -387,7 +387,8 @@ def _runtime_code():
 
 
 def _make_tick(ctx):
-    """__robocon_tick__: one loop iteration or call of the program's (RobotContext.tick)."""
+    """__robocon_tick__: one loop iteration or call of the program's: charge() of the loop's
+    cost, as a closure (it runs at every loop iteration)."""
     loop = ctx.costs.loop
 
     def tick():

@@ -134,11 +134,6 @@ class RobotContext:
         if self.clock >= self.deadline:
             self.pause()
 
-    def tick(self):
-        self.clock += self.costs.loop
-        if self.clock >= self.deadline:
-            self.pause()
-
     def pause(self):
         """Return to the scheduler until the world catches up with this robot's clock."""
         if not self.killed:

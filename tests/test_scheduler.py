@@ -135,7 +135,7 @@ def test_clock_never_more_than_a_step_ahead():
     def program():
         while True:
             ctx.charge(7_000_000)      # 7 ms of work at a time
-            ctx.tick()
+            ctx.charge(costs.loop)   # a loop iteration
 
     scheduler.start(ctx, program)
     step = 15_625_000
