@@ -27,9 +27,28 @@ GUARD = "__robocon_guard__"
 HOOK_PREFIX = "__robocon"
 
 
+def located(node: ast.AST, like: ast.AST) -> ast.AST:
+    """`node`, made here, at the location of `like`, and every node made under it too (the nearest
+    location above each, as ast.fix_missing_locations gives it, but without walking the whole
+    tree: what is under a node that has a location already has one). Where `like` has none (a
+    tree a program built), nothing: ast.fix_missing_locations fills it in later."""
+    ast.copy_location(node, like)
+    if not hasattr(node, "lineno"):
+        return node
+    stack = [(node, (node.lineno, node.col_offset, node.end_lineno, node.end_col_offset))]
+    while stack:
+        parent, where = stack.pop()
+        for child in ast.iter_child_nodes(parent):
+            if "lineno" not in child._attributes:
+                stack.append((child, where))          # a node with no location of its own
+            elif not hasattr(child, "lineno"):
+                child.lineno, child.col_offset, child.end_lineno, child.end_col_offset = where
+                stack.append((child, where))
+    return node
+
+
 def _call(name, node):
-    call = ast.Expr(ast.Call(ast.Name(name, ast.Load()), [], []))
-    return ast.copy_location(call, node)
+    return located(ast.Expr(ast.Call(ast.Name(name, ast.Load()), [], [])), node)
 
 
 def _has_docstring(body):
@@ -41,8 +60,47 @@ def _has_docstring(body):
     )
 
 
-class _Instrumenter(ast.NodeTransformer):
+class FastTransformer(ast.NodeTransformer):
+    """ast.NodeTransformer, faster, for a transformer none of whose visit_ methods returns None or
+    a list: visit() finds the handler by the node's type, and generic_visit() passes over the
+    nodes of the types in `bare` (nodes with nothing under them that the transformer changes)."""
+
+    bare: tuple = ()
+
+    def __init__(self):
+        self._handlers = {}
+        for klass in type(self).__mro__:
+            if klass is FastTransformer:
+                break
+            for name in vars(klass):
+                if name.startswith("visit_"):
+                    self._handlers.setdefault(getattr(ast, name[6:]), getattr(self, name))
+
+    def visit(self, node):
+        handler = self._handlers.get(type(node))
+        return self.generic_visit(node) if handler is None else handler(node)
+
+    def generic_visit(self, node):
+        visit, bare = self.visit, self.bare
+        for name in node._fields:
+            value = getattr(node, name, None)
+            if isinstance(value, list):
+                for i, item in enumerate(value):
+                    if isinstance(item, ast.AST) and not isinstance(item, bare):
+                        value[i] = visit(item)
+            elif isinstance(value, ast.AST) and not isinstance(value, bare):
+                setattr(node, name, visit(value))
+        return node
+
+
+class _Instrumenter(FastTransformer):
+    """Every node it makes has a location (that of the node it stands for or goes before)."""
+
+    # Names are checked (no program may name the hooks): constants and operators alone are bare.
+    bare = (ast.Constant, ast.expr_context, ast.operator, ast.boolop, ast.unaryop, ast.cmpop)
+
     def __init__(self, calls: bool = True, guard: bool = False, filename: str = "<string>"):
+        super().__init__()
         self.calls = calls
         self.guard = guard
         self.filename = filename
@@ -60,7 +118,7 @@ class _Instrumenter(ast.NodeTransformer):
         if self.guard and node.id == "__builtins__":
             if not isinstance(node.ctx, ast.Load):
                 self._refuse(node, "__builtins__ cannot be changed with --untrusted")
-            return ast.copy_location(_guard_call(ast.Constant(None), "__builtins__", False), node)
+            return located(_guard_call(ast.Constant(None), "__builtins__", False), node)
         return node
 
     def visit_arg(self, node):
@@ -73,7 +131,7 @@ class _Instrumenter(ast.NodeTransformer):
         if self.guard:
             store = not isinstance(node.ctx, ast.Load)
             if watched(node.attr, store):
-                node.value = ast.copy_location(_guard_call(node.value, node.attr, store), node.value)
+                node.value = located(_guard_call(node.value, node.attr, store), node.value)
         return node
 
     def _names(self, node):
@@ -118,13 +176,13 @@ class _Instrumenter(ast.NodeTransformer):
             return node
         tick = ast.Call(ast.Name(TICK, ast.Load()), [], [])
         pair = ast.Tuple([tick, node.body], ast.Load())
-        node.body = ast.copy_location(ast.Subscript(pair, ast.Constant(1), ast.Load()), node.body)
+        node.body = located(ast.Subscript(pair, ast.Constant(1), ast.Load()), node.body)
         return node
 
     def visit_comprehension(self, node):
         self.generic_visit(node)
         if not node.is_async:
-            node.iter = ast.copy_location(ast.Call(ast.Name(ITER, ast.Load()), [node.iter], []), node.iter)
+            node.iter = located(ast.Call(ast.Name(ITER, ast.Load()), [node.iter], []), node.iter)
         return node
 
 
@@ -132,17 +190,20 @@ def _guard_call(value, name, store):
     return ast.Call(ast.Name(GUARD, ast.Load()), [value, ast.Constant(name), ast.Constant(store)], [])
 
 
-def instrument(tree: ast.AST, calls: bool = True, guard: bool = False, filename: str = "<string>") -> ast.AST:
+def instrument(tree: ast.AST, calls: bool = True, guard: bool = False, filename: str = "<string>",
+               complete: bool = False) -> ast.AST:
     """Return `tree` with the time-charging calls inserted (the tree is modified in place).
     calls=False charges loops only, not calls (for helpers that stand in for builtins); guard:
-    the checks of --untrusted. A SyntaxError names a use of the simulator's own names."""
+    the checks of --untrusted. A SyntaxError names a use of the simulator's own names.
+    complete: every node of `tree` has its location already (ast.parse's trees, and the
+    translation's), so none needs filling in (a walk of the whole tree spared)."""
     tree = _Instrumenter(calls, guard, filename).visit(tree)
-    return ast.fix_missing_locations(tree)
+    return tree if complete else ast.fix_missing_locations(tree)
 
 
 def compile_tree(tree: ast.Module, filename: str, calls: bool = True, guard: bool = False):
     """Instrument and compile a parsed program (a Python 2 one arrives translated)."""
-    return _compile(instrument(tree, calls, guard, filename), filename, "exec", dont_inherit=True)
+    return _compile(instrument(tree, calls, guard, filename, complete=True), filename, "exec", dont_inherit=True)
 
 
 def compile_program(source: str, filename: str):

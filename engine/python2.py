@@ -33,6 +33,7 @@ import keyword
 import tokenize as std_tokenize
 
 from robocon.engine import python2_cache
+from robocon.engine.instrument import FastTransformer, located as _located
 from robocon.engine.python2_cache import TranslationCache
 
 PRINT = "__py2_print__"
@@ -115,23 +116,6 @@ def _names(row: str) -> list[str]:
 
 
 
-def _located(node: ast.AST, like: ast.AST) -> ast.AST:
-    """`node`, made here, at the location of `like`, and every node made under it too (the nearest
-    location above each, as ast.fix_missing_locations gives it, but without walking the whole
-    tree: what is under a node that has a location already has one)."""
-    ast.copy_location(node, like)
-    stack = [(node, (node.lineno, node.col_offset, node.end_lineno, node.end_col_offset))]
-    while stack:
-        parent, where = stack.pop()
-        for child in ast.iter_child_nodes(parent):
-            if "lineno" not in child._attributes:
-                stack.append((child, where))          # a node with no location of its own
-            elif not hasattr(child, "lineno"):
-                child.lineno, child.col_offset, child.end_lineno, child.end_col_offset = where
-                stack.append((child, where))
-    return node
-
-
 def _helper(name: str, args: list, like: ast.AST) -> ast.Call:
     return _located(ast.Call(ast.Name(name, ast.Load()), args, []), like)
 
@@ -143,37 +127,15 @@ _ALIASES = (("__nonzero__", "__bool__"), ("__div__", "__truediv__"), ("__rdiv__"
             ("__idiv__", "__itruediv__"), ("next", "__next__"), ("__unicode__", "__str__"))
 
 
-# Nodes with nothing under them that _Meaning changes: a visit would only look at them.
-_BARE = (ast.Name, ast.Constant, ast.expr_context, ast.operator, ast.boolop, ast.unaryop, ast.cmpop)
+class _Meaning(FastTransformer):
+    """Python 2's meaning for the parts of Python 3 that look the same but mean otherwise."""
 
-
-class _Meaning(ast.NodeTransformer):
-    """Python 2's meaning for the parts of Python 3 that look the same but mean otherwise.
-
-    visit() and generic_visit() do what NodeTransformer's do (none of the visit_ methods here
-    returns None or a list), faster: the handler found by the node's type, the bare nodes passed
-    over."""
+    # Nodes with nothing under them that _Meaning changes: a visit would only look at them.
+    bare = (ast.Name, ast.Constant, ast.expr_context, ast.operator, ast.boolop, ast.unaryop, ast.cmpop)
 
     def __init__(self, division: bool):
+        super().__init__()
         self.true_division = division
-        self._handlers = {getattr(ast, name[6:]): getattr(self, name) for name in vars(_Meaning)
-                          if name.startswith("visit_")}
-
-    def visit(self, node):
-        handler = self._handlers.get(type(node))
-        return self.generic_visit(node) if handler is None else handler(node)
-
-    def generic_visit(self, node):
-        visit, bare = self.visit, _BARE
-        for name in node._fields:
-            value = getattr(node, name, None)
-            if isinstance(value, list):
-                for i, item in enumerate(value):
-                    if isinstance(item, ast.AST) and not isinstance(item, bare):
-                        value[i] = visit(item)
-            elif isinstance(value, ast.AST) and not isinstance(value, bare):
-                setattr(node, name, visit(value))
-        return node
 
     def visit_BinOp(self, node):
         self.generic_visit(node)
