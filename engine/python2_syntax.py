@@ -94,16 +94,29 @@ def _call(name: str, args: list, prefix: str):
     return pytree.Node(pygram.python_symbols.power, [Name(name), trailer], prefix=prefix)
 
 
-def _moves_lines(cls):
-    """A fixer that may add or remove lines: it notes on the tree that the line map is needed."""
+class _FixMetaclass(fix_metaclass.FixMetaclass):
+    """fissix's, noting on the tree that the line map is needed where it rewrites a class (it
+    moves the `__metaclass__` line into the class's bases). Its pattern matches every class; it
+    leaves alone those without one."""
 
-    class Fixer(cls):
-        def transform(self, node, results):
+    def transform(self, node, results):
+        if fix_metaclass.has_metaclass(node):
             find_root(node).lines_moved = True
-            return super().transform(node, results)
+        return super().transform(node, results)
 
-    Fixer.__name__ = cls.__name__
-    return Fixer
+
+class _FixTupleParams(fix_tuple_params.FixTupleParams):
+    """fissix's, noting on the tree that the line map is needed where it unpacks a tuple
+    parameter (on a line of its own in the body). Its pattern matches every `def`; it leaves
+    alone those without one."""
+
+    def transform(self, node, results):
+        args = results["args"]
+        syms = self.syms
+        if ("lambda" in results or args.type == syms.tfpdef
+                or args.type == syms.typedargslist and any(a.type == syms.tfpdef for a in args.children)):
+            find_root(node).lines_moved = True
+        return super().transform(node, results)
 
 
 class _FixExcept(fix_except.FixExcept):
@@ -121,9 +134,9 @@ class _FixExcept(fix_except.FixExcept):
 
 
 _FIXERS = (fix_apply.FixApply, _FixExcept, fix_exec.FixExec, fix_funcattrs.FixFuncattrs,
-           fix_getcwdu.FixGetcwdu, _moves_lines(fix_metaclass.FixMetaclass), fix_methodattrs.FixMethodattrs,
+           fix_getcwdu.FixGetcwdu, _FixMetaclass, fix_methodattrs.FixMethodattrs,
            fix_raise.FixRaise, fix_repr.FixRepr, fix_sys_exc.FixSysExc, fix_throw.FixThrow,
-           _moves_lines(fix_tuple_params.FixTupleParams), fix_xreadlines.FixXreadlines, _FixPrint)
+           _FixTupleParams, fix_xreadlines.FixXreadlines, _FixPrint)
 
 
 class _Tool(RefactoringTool):
@@ -131,12 +144,8 @@ class _Tool(RefactoringTool):
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
-        # Every fixer here goes through the bottom matcher; with none left over, fissix would
-        # still walk the whole tree twice (its table of them has a key for every node type).
-        if not self.bmi_pre_order:
-            self.bmi_pre_order_heads = {}
-        if not self.bmi_post_order:
-            self.bmi_post_order_heads = {}
+        # Every fixer here goes through the bottom matcher (refactor_tree relies on it).
+        assert not self.bmi_pre_order and not self.bmi_post_order
 
     def get_fixers(self):
         pre, post = [], []
@@ -148,6 +157,77 @@ class _Tool(RefactoringTool):
 
     def log_error(self, msg, *args, **kwargs):
         raise RuntimeError(msg % args)
+
+    def refactor_tree(self, tree, name):
+        """fissix's RefactoringTool.refactor_tree, step for step, for fixers that all go through
+        the bottom matcher, with its walks of the tree (leaves, depth, post-order, each a
+        recursion of generators in pytree) done by loops: the same matches, in the same order,
+        applied the same way."""
+        fixers = self.pre_order + self.post_order
+        for fixer in fixers:
+            fixer.start_tree(tree, name)
+        run = self.BM.run
+        match_set = run(_leaves(tree))
+        while any(match_set.values()):
+            for fixer in self.BM.fixers:
+                matches = match_set.get(fixer)
+                if not matches:
+                    continue
+                matches.sort(key=_depth, reverse=True)     # apply from the bottom of the tree up
+                if fixer.keep_line_order:
+                    matches.sort(key=pytree.Base.get_lineno)
+                for node in list(matches):
+                    if node in matches:
+                        matches.remove(node)
+                    if not _rooted(node):
+                        continue                            # cut off by an earlier transformation
+                    if node.fixers_applied and fixer in node.fixers_applied:
+                        continue                            # never the same fixer again
+                    results = fixer.match(node)
+                    if not results:
+                        continue
+                    new = fixer.transform(node, results)
+                    if new is None:
+                        continue
+                    node.replace(new)
+                    for below in _nodes(new):               # not this fixer again, here or below
+                        if not below.fixers_applied:
+                            below.fixers_applied = []
+                        below.fixers_applied.append(fixer)
+                    for fxr, found in run(_leaves(new)).items():   # what the new code matches
+                        match_set.setdefault(fxr, []).extend(found)
+        for fixer in fixers:
+            fixer.finish_tree(tree, name)
+        return tree.was_changed
+
+
+def _depth(node) -> int:
+    """pytree's Base.depth: how many parents above `node`."""
+    n = 0
+    node = node.parent
+    while node is not None:
+        n += 1
+        node = node.parent
+    return n
+
+
+def _rooted(node) -> bool:
+    """Whether fixer_util.find_root finds the file_input node above (or at) `node`."""
+    file_input = pygram.python_symbols.file_input
+    while node.type != file_input:
+        node = node.parent
+        if not node:
+            return False
+    return True
+
+
+def _nodes(tree):
+    """Every node and leaf of a fissix tree (in no particular order)."""
+    stack = [tree]
+    while stack:
+        node = stack.pop()
+        yield node
+        stack.extend(node.children)
 
 
 @functools.lru_cache(maxsize=2)
@@ -221,7 +301,7 @@ def _line_map(tree) -> list[int]:
         lines.extend([0] * leaf.prefix.count("\n"))
         if lines[-1] == 0 and leaf.lineno:
             lines[-1] = leaf.lineno
-        for k in range(leaf.value.count("\n")):
+        for k in range(str(leaf.value).count("\n")):     # str: fix_sys_exc makes a NUMBER of an int
             lines.append(leaf.lineno + k + 1 if leaf.type == token.STRING and leaf.lineno else 0)
     last = 1
     for n in range(1, len(lines)):

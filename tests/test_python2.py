@@ -353,6 +353,17 @@ def test_except_targets_map_lines_only_where_they_add_one():
         ("Try", 1), ("Assign", 5), ("Assign", 2), ("ExceptHandler", 3), ("Assign", 4), ("Expr", 4)]
 
 
+def test_a_number_a_fixer_makes_keeps_the_line_map():
+    # fix_sys_exc makes the index of sys.exc_info()[0] a NUMBER leaf holding an int; with a tuple
+    # parameter the line map is made, and it counted the lines of each leaf's value as text.
+    from robocon.engine.python2_syntax import syntax
+
+    text, lines, _ = syntax("import sys\ndef f((a, b)):\n    print sys.exc_type\n", "t.py")
+    assert text == ("import sys\ndef f(xxx_todo_changeme):\n    (a, b) = xxx_todo_changeme\n"
+                    "    __py2_print__(None, False, sys.exc_info()[0])\n")
+    assert lines == [0, 1, 2, 3, 3, 4]     # the unpacking starts with the indent of line 3
+
+
 def test_the_syntax_stage_leaves_no_cycles_to_collect():
     # fissix's tree links every node to its parent and back; unlinked, it goes as soon as it is
     # dropped, without the cyclic collector (which a translation holds off).

@@ -123,3 +123,85 @@ def test_errors_are_fissix_errors(source, print_function):
 def test_grammar_keeps_one_parser():
     grammar = python2_syntax._tool(False).driver.grammar
     assert python2_parser.parser(grammar) is python2_parser.parser(grammar)
+
+
+# ---------------------------------------------------------------------------------------------
+# python2_syntax's _Tool.refactor_tree (fissix's, with loops for its walks) gives fissix's result.
+
+def _bench_program():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("bench_python2", FISSIX_ROOT / "benchmarks" / "bench_python2.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    return bench.python2_program()
+
+
+FISSIX_ROOT = Path(__file__).resolve().parent.parent
+# Everything the fixers rewrite, several times over and nested (a print of a backtick in an except
+# in a def with a tuple parameter, in a class with a metaclass...).
+FIXED = CONSTRUCTS.replace("from __future__ import division\n", "") + '''\
+class M(object):
+    __metaclass__ = Meta
+    def f(self, (a, b), c=lambda (x, y): x):
+        try:
+            print >>sys.stderr, `a`, apply(f, (b,)), f.func_name, self.f.im_self,
+        except (IOError, OSError), (n, m):
+            raise E, "x", tb
+        exec "y" in g
+        return sys.exc_type, os.getcwdu(), g.throw(E, "v"), [l for l in f.xreadlines()]
+def one((a, b)): print a; print `b`
+'''
+
+
+def _refactored(source, refactor_tree):
+    features = python2_syntax.future_features(source)
+    tool = python2_syntax._tool("print_function" in features)
+    tree = python2_syntax._parse(source, "t.py", features)
+    refactor_tree(tool, tree, "t.py")
+    moved = getattr(tree, "lines_moved", False)
+    return str(tree), _shape(tree), python2_syntax._line_map(tree), moved
+
+
+PRINT_FUNCTION = "from __future__ import print_function\nimport sys\nprint('a', file=sys.stderr)\nprint\nx = `1`\n"
+
+
+@pytest.mark.parametrize("which", ["constructs", "fixed", "bench", "hello2019", "print_function",
+                                   "py2_test_grammar.py"])
+def test_refactored_tree_is_fissixs(which):
+    source = {"constructs": CONSTRUCTS, "fixed": FIXED, "bench": _bench_program(), "print_function": PRINT_FUNCTION,
+              "hello2019": examples.path("hello2019.py").read_text()}.get(which)
+    if source is None:
+        source = (FISSIX_DATA / which).read_text(encoding="utf-8")
+    ours = _refactored(source, python2_syntax._Tool.refactor_tree)
+    theirs = _refactored(source, python2_syntax.RefactoringTool.refactor_tree)
+    assert ours == theirs
+    assert ours[0] != source    # something was translated
+
+
+@pytest.mark.parametrize("source, moved", [
+    ("def f(a, b=1, *c):\n\n    print a\nclass C(object):\n    # c\n    x = lambda a, b: a\n", False),
+    ("def f(a, (b, c)):\n    print a\n", True),
+    ("def f((b, c)):\n    print b\n", True),
+    ("g = lambda (a, b): a\n", True),
+    ("class C:\n    __metaclass__ = M\n    x = 1\n", True),
+    ("class C(object):\n    x = 1\n", False),
+])
+def test_the_line_map_is_made_only_where_a_fixer_may_move_lines(source, moved):
+    """Matched but left alone (a def without a tuple parameter, a class without a metaclass): no
+    line map, and the module's tree is the one the map would give."""
+    from robocon.engine import python2
+
+    text, lines, _ = python2_syntax.syntax(source, "t.py")
+    if not moved:
+        assert lines == list(range(len(lines)))
+    tree = python2_syntax._parse(source, "t.py", frozenset())
+    python2_syntax._tool(False).refactor_tree(tree, "t.py")
+    assert getattr(tree, "lines_moved", False) == moved
+    if not moved:
+        import ast
+
+        mapped = ast.parse(text)
+        python2._remap(mapped, python2_syntax._line_map(tree))
+        assert ast.dump(python2.translate(source, "t.py", python2.python2_cache.NONE)[0], include_attributes=True) \
+            == ast.dump(python2._Meaning(False).visit(mapped), include_attributes=True)
