@@ -53,8 +53,12 @@ class Parser:
 
     def _step(self, symbol: int, state: int, ilabel: int) -> tuple:
         """What fissix's Parser.addtoken does with label `ilabel` in `state` of `symbol`: shift it
-        (to a new state), push a nonterminal (the state to go on in after it, and its first
-        state), pop, or fail."""
+        (to a new state), push nonterminals until one shifts it, pop, or fail.
+
+        A push is all the pushes the token goes through at once: (_PUSH, the state this
+        nonterminal goes on in after them, the states each pushed one but the last goes on in,
+        the state the last is in once it has shifted the token). A pushed nonterminal's first
+        state never pops or fails on a token of its first set: it shifts it or pushes again."""
         grammar = self.grammar
         states, _ = grammar.dfas[symbol]
         arcs = states[state]
@@ -63,7 +67,11 @@ class Parser:
             if ilabel == i:
                 return (_SHIFT, self._state(symbol, new_state))
             if t >= 256 and ilabel in grammar.dfas[t][1]:
-                return (_PUSH, self._state(symbol, new_state), self._state(t, 0))
+                inner = self._state(t, 0)[ilabel]
+                if inner[0] == _SHIFT:
+                    return (_PUSH, self._state(symbol, new_state), (), inner[1])
+                assert inner[0] == _PUSH, inner
+                return (_PUSH, self._state(symbol, new_state), (inner[1], *inner[2]), inner[3])
         return (_POP,) if (0, state) in arcs else (_STUCK,)
 
     def parse_string(self, text: str):
@@ -74,7 +82,7 @@ class Parser:
         """The fissix tree of a token stream (fissix's Driver.parse_tokens)."""
         grammar = self.grammar
         keywords, labels_of, opmap = grammar.keywords, grammar.tokens, pgen_grammar.opmap
-        Leaf, Node = pytree.Leaf, pytree.Node
+        Leaf, Node, new = pytree.Leaf, pytree.Node, object.__new__
         COMMENT, NL, OP, NAME = tokenize.COMMENT, tokenize.NL, token.OP, token.NAME
         stack = [[self._state(grammar.start, 0), []]]      # entries: [state, children]
         used_names = set()
@@ -111,36 +119,56 @@ class Parser:
                 ilabel = labels_of.get(type_)
                 if ilabel is None:
                     raise parse.ParseError("bad token", type_, value, context)
+            leaf = new(Leaf)            # Leaf(type_, value, context), without its call
+            leaf._prefix, leaf.lineno, leaf.column, leaf.type, leaf.value, leaf.fixers_applied = (
+                prefix, start[0], start[1], type_, value, [])
             while True:
                 top = stack[-1]
                 step = top[0][ilabel]
                 kind = step[0]
                 if kind == _SHIFT:
-                    top[1].append(Leaf(type_, value, context))
+                    top[1].append(leaf)
                     state = top[0] = step[1]
-                    while state.final:                      # pop what this token completes
-                        stack.pop()
-                        children = top[1]
-                        node = children[0] if len(children) == 1 else Node(state.symbol, children)
-                        if not stack:
-                            root = node
-                            break
-                        top = stack[-1]
-                        top[1].append(node)
-                        state = top[0]
-                    break
-                if kind == _PUSH:
+                elif kind == _PUSH:
                     top[0] = step[1]
-                    stack.append([step[2], []])
+                    for after in step[2]:
+                        stack.append([after, []])
+                    state = step[3]
+                    top = [state, [leaf]]
+                    stack.append(top)
                 elif kind == _POP:
                     stack.pop()
                     children = top[1]
-                    node = children[0] if len(children) == 1 else Node(top[0].symbol, children)
+                    if len(children) == 1:
+                        node = children[0]
+                    else:                   # Node(symbol, children), without its call
+                        node = new(Node)
+                        node.type, node.children, node.fixers_applied = top[0].symbol, children, None
+                        for child in children:
+                            child.parent = node
                     if not stack:
                         raise parse.ParseError("too much input", type_, value, context)
                     stack[-1][1].append(node)
+                    continue
                 else:
                     raise parse.ParseError("bad input", type_, value, context)
+                while state.final:                      # pop what this token completes
+                    stack.pop()
+                    children = top[1]
+                    if len(children) == 1:
+                        node = children[0]
+                    else:
+                        node = new(Node)
+                        node.type, node.children, node.fixers_applied = state.symbol, children, None
+                        for child in children:
+                            child.parent = node
+                    if not stack:
+                        root = node
+                        break
+                    top = stack[-1]
+                    top[1].append(node)
+                    state = top[0]
+                break
             if root is not None:
                 root.used_names = used_names
                 return root

@@ -57,11 +57,13 @@ def _shape(tree):
     shape, stack = [], [tree]
     while stack:
         node = stack.pop()
+        attributes = sorted(name for name in vars(node) if name != "used_names")
         if isinstance(node, pytree.Leaf):
-            shape.append(("leaf", node.type, node.value, node.prefix, node.lineno, node.column))
+            shape.append(("leaf", node.type, node.value, node.prefix, node.lineno, node.column, node.fixers_applied,
+                          attributes))
         else:
             assert all(child.parent is node for child in node.children)
-            shape.append(("node", node.type, len(node.children)))
+            shape.append(("node", node.type, len(node.children), node.fixers_applied, attributes))
             stack.extend(reversed(node.children))
     return shape
 
@@ -97,7 +99,7 @@ def test_every_construct_translated_gives_fissix_tree(print_function):
     theirs, ours = _both(CONSTRUCTS, print_function)
     assert ours == theirs
     if not print_function:      # 20 statements (the two prints after `;` are one) and the end
-        assert theirs[0][0] == ("node", python2_syntax.pygram.python_symbols.file_input, 21)
+        assert theirs[0][0][:3] == ("node", python2_syntax.pygram.python_symbols.file_input, 21)
 
 
 def test_example_program_gives_fissix_tree():
