@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import contextlib
 import functools
-import importlib.metadata
 import operator
 
 import fissix
@@ -30,7 +29,7 @@ def _grammar_tables():
     """fissix builds its grammar tables on first import and keeps them in ~/.cache/fissix, whose
     making fails in a read-only home: keep them in robocon's cache folder instead, or, where
     there is none, build them in memory (some tens of milliseconds) and keep nothing."""
-    folder = python2_cache.folder("fissix-" + importlib.metadata.version("fissix"))
+    folder = python2_cache.folder("fissix-" + fissix.__version__)
     if folder is not None:
         fissix.CACHE_DIR = folder
         yield
@@ -77,7 +76,8 @@ class _FixPrint(fixer_base.BaseFix):
         if args and args[0] == pytree.Leaf(token.RIGHTSHIFT, ">>"):
             target = args[1].clone()
             args = args[3:]
-        items = [arg.clone() for arg in args if arg != Comma()]
+        comma_leaf = Comma()
+        items = [arg.clone() for arg in args if arg != comma_leaf]
         return _call(PRINT, [target, Name("True" if comma else "False"), *items], node.prefix)
 
 
@@ -166,8 +166,8 @@ class _Tool(RefactoringTool):
         fixers = self.pre_order + self.post_order
         for fixer in fixers:
             fixer.start_tree(tree, name)
-        run = self.BM.run
-        match_set = run(_leaves(tree))
+        root = self.BM.root
+        match_set = _bottom_matches(root, tree)
         while any(match_set.values()):
             for fixer in self.BM.fixers:
                 matches = match_set.get(fixer)
@@ -194,11 +194,46 @@ class _Tool(RefactoringTool):
                         if not below.fixers_applied:
                             below.fixers_applied = []
                         below.fixers_applied.append(fixer)
-                    for fxr, found in run(_leaves(new)).items():   # what the new code matches
+                    for fxr, found in _bottom_matches(root, new).items():   # what the new code matches
                         match_set.setdefault(fxr, []).extend(found)
         for fixer in fixers:
             fixer.finish_tree(tree, name)
         return tree.was_changed
+
+
+def _bottom_matches(automaton, tree) -> dict:
+    """fissix's BottomMatcher.run(tree.leaves()) (btm_matcher.py), step for step, with the leaves
+    walked by a loop (_leaves): {fixer: the nodes it may match, in the order run finds them}.
+    Like run, it marks the nodes it has been through (was_checked), and a node with a `;` among
+    its children as not, so that a later run goes through it again."""
+    Leaf = pytree.Leaf
+    results = {}
+    current = automaton
+    for node in _leaves(tree):
+        while node:
+            node.was_checked = True
+            for child in node.children:
+                if isinstance(child, Leaf) and child.value == ";":
+                    node.was_checked = False
+                    break
+            label = node.value if node.type == 1 else node.type
+            table = current.transition_table
+            if label in table:
+                current = table[label]
+                for fixer in current.fixers:
+                    results.setdefault(fixer, []).append(node)
+            else:
+                current = automaton                 # no match here: the automaton starts again
+                parent = node.parent
+                if parent is not None and parent.was_checked:
+                    break                           # what is above was checked already
+                table = automaton.transition_table
+                if label in table:
+                    current = table[label]
+                    for fixer in current.fixers:
+                        results.setdefault(fixer, []).append(node)
+            node = node.parent
+    return results
 
 
 def _depth(node) -> int:
@@ -328,21 +363,28 @@ def syntax(source: str, filename: str) -> tuple[str, list[int], frozenset]:
         _tool("print_function" in features).refactor_tree(tree, filename)
     except Exception as exc:   # a fixer that cannot handle a construct
         raise Python2Error(filename, None, f"cannot run as Python 2: the translation failed ({exc})") from None
-    out = str(tree)
-    lines = _line_map(tree) if getattr(tree, "lines_moved", False) else list(range(out.count("\n") + 2))
-    _dismantle(tree)
-    return out, lines, features
+    lines = _line_map(tree) if getattr(tree, "lines_moved", False) else None
+    out = _dismantle(tree)
+    return out, list(range(out.count("\n") + 2)) if lines is None else lines, features
 
 
-def _dismantle(tree) -> None:
+def _dismantle(tree) -> str:
     """Unlink a fissix tree, each of whose nodes points to its parent and back, so that it is
     freed at once by reference counting when the translation drops it, not by a later collection
-    that must first walk all of it (about a tenth of a translation's time)."""
+    that must first walk all of it (about a tenth of a translation's time); and its text,
+    str(tree), read on the way (pytree's str is a recursion over the same tree)."""
+    pieces = []
     stack = [tree]
+    pop, push, extend = stack.pop, pieces.append, stack.extend
     while stack:
-        node = stack.pop()
+        node = pop()
         node.parent = None
-        stack.extend(node.children)
+        children = node.children
+        if children:
+            extend(reversed(children))
+        else:
+            push(str(node))      # a leaf's prefix and value ("" for a node with no children)
+    return "".join(pieces)
 
 
 def parses(source: str) -> bool:

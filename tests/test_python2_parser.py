@@ -162,7 +162,9 @@ def _refactored(source, refactor_tree):
     tree = python2_syntax._parse(source, "t.py", features)
     refactor_tree(tool, tree, "t.py")
     moved = getattr(tree, "lines_moved", False)
-    return str(tree), _shape(tree), python2_syntax._line_map(tree), moved
+    text, shape, lines = str(tree), _shape(tree), python2_syntax._line_map(tree)
+    assert python2_syntax._dismantle(tree) == text
+    return text, shape, lines, moved
 
 
 PRINT_FUNCTION = "from __future__ import print_function\nimport sys\nprint('a', file=sys.stderr)\nprint\nx = `1`\n"
