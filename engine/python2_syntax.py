@@ -106,15 +106,24 @@ class _FixMetaclass(fix_metaclass.FixMetaclass):
 
 
 class _FixTupleParams(fix_tuple_params.FixTupleParams):
-    """fissix's, noting on the tree that the line map is needed where it unpacks a tuple
-    parameter (on a line of its own in the body). Its pattern matches every `def`; it leaves
-    alone those without one."""
+    """fissix's, for a def only where it has a tuple parameter, noting on the tree that the line
+    map is needed where it unpacks one (on a line of its own in the body). Its pattern matches
+    every def with parameters, and its transform leaves alone those without a tuple among them:
+    match() passes over them first, without matching the pattern (whose `suite=any+` is slow)."""
+
+    def match(self, node):
+        if node.type == self.syms.funcdef and not self._tuple_in(node.children[2].children[1:-1]):
+            return False
+        return super().match(node)
+
+    def _tuple_in(self, between) -> bool:
+        """Whether the parameters between a def's brackets (none, or one node) hold a tuple."""
+        syms = self.syms
+        return bool(between) and (between[0].type == syms.tfpdef or between[0].type == syms.typedargslist
+                                  and any(a.type == syms.tfpdef for a in between[0].children))
 
     def transform(self, node, results):
-        args = results["args"]
-        syms = self.syms
-        if ("lambda" in results or args.type == syms.tfpdef
-                or args.type == syms.typedargslist and any(a.type == syms.tfpdef for a in args.children)):
+        if "lambda" in results or self._tuple_in([results["args"]]):
             find_root(node).lines_moved = True
         return super().transform(node, results)
 

@@ -6,6 +6,7 @@ from pathlib import Path
 import fissix
 import pytest
 from fissix import pytree
+from fissix.fixes import fix_except, fix_metaclass, fix_tuple_params
 from fissix.pgen2 import parse
 
 from robocon import examples
@@ -57,15 +58,20 @@ def _shape(tree):
     shape, stack = [], [tree]
     while stack:
         node = stack.pop()
-        attributes = sorted(name for name in vars(node) if name != "used_names")
+        attributes = sorted(name for name in vars(node) if name not in ("used_names", "lines_moved"))
         if isinstance(node, pytree.Leaf):
-            shape.append(("leaf", node.type, node.value, node.prefix, node.lineno, node.column, node.fixers_applied,
-                          attributes))
+            shape.append(("leaf", node.type, node.value, node.prefix, node.lineno, node.column,
+                          _fixers(node.fixers_applied), attributes))
         else:
             assert all(child.parent is node for child in node.children)
-            shape.append(("node", node.type, len(node.children), node.fixers_applied, attributes))
+            shape.append(("node", node.type, len(node.children), _fixers(node.fixers_applied), attributes))
             stack.extend(reversed(node.children))
     return shape
+
+
+def _fixers(applied):
+    """The fixers a node was made by, by name (ours named as the fissix fixer each extends)."""
+    return None if applied is None else [type(fixer).__name__.lstrip("_") for fixer in applied]
 
 
 def _both(source, print_function=False):
@@ -156,15 +162,13 @@ def one((a, b)): print a; print `b`
 '''
 
 
-def _refactored(source, refactor_tree):
+def _refactored(source, tool, refactor_tree):
     features = python2_syntax.future_features(source)
-    tool = python2_syntax._tool("print_function" in features)
     tree = python2_syntax._parse(source, "t.py", features)
     refactor_tree(tool, tree, "t.py")
-    moved = getattr(tree, "lines_moved", False)
     text, shape, lines = str(tree), _shape(tree), python2_syntax._line_map(tree)
     assert python2_syntax._dismantle(tree) == text
-    return text, shape, lines, moved
+    return text, shape, lines
 
 
 PRINT_FUNCTION = "from __future__ import print_function\nimport sys\nprint('a', file=sys.stderr)\nprint\nx = `1`\n"
@@ -172,13 +176,21 @@ PRINT_FUNCTION = "from __future__ import print_function\nimport sys\nprint('a', 
 
 @pytest.mark.parametrize("which", ["constructs", "fixed", "bench", "hello2019", "print_function",
                                    "py2_test_grammar.py"])
-def test_refactored_tree_is_fissixs(which):
+def test_refactored_tree_is_fissixs(which, monkeypatch):
+    """Our refactor_tree and fixers give what fissix's refactor_tree gives with its own fixers
+    (ours only note where lines move, and pass over the defs fix_tuple_params leaves alone)."""
     source = {"constructs": CONSTRUCTS, "fixed": FIXED, "bench": _bench_program(), "print_function": PRINT_FUNCTION,
               "hello2019": examples.path("hello2019.py").read_text()}.get(which)
     if source is None:
         source = (FISSIX_DATA / which).read_text(encoding="utf-8")
-    ours = _refactored(source, python2_syntax._Tool.refactor_tree)
-    theirs = _refactored(source, python2_syntax.RefactoringTool.refactor_tree)
+    print_function = "print_function" in python2_syntax.future_features(source)
+    ours = _refactored(source, python2_syntax._tool(print_function), python2_syntax._Tool.refactor_tree)
+    stock = {python2_syntax._FixTupleParams: fix_tuple_params.FixTupleParams,
+             python2_syntax._FixMetaclass: fix_metaclass.FixMetaclass, python2_syntax._FixExcept: fix_except.FixExcept}
+    monkeypatch.setattr(python2_syntax, "_FIXERS", tuple(stock.get(cls, cls) for cls in python2_syntax._FIXERS))
+    fissix_tool = python2_syntax._Tool([], {"print_function": print_function})
+    assert not {type(f) for f in fissix_tool.pre_order + fissix_tool.post_order} & set(stock)
+    theirs = _refactored(source, fissix_tool, python2_syntax.RefactoringTool.refactor_tree)
     assert ours == theirs
     assert ours[0] != source    # something was translated
 
