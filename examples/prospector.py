@@ -366,11 +366,17 @@ def push_home(pose, route):
     push round: we must line up again) or "stuck" (something is in the way)."""
     start = in_front(pose, CONTACT)                 # where the token starts out
     stuck = 0
+    checked = None                                  # the fool's gold we last checked the route against
     while stuck < 2:
         tx, ty = in_front(pose, CONTACT)            # where the token should be now
-        if not route_is_clear(tx, ty, route, fools_gold()):
-            route = route_home(tx, ty) or route     # we have seen more fool's gold: plan again
-            start = (tx, ty)
+        fools = fools_gold()
+        # Plan again only when we have seen more of the fool's gold (after a look): planning
+        # again straight after rounding a gate would only send us back to the gate.
+        if fools != checked:
+            checked = fools
+            if not route_is_clear(tx, ty, route, fools):
+                route = route_home(tx, ty) or route
+                start = (tx, ty)
         togo = distance(tx, ty, *route[0])
         if len(route) > 1 and togo < turn_early(start, route):
             start, route = route[0], route[1:]      # round the gate: on to the next point

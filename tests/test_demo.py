@@ -91,6 +91,19 @@ def test_scores_add_up_from_the_breakdown(demo):
         assert summary["scores"][str(team)] == total
 
 
+def test_no_robot_stands_thinking_for_half_a_minute(tmp_path):
+    # Seed 5 is where a robot once stood still for 149 s: push_home planned the token's route
+    # again straight after rounding a gate, which sent it back to the gate, and so on for ever
+    # (each round only charging the loop cost). Every robot must keep driving or looking.
+    match = dataclasses.replace(load_match(examples.path("demo.toml")), seed=5)
+    log = read_match(run_match(match, tmp_path / "seed5.mcap").path)
+    for zone in range(4):
+        moments = sorted([0, int(180e9)] + [e.t_ns for e in log.events if e.zone == zone and e.kind == "motor"]
+                         + [s.t_capture for s in log.sees if s.zone == zone])
+        longest = max(b - a for a, b in zip(moments, moments[1:])) / 1e9
+        assert longest < 30, f"robot {zone} neither drove nor looked for {longest:.1f} s"
+
+
 def test_each_robot_runs_its_own_copy_of_the_helpers(demo):
     _, log = demo
     assert set(log.sources) == {"prospector.py", "arena_map.py", "position.py", "motion.py"}

@@ -20,7 +20,7 @@ from robocon.formats.reader import read_match
 
 # (python, pymunk, numpy, fissix) -> SHA-256 of the first 10 s of examples/demo.toml.
 DEMO_10S = {
-    ("3.11.7", "7.4.0", "2.4.6", "24.4.24"): "067b06bfbd5eb15e557f2d6680c2d4741ad8a329a71a667fa8fdc7c8da58f6f3",
+    ("3.11.7", "7.4.0", "2.4.6", "24.4.24"): "da60be90357124ba7054c376c35ace1a5aadb56e6948cf342bee3ede825d724e",
 }
 
 
