@@ -15,9 +15,11 @@ batch, then each of them as a `robocon record` beside a floor run, so that all s
 machine load; batch times are summed over the rounds (each batch's start-up included), the
 records' averaged (the same matches), the floor's the median.
 
---against REV also runs each round's batches with the code of git revision REV (checked out into a
-temporary worktree, as bench_record --against does), beside this tree's, and prints this tree's
-per-match cost and floor ratio against REV's.
+--against REV also runs each round's batches and records with the code of git revision REV
+(checked out into a temporary worktree, as bench_record --against does), beside this tree's, on
+REV's own demo (its examples are its code too: a change to the demo programs changes the matches),
+and prints this tree's per-match cost and floor ratios against REV's. REV's files are compared
+with this tree's only when the two demos are the same programs.
 """
 
 from __future__ import annotations
@@ -78,12 +80,14 @@ def main() -> None:
     robocon = [sys.executable, "-m", "robocon"]
     per_round = -(-args.matches // args.rounds)
     records, floors, batches, cpus = [], [], {1: 0.0, 2: 0.0}, {1: 0.0, 2: 0.0}
-    against = {1: [0.0, 0.0], 2: [0.0, 0.0]}     # jobs -> [wall, CPU] of REV's batches
+    against = {1: [0.0, 0.0], 2: [0.0, 0.0], "records": []}   # REV's batches: jobs -> [wall, CPU]; its records
     with tempfile.TemporaryDirectory(prefix="bench-batch-") as tmp:
         tmp = Path(tmp)
         shim = _against(args.against, tmp) if args.against else None
+        rev_demo = str(tmp / "against" / Path(demo).resolve().relative_to(HERE.parent.resolve())) if shim else None
+        same_demo = shim is not None and _same_demo(Path(demo).parent, Path(rev_demo).parent)
         try:
-            _rounds(args, demo, robocon, per_round, tmp, shim, records, floors, batches, cpus, against)
+            _rounds(args, (demo, rev_demo), robocon, per_round, tmp, shim, records, floors, batches, cpus, against)
         finally:
             if shim is not None:
                 subprocess.run(["git", "-C", str(HERE.parent), "worktree", "remove", "--force", str(tmp / "against")],
@@ -92,10 +96,17 @@ def main() -> None:
                    for p in tmp.glob("j2-*/*.mcap"))
         same = same and all(p.read_bytes() == (tmp / f"r{int(p.name[1:4])}.mcap").read_bytes()
                             for p in tmp.glob("j1-*/*.mcap"))
-        if shim is not None:
+        if shim is not None and same_demo:
             same = same and all(p.read_bytes() == (tmp / p.parent.name[4:] / p.name).read_bytes()
                                 for p in tmp.glob("rev-j*/*.mcap"))
-    _report(args, same, records, floors, batches, cpus, against if shim is not None else None)
+    _report(args, same, records, floors, batches, cpus, against if shim is not None else None, same_demo)
+
+
+def _same_demo(mine: Path, theirs: Path) -> bool:
+    """True if the two example folders hold the same demo files (then the matches must be too)."""
+    names = sorted(p.name for p in mine.iterdir() if p.suffix in (".py", ".toml"))
+    return names == sorted(p.name for p in theirs.iterdir() if p.suffix in (".py", ".toml")) and all(
+        (mine / n).read_bytes() == (theirs / n).read_bytes() for n in names)
 
 
 def _against(rev: str, tmp: Path) -> Path:
@@ -111,7 +122,8 @@ def _against(rev: str, tmp: Path) -> Path:
     return shim
 
 
-def _rounds(args, demo, robocon, per_round, tmp, shim, records, floors, batches, cpus, against) -> None:
+def _rounds(args, demos, robocon, per_round, tmp, shim, records, floors, batches, cpus, against) -> None:
+    demo, rev_demo = demos
     for n in range(args.rounds):
         first, last = n * per_round, min(args.matches, (n + 1) * per_round) - 1
         if first > last:
@@ -119,7 +131,8 @@ def _rounds(args, demo, robocon, per_round, tmp, shim, records, floors, batches,
         for jobs in (1, 2):
             batch = [*robocon, "batch", "--match", demo, "--seeds", f"{first}-{last}", "-j", str(jobs)]
             if shim is not None:
-                wall, cpu = timed_with(shim, [*batch, "-o", f"rev-j{jobs}-{n}"], tmp)
+                rev_batch = [*robocon, "batch", "--match", rev_demo, "--seeds", f"{first}-{last}", "-j", str(jobs)]
+                wall, cpu = timed_with(shim, [*rev_batch, "-o", f"rev-j{jobs}-{n}"], tmp)
                 against[jobs][0] += wall
                 against[jobs][1] += cpu
             wall, cpu = timed([*batch, "-o", f"j{jobs}-{n}"], tmp)
@@ -128,10 +141,13 @@ def _rounds(args, demo, robocon, per_round, tmp, shim, records, floors, batches,
         for seed in range(first, last + 1):     # the same matches, one `robocon record` each
             records.append(timed([*robocon, "record", "--match", demo, "--seed", str(seed), "-q", "-o",
                                   f"r{seed}.mcap"], tmp))
+            if shim is not None:
+                against["records"].append(timed_with(shim, [*robocon, "record", "--match", rev_demo, "--seed",
+                                                            str(seed), "-q", "-o", f"rev-r{seed}.mcap"], tmp))
             floors.append(timed([sys.executable, "-c", _FLOOR], tmp))
 
 
-def _report(args, same, records, floors, batches, cpus, against) -> None:
+def _report(args, same, records, floors, batches, cpus, against, same_demo) -> None:
     record, floor = (statistics.fmean(w for w, _ in records), statistics.median(w for w, _ in floors))
     record_cpu, floor_cpu = (statistics.fmean(c for _, c in records), statistics.median(c for _, c in floors))
     per1, per2 = batches[1] / args.matches, batches[2] / args.matches
@@ -150,6 +166,13 @@ def _report(args, same, records, floors, batches, cpus, against) -> None:
     print(f"record / floor           {record / floor:6.2f}x wall  {record_cpu / floor_cpu:6.2f}x CPU")
     print(f"per match -j 1 / floor   {per1 / floor:6.2f}x wall  {cpu1 / floor_cpu:6.2f}x CPU      target < 4x")
     if against is not None:
+        print(f"{args.against}'s demo is {'the same as' if same_demo else 'not'} this tree's"
+              f"{' (files compared too)' if same_demo else ': its matches differ, as they should'}")
+        rev_wall = statistics.fmean(w for w, _ in against["records"])
+        rev_cpu = statistics.fmean(c for _, c in against["records"])
+        print(f"{args.against} robocon record {rev_wall:9.3f} wall s {rev_cpu:9.3f} CPU s   "
+              f"(/ floor {rev_wall / floor:5.2f}x wall {rev_cpu / floor_cpu:5.2f}x CPU)")
+        print(f"  this / {args.against}: {record / rev_wall:6.3f}x wall  {record_cpu / rev_cpu:6.3f}x CPU")
         for jobs in (1, 2):
             wall, cpu = (v / args.matches for v in against[jobs])
             mine_wall, mine_cpu = batches[jobs] / args.matches, cpus[jobs] / args.matches
