@@ -496,6 +496,11 @@ class MatchView:
         return sorted((e for e in self._crashes.values() if e.t_ns <= t_ns), key=lambda e: (e.t_ns, e.zone))
 
     # -- timeline marks ----------------------------------------------------------------------
+    # The marks are the printed lines (millions, in a flood) and the few others (crashes, aborts,
+    # see() calls, score changes), kept apart: the lines straight from their arrays, the others as
+    # small arrays of their own in time order. Merged, they run in time order with the others after
+    # the lines at the same time; a filtered merge is made only when asked for (mark_arrays, marks),
+    # and next/prev mark, marks_at and the event strip search the two sorted parts instead.
 
     def _index_marks(self) -> None:
         t, zone, kind, src, idx = [], [], [], [], []
@@ -514,42 +519,76 @@ class MatchView:
             for team in np.flatnonzero(self.score_values[k] != previous).tolist():
                 add(self.score_times[k], team, "score", _SRC_SCORE, k)
             previous = self.score_values[k]
-        # The printed lines, one mark each, straight from their arrays (millions, in a flood).
-        lines = self.lines
+        order = np.lexsort((np.asarray(src, np.int64), np.asarray(t, np.int64))) if t else np.zeros(0, np.int64)
+        self._other_t = np.asarray(t, np.int64)[order]
+        self._other_zone = np.asarray(zone, np.int8)[order]
+        self._other_kind = np.asarray(kind, np.int8)[order]
+        self._other_src = np.asarray(src, np.int8)[order]
+        self._other_idx = np.asarray(idx, np.int32)[order]
+        # The lines in time order: line_order[j] is the j-th (None: they are in order already, as
+        # the reader gives them; lines made by hand may not be).
+        times = self.lines.t_ns
+        self._line_order = np.argsort(times, kind="stable") if len(times) > 1 and (times[1:] < times[:-1]).any() \
+            else None
+        self._line_t = times if self._line_order is None else times[self._line_order]
+
+    def _line_column(self, values: np.ndarray) -> np.ndarray:
+        """A per-line array in the lines' time order."""
+        return values if self._line_order is None else values[self._line_order]
+
+    def _line_kinds(self) -> np.ndarray:
+        """The mark kind of each line in time order: error for a traceback, else print."""
         traceback = np.int8(STREAMS.index(Stream.TRACEBACK))
-        other = np.lexsort((np.asarray(src, np.int64), np.asarray(t, np.int64))) if t else np.zeros(0, np.int64)
-        line_kinds = np.where(lines.stream == traceback, np.int8(KINDS.index("error")), np.int8(KINDS.index("print")))
-        if len(lines.t_ns) > 1 and (lines.t_ns[1:] < lines.t_ns[:-1]).any():
-            order = np.argsort(lines.t_ns, kind="stable")  # lines made by hand may not be in time order
-            t_lines, line_idx, line_zone, line_kinds = lines.t_ns[order], order.astype(np.int32), lines.zone[order], \
-                line_kinds[order]
-        else:
-            t_lines, line_idx, line_zone = lines.t_ns, np.arange(len(lines), dtype=np.int32), lines.zone
-        # The few other marks go in among the lines, after those printed at the same time.
-        at = np.searchsorted(t_lines, np.asarray(t, np.int64)[other], "right")
+        return np.where(self._line_column(self.lines.stream) == traceback, np.int8(KINDS.index("error")),
+                        np.int8(KINDS.index("print")))
 
-        def column(line_values, other_values, dtype):
-            return _spliced(np.asarray(line_values, dtype), at, np.asarray(other_values, dtype)[other])
-
-        self._mark_t = column(t_lines, t, np.int64)
-        self._mark_src = column(np.full(len(lines), _SRC_LOG, np.int8), src, np.int8)
-        self._mark_zone = column(line_zone, zone, np.int8)
-        self._mark_kind = column(line_kinds, kind, np.int8)
-        self._mark_idx = column(line_idx, idx, np.int32)
-
-    def _mark_mask(self, zone: int | None, kind: str | None) -> np.ndarray:
-        mask = np.ones(len(self._mark_t), bool)
+    def _line_mask(self, zone: int | None, kind: str | None, lo: int = 0, hi: int | None = None) -> np.ndarray | None:
+        """Which lines (in time order, of positions lo:hi) are marks of `zone` and `kind`: a bool
+        array, or None for all of them."""
+        if kind is not None and kind not in ("print", "error"):
+            return np.zeros(len(self._line_t[lo:hi]), bool)
+        mask = None
         if zone is not None:
-            mask &= self._mark_zone == int(zone)
+            mask = self._line_column(self.lines.zone)[lo:hi] == int(zone)
         if kind is not None:
-            mask &= self._mark_kind == KINDS.index(kind)
+            traceback = np.int8(STREAMS.index(Stream.TRACEBACK))
+            is_kind = (self._line_column(self.lines.stream)[lo:hi] == traceback) == (kind == "error")
+            mask = is_kind if mask is None else mask & is_kind
         return mask
 
+    def _other_mask(self, zone: int | None, kind: str | None, lo: int = 0, hi: int | None = None) -> np.ndarray:
+        mask = np.ones(len(self._other_t[lo:hi]), bool)
+        if zone is not None:
+            mask &= self._other_zone[lo:hi] == int(zone)
+        if kind is not None:
+            mask &= self._other_kind[lo:hi] == KINDS.index(kind)
+        return mask
+
+    def _marks_of(self, zone: int | None, kind: str | None) -> tuple[np.ndarray, ...]:
+        """(times, zones, kinds, sources, indices) of the marks of `zone` and `kind` in time order."""
+        mask = self._line_mask(zone, kind)
+        lines = np.arange(len(self._line_t), dtype=np.int32)
+        line_idx = lines if self._line_order is None else self._line_order.astype(np.int32)
+        columns = [self._line_t, self._line_column(self.lines.zone).astype(np.int8, copy=False), self._line_kinds(),
+                   np.full(len(lines), _SRC_LOG, np.int8), line_idx]
+        if mask is not None:
+            columns = [column[mask] for column in columns]
+        other = self._other_mask(zone, kind)
+        others = [a[other] for a in (self._other_t, self._other_zone, self._other_kind, self._other_src,
+                                     self._other_idx)]
+        at = np.searchsorted(columns[0], others[0], "right")
+        return tuple(_spliced(np.asarray(a, b.dtype), at, b) for a, b in zip(columns, others))
+
     def _mark_times(self, zone: int | None, kind: str | None) -> np.ndarray:
+        """The distinct times of the marks of `zone` (-1: the match's own) and `kind`, ascending."""
         key = (zone, kind)
         times = self._mark_cache.get(key)
         if times is None:
-            times = np.unique(self._mark_t[self._mark_mask(zone, kind)])
+            mask = self._line_mask(zone, kind)
+            lines = self._line_t if mask is None else self._line_t[mask]
+            others = self._other_t[self._other_mask(zone, kind)]
+            both = np.sort(np.concatenate([lines, others]), kind="stable") if len(others) else lines
+            times = both[np.concatenate([[True], both[1:] != both[:-1]])] if len(both) else both.copy()
             self._mark_cache[key] = times
         return times
 
@@ -566,31 +605,55 @@ class MatchView:
         k = int(np.searchsorted(times, int(t_ns), "left")) - 1
         return int(times[k]) if k >= 0 else None
 
+    def mark_times(self, zone: int | None = None, kind: str | None = None) -> np.ndarray:
+        """The distinct times of the timeline marks of robot `zone` (-1: the match's own marks;
+        None: all) and `kind` (None: any), ascending (read-only: it is shared)."""
+        return self._mark_times(zone, kind)
+
     def mark_arrays(self, zone: int | None = None, kind: str | None = None
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(times, zones (-1: the match's own), kinds (indices into KINDS)) of every timeline mark
-        in time order, filtered as next_mark filters them: what the event strip draws."""
-        mask = self._mark_mask(zone, kind)
-        return self._mark_t[mask], self._mark_zone[mask], self._mark_kind[mask]
+        in time order, filtered as next_mark filters them."""
+        t, z, k, _, _ = self._marks_of(zone, kind)
+        return t, z, k
 
     def marks_at(self, t_ns: int, zone: int | None = None, kind: str | None = None) -> list[Mark]:
         """The events at exactly t (same filters as next_mark), described."""
-        lo = int(np.searchsorted(self._mark_t, int(t_ns), "left"))
-        hi = int(np.searchsorted(self._mark_t, int(t_ns), "right"))
-        sel = np.arange(lo, hi)
-        sel = sel[self._mark_mask(zone, kind)[lo:hi]]
-        return [self._describe(int(j)) for j in sel]
+        t_ns = int(t_ns)
+        lo, hi = int(np.searchsorted(self._line_t, t_ns, "left")), int(np.searchsorted(self._line_t, t_ns, "right"))
+        mask = self._line_mask(zone, kind, lo, hi)
+        rows = np.arange(lo, hi) if mask is None else lo + np.flatnonzero(mask)
+        kinds = self._line_kinds_at(rows)
+        out = [self._describe(t_ns, _SRC_LOG, int(i), int(k))
+               for i, k in zip(self._line_column_at(rows).tolist(), kinds.tolist())]
+        lo = int(np.searchsorted(self._other_t, t_ns, "left"))
+        hi = int(np.searchsorted(self._other_t, t_ns, "right"))
+        for j in (lo + np.flatnonzero(self._other_mask(zone, kind, lo, hi))).tolist():
+            out.append(self._describe(t_ns, int(self._other_src[j]), int(self._other_idx[j]), int(self._other_kind[j]),
+                                      int(self._other_zone[j])))
+        return out
+
+    def _line_column_at(self, rows: np.ndarray) -> np.ndarray:
+        """The line numbers at positions `rows` of the lines' time order."""
+        return rows if self._line_order is None else self._line_order[rows]
+
+    def _line_kinds_at(self, rows: np.ndarray) -> np.ndarray:
+        traceback = np.int8(STREAMS.index(Stream.TRACEBACK))
+        stream = self.lines.stream[self._line_column_at(rows)]
+        return np.where(stream == traceback, KINDS.index("error"), KINDS.index("print"))
 
     def marks(self) -> list[Mark]:
         """Every event on the timeline, described, in time order."""
-        return [self._describe(j) for j in range(len(self._mark_t))]
+        t, z, k, src, idx = self._marks_of(None, None)
+        return [self._describe(*row) for row in zip(t.tolist(), src.tolist(), idx.tolist(), k.tolist(), z.tolist())]
 
-    def _describe(self, j: int) -> Mark:
-        t, z, k = int(self._mark_t[j]), int(self._mark_zone[j]), KINDS[int(self._mark_kind[j])]
-        src, i = int(self._mark_src[j]), int(self._mark_idx[j])
-        zone = None if z < 0 else z
+    def _describe(self, t: int, src: int, i: int, k: int, z: int | None = None) -> Mark:
+        """The mark of source `src` (a line, event, see() or score sample) number i at t, of kind
+        index k, for zone z (a line's own zone if None)."""
+        kind = KINDS[k]
         if src == _SRC_LOG:
             line: LogLine = self.lines[i]
+            z = int(self.lines.zone[i])
             where = _where(line.file, line.line)
             text = f"robot {z} {'printed' if line.stream != Stream.TRACEBACK else 'traceback'}: " \
                    f"{_short(line.text)}" + (f" ({where})" if where else "")
@@ -608,7 +671,7 @@ class MatchView:
                    (f", {len(rec.rejected)} rejected" if rec.rejected else "")
         else:
             text = self._score_event_at[(t, z)].text
-        return Mark(t, zone, k, text)
+        return Mark(t, None if z < 0 else z, kind, text)
 
     # -- notices -----------------------------------------------------------------------------
 

@@ -98,29 +98,28 @@ def strip_bars(v: MatchView, lo_ns: int, hi_ns: int, zone: int | None = None) ->
     robot `zone`; None: all robots). What the live viewer's strip_html and the exported page draw."""
     span = max(int(hi_ns) - int(lo_ns), 1)
     unit = 1000 / STRIP_BINS
-    times, zones, kinds = v.mark_arrays(zone)
-    # In floats: a hostile file's times near 2**63 must not wrap around in int64.
-    where = (np.asarray(times, dtype=np.float64) - float(lo_ns)) * STRIP_BINS / span
-    bins = np.clip(np.floor(where), 0, STRIP_BINS - 1).astype(np.int64)
     lanes = [zone] if zone is not None else list(TEAMS)
     lane_h = STRIP_ROW / len(lanes)
     bars = []
     for r, name in enumerate(KINDS):
         y0 = r * (STRIP_ROW + STRIP_GAP)
-        in_row = kinds == KINDS.index(name)
-        for lane, z in enumerate(lanes + [-1]):
-            sel = np.flatnonzero(in_row & (zones == (z if z is not None else -1)))
-            if not len(sel):
+        # The match's own marks (-1) have a lane only when all robots are shown.
+        for lane, z in enumerate(lanes + ([-1] if zone is None else [])):
+            times = v.mark_times(z, name)  # distinct, ascending: a flood's millions cost a pass, not a sort
+            if not len(times):
                 continue
-            sel = sel[np.argsort(bins[sel], kind="stable")]  # a file's marks need not come in time order
             colour = css_rgb(G.team_colour(z)) if z >= 0 else NO_ZONE_COLOUR
             y, h = (y0, STRIP_ROW) if z < 0 else (y0 + lane * lane_h, lane_h)
-            runs = _strip_runs(np.unique(bins[sel]))
-            # The first mark of each run: the sorted marks' first index in that run's first bin.
-            first = np.searchsorted(bins[sel], [a for a, _, _ in runs], "left")
+            # In floats: a hostile file's times near 2**63 must not wrap around in int64.
+            where = (np.asarray(times, dtype=np.float64) - float(lo_ns)) * STRIP_BINS / span
+            bins = np.clip(np.floor(where), 0, STRIP_BINS - 1).astype(np.int64)  # ascending, as the times
+            occupied = bins[np.concatenate([[True], bins[1:] != bins[:-1]])]
+            runs = _strip_runs(occupied)
+            # The first mark of each run: the first time in that run's first bin.
+            first = np.searchsorted(bins, [a for a, _, _ in runs], "left")
             titled = len(runs) <= STRIP_TITLES
             for (a, b, _), k in zip(runs, first.tolist()):
-                t = int(times[sel[k]])
+                t = int(times[k])
                 title = ""
                 if titled:
                     texts = [m.text for m in v.marks_at(t, None if z < 0 else z, name)]
