@@ -531,6 +531,7 @@ class MatchView:
         self._line_order = np.argsort(times, kind="stable") if len(times) > 1 and (times[1:] < times[:-1]).any() \
             else None
         self._line_t = times if self._line_order is None else times[self._line_order]
+        self._zone_row_cache: dict[int, np.ndarray] = {}
 
     def _line_column(self, values: np.ndarray) -> np.ndarray:
         """A per-line array in the lines' time order."""
@@ -584,8 +585,17 @@ class MatchView:
         key = (zone, kind)
         times = self._mark_cache.get(key)
         if times is None:
-            mask = self._line_mask(zone, kind)
-            lines = self._line_t if mask is None else self._line_t[mask]
+            lines = self._line_t
+            if kind in ("see", "score") or zone == -1:
+                lines = lines[:0]
+            elif zone is not None or kind is not None:
+                rows = self._zone_rows(zone) if zone is not None else None
+                if rows is not None:
+                    lines = lines[rows]
+                if kind is not None:
+                    stream = self._line_column(self.lines.stream)
+                    stream = stream if rows is None else stream[rows]
+                    lines = lines[(stream == np.int8(STREAMS.index(Stream.TRACEBACK))) == (kind == "error")]
             others = self._other_t[self._other_mask(zone, kind)]
             both = np.sort(np.concatenate([lines, others]), kind="stable") if len(others) else lines
             times = both[np.concatenate([[True], both[1:] != both[:-1]])] if len(both) else both.copy()
@@ -604,6 +614,13 @@ class MatchView:
         times = self._mark_times(zone, kind)
         k = int(np.searchsorted(times, int(t_ns), "left")) - 1
         return int(times[k]) if k >= 0 else None
+
+    def _zone_rows(self, zone: int) -> np.ndarray:
+        """The positions, in the lines' time order, of robot `zone`'s lines (kept once made)."""
+        rows = self._zone_row_cache.get(zone)
+        if rows is None:
+            rows = self._zone_row_cache[zone] = np.flatnonzero(self._line_column(self.lines.zone) == zone)
+        return rows
 
     def mark_times(self, zone: int | None = None, kind: str | None = None) -> np.ndarray:
         """The distinct times of the timeline marks of robot `zone` (-1: the match's own marks;

@@ -112,7 +112,8 @@ def strip_bars(v: MatchView, lo_ns: int, hi_ns: int, zone: int | None = None) ->
             y, h = (y0, STRIP_ROW) if z < 0 else (y0 + lane * lane_h, lane_h)
             # In floats: a hostile file's times near 2**63 must not wrap around in int64.
             where = (np.asarray(times, dtype=np.float64) - float(lo_ns)) * STRIP_BINS / span
-            bins = np.clip(np.floor(where), 0, STRIP_BINS - 1).astype(np.int64)  # ascending, as the times
+            np.floor(where, out=where)
+            bins = np.minimum(np.maximum(where, 0, out=where), STRIP_BINS - 1, out=where).astype(np.int64)  # ascending
             occupied = bins[np.concatenate([[True], bins[1:] != bins[:-1]])]
             runs = _strip_runs(occupied)
             # The first mark of each run: the first time in that run's first bin.
