@@ -325,6 +325,27 @@ def test_console_lines_up_to_a_time_with_file_and_line():
     assert v.console(3, 5 * SEC) == ([], 0)  # no such robot
 
 
+def test_a_console_window_is_the_tail_of_the_whole_console_at_every_time_and_limit():
+    # The window merges only the tails of a robot's lines and notes; it must be exactly the last
+    # `limit` of the whole console up to t, notes after lines at the same time (the crash at 3 s).
+    import dataclasses
+
+    from robocon.viewer.model import MatchView
+
+    log = make_log(seconds=5)
+    shuffled = dataclasses.replace(log, logs=list(log.logs)[::-1])  # lines made by hand, out of order
+    for v in (MatchView(log), MatchView(shuffled)):
+        for zone in (0, 1):
+            whole = v.console_lines(zone)
+            for t in sorted({c.t_ns for c in whole} | {0, 2 * SEC + 1, 10 * SEC}):
+                upto = [c for c in whole if c.t_ns <= t]
+                for limit in (0, 1, 2, 3, 200):
+                    keys, n = v.console_window(zone, t, limit)
+                    assert n == len(upto) == v.console_count(zone, t)
+                    assert [v.console_entry(k) for k in keys] == (upto[max(0, len(upto) - limit):] if limit else [])
+    assert [c.stream for c in MatchView(log).console_lines(0)][-3:] == ["traceback", "traceback", "error"]
+
+
 def test_robot_state_and_crashes():
     from robocon.viewer.model import MatchView
 

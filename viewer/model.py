@@ -223,6 +223,10 @@ def _spliced(base: np.ndarray, at: np.ndarray, values: np.ndarray) -> np.ndarray
     return out
 
 
+def _ascending(t: np.ndarray) -> bool:
+    return not (len(t) > 1 and (t[1:] < t[:-1]).any())
+
+
 def _merged(t_a: np.ndarray, a: np.ndarray, t_b: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(times, values) of two time-ordered series merged in time order, a's before b's at equal
     times (a may have millions of entries, b a few: b is inserted)."""
@@ -429,14 +433,19 @@ class MatchView:
             note_zone.append(e.zone)
             note_t.append(e.t_ns)
         note_zone, note_t = np.asarray(note_zone, np.int64), np.asarray(note_t, np.int64)
-        self._console_times: dict[int, np.ndarray] = {}
-        self._console_entries: dict[int, np.ndarray] = {}
+        # Per robot, its lines' times and entries and its notes' (the two kept apart, a flood's
+        # million lines not copied into one merged array): console_window merges only the tail it
+        # shows. A robot whose lines or notes are not in time order (made by hand) is merged whole.
+        self._console: dict[int, tuple[np.ndarray, ...]] = {}
+        empty = np.zeros(0, np.int64)
         for zone in sorted(set(self.zones) | set(np.unique(lines.zone).tolist()) | set(note_zone.tolist())):
             mine = np.flatnonzero(lines.zone == zone).astype(np.int32)
             notes = np.flatnonzero(note_zone == zone).astype(np.int32)
-            # Lifecycle notes come after the lines printed at the same time (e.g. a traceback).
-            self._console_times[zone], self._console_entries[zone] = _merged(
-                lines.t_ns[mine], mine, note_t[notes], -notes - 1)
+            t_lines, t_notes = lines.t_ns[mine], note_t[notes]
+            if _ascending(t_lines) and _ascending(t_notes):
+                self._console[zone] = (t_lines, mine, t_notes, -notes - 1)
+            else:
+                self._console[zone] = (*_merged(t_lines, mine, t_notes, -notes - 1), empty, empty.astype(np.int32))
 
     def _console_line(self, k: int) -> ConsoleLine:
         """Console entry k (see console_window): a printed line (k >= 0) or a lifecycle note."""
@@ -447,12 +456,19 @@ class MatchView:
 
     def console_count(self, zone: int, t_ns: int) -> int:
         """How many console lines robot `zone` has at time t (those at or before t)."""
-        times = self._console_times.get(zone)
-        return 0 if times is None else int(np.searchsorted(times, int(t_ns), "right"))
+        parts = self._console.get(zone)
+        if parts is None:
+            return 0
+        t_lines, _, t_notes, _ = parts
+        return int(np.searchsorted(t_lines, int(t_ns), "right")) + int(np.searchsorted(t_notes, int(t_ns), "right"))
 
     def console_lines(self, zone: int) -> list[ConsoleLine]:
         """Every console line of robot `zone`, in time order."""
-        return [self._console_line(int(k)) for k in self._console_entries.get(zone, ())]
+        parts = self._console.get(zone)
+        if parts is None:
+            return []
+        _, entries = _merged(*parts)
+        return [self._console_line(int(k)) for k in entries]
 
     def console(self, zone: int, t_ns: int, limit: int = 200) -> tuple[list[ConsoleLine], int]:
         """(the last `limit` console lines of robot `zone` at or before t, how many there are)."""
@@ -463,8 +479,16 @@ class MatchView:
         """(keys of the last `limit` console lines of robot `zone` at or before t, how many there
         are): console_entry(key) is the line. A key names the same line for as long as this view
         lives, so that a caller can keep what it made of a line (the viewer, its HTML row)."""
-        n = self.console_count(zone, t_ns)
-        return self._console_entries.get(zone, np.zeros(0, np.int64))[max(0, n - limit):n].tolist(), n
+        parts = self._console.get(zone)
+        if parts is None:
+            return [], 0
+        t_lines, lines, t_notes, notes = parts
+        nl = int(np.searchsorted(t_lines, int(t_ns), "right"))
+        nn = int(np.searchsorted(t_notes, int(t_ns), "right"))
+        # The last `limit` of the merge are among the last `limit` of each part.
+        a, b = max(0, nl - limit), max(0, nn - limit)
+        _, entries = _merged(t_lines[a:nl], lines[a:nl], t_notes[b:nn], notes[b:nn])
+        return entries[max(0, len(entries) - limit):].tolist(), nl + nn
 
     def console_entry(self, key: int) -> ConsoleLine:
         """The console line a console_window key names."""
