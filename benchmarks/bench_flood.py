@@ -5,10 +5,12 @@
 The file is a normal 180 s match of four robots that print as fast as they can (each hits the
 print cap of 1,000,000 lines: four million lines, about 20 MB of chunks plus 64 MB of message
 index). Recording it takes minutes: --keep saves it, --file reuses one. Each measurement runs in
-a child process of its own: `info` (read and summarise) and replay's open (read and index for
-the viewer, what happens before the browser is told the URL), its wall time and the child's peak
-resident memory (and its CPU time, steadier than wall time on a shared machine). --against REV measures the code of git revision REV too (a temporary
-worktree), alternating with this tree's in the same rounds, and prints the ratios.
+a child process of its own: `info` (read and summarise), replay open (read and index for the
+viewer, what happens before the browser is told the URL) and replay ready (open, then what the
+page's first render asks: every robot's console, the event strip, a jump to the next print): its
+wall time, its CPU time (steadier than wall time on a shared machine) and the child's peak
+resident memory. --against REV measures the code of git revision REV too (a temporary worktree),
+alternating with this tree's in the same rounds, and prints the ratios.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / "benchmarks"))
 from bench_record import _package_shim  # noqa: E402
 
+WHATS = ("info", "replay open", "replay ready")
 FLOOD = "import robot\nR = robot.Robot()\ni = 0\nwhile True:\n    print('flood line', i)\n    i += 1\n"
 
 _CHILD = """
@@ -41,6 +44,15 @@ else:
     from robocon.viewer.model import MatchView
     view = MatchView(read_match(sys.argv[1]))
     view.console(0, view.end_ns)
+    if sys.argv[2] == "replay ready":
+        # What the page's first render asks besides: every robot's console and the event strip
+        # (all robots, then each), and a jump to the next print.
+        from robocon.viewer import panels
+        for zone in view.zones:
+            view.console(zone, view.end_ns)
+        for zone in [None, *view.zones]:
+            panels.strip_bars(view, view.start_ns, max(view.end_ns, view.start_ns + 1), zone)
+        view.next_mark(view.start_ns, None, "print")
 usage = resource.getrusage(resource.RUSAGE_SELF)
 print(json.dumps({"seconds": time.perf_counter() - start, "cpu": usage.ru_utime + usage.ru_stime - cpu0,
                   "mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
@@ -84,9 +96,9 @@ def main():
                            check=True)
             trees[args.against] = _package_shim(tree, tmp / "shim")
         try:
-            runs = {(name, what): [] for name in trees for what in ("info", "replay open")}
+            runs = {(name, what): [] for name in trees for what in WHATS}
             for _ in range(args.rounds):
-                for what in ("info", "replay open"):
+                for what in WHATS:
                     for name, shim in trees.items():
                         runs[name, what].append(measure(path, what, shim))
         finally:
@@ -94,7 +106,7 @@ def main():
                 subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(tmp / "against")],
                                check=True)
         print(f"{path.name}: {path.stat().st_size / 1e6:.1f} MB")
-        for what in ("info", "replay open"):
+        for what in WHATS:
             for name in trees:
                 rs = runs[name, what]
                 print(f"{what:<12} {name:<14} {statistics.median(r['seconds'] for r in rs):7.2f} s "
