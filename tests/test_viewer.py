@@ -1138,3 +1138,17 @@ def test_live_viewer_follows_a_growing_file(tmp_path):
     finally:
         live._closed.clear()
         live.close()
+
+
+def test_strip_bin_starts_agree_with_binning_each_time():
+    # The strip finds where each bin's marks begin by bisection; it must agree with binning every
+    # time one by one, for times inside, before and after the strip and near 2**63.
+    from robocon.viewer import panels as P
+
+    rng = np.random.default_rng(5)
+    cases = [(np.sort(rng.integers(-10 * SEC, 200 * SEC, n)), 0, 180 * SEC) for n in (1, 2, 7, 1000, 50_000)]
+    cases += [(np.array([0, 0, 0, 5, 5, 2**63 - 1], np.int64), 0, 10), (np.array([-2**63, 2**62], np.int64), 3, 1)]
+    for times, lo, span in cases:
+        bins = P._strip_bin(times, lo, span)
+        want = np.searchsorted(bins, np.arange(P.STRIP_BINS + 1), "left")
+        np.testing.assert_array_equal(P._bin_starts(times, lo, span), want)

@@ -227,6 +227,13 @@ def _ascending(t: np.ndarray) -> bool:
     return not (len(t) > 1 and (t[1:] < t[:-1]).any())
 
 
+def _distinct(t: np.ndarray) -> np.ndarray:
+    """The distinct values of ascending `t` (t itself when they are already)."""
+    if len(t) < 2 or (t[1:] != t[:-1]).all():
+        return t
+    return t[np.concatenate([[True], t[1:] != t[:-1]])]
+
+
 def _merged(t_a: np.ndarray, a: np.ndarray, t_b: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(times, values) of two time-ordered series merged in time order, a's before b's at equal
     times (a may have millions of entries, b a few: b is inserted)."""
@@ -556,6 +563,8 @@ class MatchView:
             else None
         self._line_t = times if self._line_order is None else times[self._line_order]
         self._zone_row_cache: dict[int, np.ndarray] = {}
+        self._line_time_cache: dict[tuple, np.ndarray] = {}
+        self._traceback_cache: dict[int | None, bool] = {}
 
     def _line_column(self, values: np.ndarray) -> np.ndarray:
         """A per-line array in the lines' time order."""
@@ -609,22 +618,41 @@ class MatchView:
         key = (zone, kind)
         times = self._mark_cache.get(key)
         if times is None:
-            lines = self._line_t
-            if kind in ("see", "score") or zone == -1:
-                lines = lines[:0]
-            elif zone is not None or kind is not None:
-                rows = self._zone_rows(zone) if zone is not None else None
-                if rows is not None:
-                    lines = lines[rows]
-                if kind is not None:
-                    stream = self._line_column(self.lines.stream)
-                    stream = stream if rows is None else stream[rows]
-                    lines = lines[(stream == np.int8(STREAMS.index(Stream.TRACEBACK))) == (kind == "error")]
+            lines = self._line_times(zone, kind)
             others = self._other_t[self._other_mask(zone, kind)]
-            both = np.sort(np.concatenate([lines, others]), kind="stable") if len(others) else lines
-            times = both[np.concatenate([[True], both[1:] != both[:-1]])] if len(both) else both.copy()
+            times = _distinct(np.sort(np.concatenate([lines, others]), kind="stable")) if len(others) else lines
             self._mark_cache[key] = times
         return times
+
+    def _line_times(self, zone: int | None, kind: str | None) -> np.ndarray:
+        """The distinct times of the lines of `zone` (None: all) that are marks of `kind`; one
+        array for a robot's prints and all its lines when it printed no traceback (kept once made)."""
+        if kind in ("see", "score") or zone == -1:
+            return self._line_t[:0]
+        if kind is not None and not self._has_traceback(zone):
+            if kind == "error":
+                return self._line_t[:0]
+            kind = None
+        key = (zone, kind)
+        times = self._line_time_cache.get(key)
+        if times is None:
+            rows = self._zone_rows(zone) if zone is not None else None
+            times = self._line_t if rows is None else self._line_t[rows]
+            if kind is not None:
+                stream = self._line_column(self.lines.stream)
+                stream = stream if rows is None else stream[rows]
+                times = times[(stream == np.int8(STREAMS.index(Stream.TRACEBACK))) == (kind == "error")]
+            times = self._line_time_cache[key] = _distinct(times)
+        return times
+
+    def _has_traceback(self, zone: int | None) -> bool:
+        """Whether robot `zone` (None: any) printed a traceback line."""
+        if zone not in self._traceback_cache:
+            rows = self._zone_rows(zone) if zone is not None else None
+            stream = self._line_column(self.lines.stream)
+            stream = stream if rows is None else stream[rows]
+            self._traceback_cache[zone] = bool((stream == np.int8(STREAMS.index(Stream.TRACEBACK))).any())
+        return self._traceback_cache[zone]
 
     def next_mark(self, t_ns: int, zone: int | None = None, kind: str | None = None) -> int | None:
         """The time of the first event strictly after t, for robot `zone` (None: all) and of

@@ -73,6 +73,28 @@ def _strip_runs(bins: np.ndarray) -> list[tuple[int, int, int]]:
     return [(int(bins[a]), int(bins[b]), int(a)) for a, b in zip(starts.tolist(), ends.tolist())]
 
 
+def _strip_bin(times: np.ndarray, lo_ns: int, span: int) -> np.ndarray:
+    """The strip bin of each time (those outside [lo, hi] in the first or last)."""
+    # In floats: a hostile file's times near 2**63 must not wrap around in int64.
+    where = np.floor((np.asarray(times, dtype=np.float64) - float(lo_ns)) * STRIP_BINS / span)
+    return np.clip(where, 0, STRIP_BINS - 1).astype(np.int64)
+
+
+def _bin_starts(times: np.ndarray, lo_ns: int, span: int) -> np.ndarray:
+    """For ascending `times`: where each strip bin's times begin, (STRIP_BINS + 1,) with len(times)
+    last (bin b holds times[starts[b]:starts[b + 1]]). The bin only grows with the time, so each
+    start is found by bisection: a flood's million marks cost twenty steps of STRIP_BINS, not a
+    pass over them."""
+    n = len(times)
+    bins = np.arange(STRIP_BINS + 1)
+    lo, hi = np.zeros(len(bins), np.int64), np.full(len(bins), n, np.int64)   # first index with bin >= b
+    while (lo < hi).any():
+        mid = (lo + hi) // 2
+        below = (mid < n) & (_strip_bin(times[np.minimum(mid, n - 1)], lo_ns, span) < bins)
+        lo, hi = np.where(below, mid + 1, lo), np.where(below, hi, mid)
+    return lo
+
+
 @dataclass(frozen=True)
 class StripBar:
     """One bar of the event strip, in the strip's units (1000 across, STRIP_ROW per row): a run of
@@ -110,14 +132,11 @@ def strip_bars(v: MatchView, lo_ns: int, hi_ns: int, zone: int | None = None) ->
                 continue
             colour = css_rgb(G.team_colour(z)) if z >= 0 else NO_ZONE_COLOUR
             y, h = (y0, STRIP_ROW) if z < 0 else (y0 + lane * lane_h, lane_h)
-            # In floats: a hostile file's times near 2**63 must not wrap around in int64.
-            where = (np.asarray(times, dtype=np.float64) - float(lo_ns)) * STRIP_BINS / span
-            np.floor(where, out=where)
-            bins = np.minimum(np.maximum(where, 0, out=where), STRIP_BINS - 1, out=where).astype(np.int64)  # ascending
-            occupied = bins[np.concatenate([[True], bins[1:] != bins[:-1]])]
+            starts = _bin_starts(times, lo_ns, span)
+            occupied = np.flatnonzero(starts[1:] > starts[:-1])
             runs = _strip_runs(occupied)
             # The first mark of each run: the first time in that run's first bin.
-            first = np.searchsorted(bins, [a for a, _, _ in runs], "left")
+            first = starts[[a for a, _, _ in runs]].astype(np.int64)
             titled = len(runs) <= STRIP_TITLES
             for (a, b, _), k in zip(runs, first.tolist()):
                 t = int(times[k])
