@@ -267,6 +267,7 @@ class MatchView:
         self.min_pixels = camera_thresholds(log.inputs)
         self._index_scores()
         self._index_sees()
+        self._index_lines()
         self._index_console()
         self._index_marks()
         self._mark_cache: dict[tuple, np.ndarray] = {}
@@ -402,6 +403,17 @@ class MatchView:
 
     # -- consoles and robot state ------------------------------------------------------------
 
+    def _index_lines(self) -> None:
+        # The lines in time order: line_order[j] is the j-th (None: they are in order already, as
+        # the reader gives them; lines made by hand may not be).
+        times = self.lines.t_ns
+        self._line_order = np.argsort(times, kind="stable") if len(times) > 1 and (times[1:] < times[:-1]).any() \
+            else None
+        self._line_t = times if self._line_order is None else times[self._line_order]
+        self._zone_row_cache: dict[int, np.ndarray] = {}
+        self._line_time_cache: dict[tuple, np.ndarray] = {}
+        self._traceback_cache: dict[int | None, bool] = {}
+
     def _index_console(self) -> None:
         # A robot's console is its printed lines (decoded only when shown) and its lifecycle notes,
         # in time order; per robot an array of times and one of entries: k >= 0 is printed line k,
@@ -447,6 +459,8 @@ class MatchView:
         empty = np.zeros(0, np.int64)
         for zone in sorted(set(self.zones) | set(np.unique(lines.zone).tolist()) | set(note_zone.tolist())):
             mine = np.flatnonzero(lines.zone == zone).astype(np.int32)
+            if self._line_order is None:  # a robot's lines in file order are its lines in time order
+                self._zone_row_cache[zone] = mine
             notes = np.flatnonzero(note_zone == zone).astype(np.int32)
             t_lines, t_notes = lines.t_ns[mine], note_t[notes]
             if _ascending(t_lines) and _ascending(t_notes):
@@ -556,15 +570,6 @@ class MatchView:
         self._other_kind = np.asarray(kind, np.int8)[order]
         self._other_src = np.asarray(src, np.int8)[order]
         self._other_idx = np.asarray(idx, np.int32)[order]
-        # The lines in time order: line_order[j] is the j-th (None: they are in order already, as
-        # the reader gives them; lines made by hand may not be).
-        times = self.lines.t_ns
-        self._line_order = np.argsort(times, kind="stable") if len(times) > 1 and (times[1:] < times[:-1]).any() \
-            else None
-        self._line_t = times if self._line_order is None else times[self._line_order]
-        self._zone_row_cache: dict[int, np.ndarray] = {}
-        self._line_time_cache: dict[tuple, np.ndarray] = {}
-        self._traceback_cache: dict[int | None, bool] = {}
 
     def _line_column(self, values: np.ndarray) -> np.ndarray:
         """A per-line array in the lines' time order."""
