@@ -45,21 +45,15 @@ if __name__ == "__main__":   # `python -m robocon`: before anything else is impo
 
 def _threads_that_never_take_ctrl_c():
     """Import numpy with the terminal's signals blocked, so that the threads its BLAS library
-    starts at import inherit them blocked. The kernel gives a Ctrl-C to any thread that does
-    not block it, and while robocon starts a process it ignores Ctrl-C (robocon.spawn, so
-    that the new process is born immune): one that reached a BLAS thread then would be lost,
-    and the recording would go on as if it had not been pressed. Blocked in every thread but
-    the main one, it always comes to the main thread, which takes it when the start is done."""
-    if not hasattr(_signal, "pthread_sigmask"):
-        return
-    blocked = {_signal.SIGINT, _signal.SIGHUP, _signal.SIGTERM}
-    mask = _signal.pthread_sigmask(_signal.SIG_BLOCK, blocked)
-    try:
-        import numpy  # noqa: F401
-    except ImportError:
-        pass
-    finally:
-        _signal.pthread_sigmask(_signal.SIG_SETMASK, mask)
+    starts at import inherit them blocked and a Ctrl-C always comes to the main thread
+    (robocon.spawn.ctrl_c_to_the_main_thread says why)."""
+    from robocon.spawn import ctrl_c_to_the_main_thread
+
+    with ctrl_c_to_the_main_thread():
+        try:
+            import numpy  # noqa: F401
+        except ImportError:
+            pass
 
 
 def main():

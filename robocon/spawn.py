@@ -76,10 +76,10 @@ def _for_spawning():
 
 @contextlib.contextmanager
 def ctrl_c_to_the_main_thread():
-    """Threads started inside (a viewer's server, its playback) inherit the terminal's signals
-    blocked, so that a Ctrl-C always comes to the main thread. The kernel gives a signal to any
-    thread that does not block it, and one that came to another thread while start() ignores
-    Ctrl-C would be lost."""
+    """Threads started inside (numpy's BLAS threads, a viewer's server, its playback) inherit the
+    terminal's signals blocked, so that a Ctrl-C always comes to the main thread. The kernel gives
+    a signal to any thread that does not block it, and one that came to another thread while
+    start() ignores Ctrl-C would be lost."""
     if not (hasattr(signal, "pthread_sigmask") and _in_main_thread()):
         yield
         return
