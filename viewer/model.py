@@ -24,6 +24,7 @@ from robocon.formats.units import NS, TEAMS, team_name, token_name
 KINDS = ("print", "see", "error", "score")
 # Where a timeline mark points back to.
 _SRC_LOG, _SRC_EVENT, _SRC_SEE, _SRC_SCORE = 0, 1, 2, 3
+_TRACEBACK = np.int8(STREAMS.index(Stream.TRACEBACK))   # a printed line's stream code for a traceback
 # Lifecycle events shown in a robot's console besides its printed lines.
 _CONSOLE_EVENTS = (EventKind.STARTED, EventKind.FINISHED, EventKind.CRASHED, EventKind.DROPPED, EventKind.ABORTED,
                    EventKind.EVENTS_DROPPED)
@@ -237,7 +238,7 @@ def _distinct(t: np.ndarray) -> np.ndarray:
 def _merged(t_a: np.ndarray, a: np.ndarray, t_b: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(times, values) of two time-ordered series merged in time order, a's before b's at equal
     times (a may have millions of entries, b a few: b is inserted)."""
-    if len(t_a) > 1 and (t_a[1:] < t_a[:-1]).any() or len(t_b) > 1 and (t_b[1:] < t_b[:-1]).any():
+    if not (_ascending(t_a) and _ascending(t_b)):
         times, values = np.concatenate([t_a, t_b]), np.concatenate([a, b])
         order = np.lexsort((np.arange(len(times)) >= len(t_a), times))
         return times[order], values[order]
@@ -407,8 +408,7 @@ class MatchView:
         # The lines in time order: line_order[j] is the j-th (None: they are in order already, as
         # the reader gives them; lines made by hand may not be).
         times = self.lines.t_ns
-        self._line_order = np.argsort(times, kind="stable") if len(times) > 1 and (times[1:] < times[:-1]).any() \
-            else None
+        self._line_order = None if _ascending(times) else np.argsort(times, kind="stable")
         self._line_t = times if self._line_order is None else times[self._line_order]
         self._zone_row_cache: dict[int, np.ndarray] = {}
         self._line_time_cache: dict[tuple, np.ndarray] = {}
@@ -577,8 +577,7 @@ class MatchView:
 
     def _line_kinds(self) -> np.ndarray:
         """The mark kind of each line in time order: error for a traceback, else print."""
-        traceback = np.int8(STREAMS.index(Stream.TRACEBACK))
-        return np.where(self._line_column(self.lines.stream) == traceback, np.int8(KINDS.index("error")),
+        return np.where(self._line_column(self.lines.stream) == _TRACEBACK, np.int8(KINDS.index("error")),
                         np.int8(KINDS.index("print")))
 
     def _line_mask(self, zone: int | None, kind: str | None, lo: int = 0, hi: int | None = None) -> np.ndarray | None:
@@ -590,8 +589,7 @@ class MatchView:
         if zone is not None:
             mask = self._line_column(self.lines.zone)[lo:hi] == int(zone)
         if kind is not None:
-            traceback = np.int8(STREAMS.index(Stream.TRACEBACK))
-            is_kind = (self._line_column(self.lines.stream)[lo:hi] == traceback) == (kind == "error")
+            is_kind = (self._line_column(self.lines.stream)[lo:hi] == _TRACEBACK) == (kind == "error")
             mask = is_kind if mask is None else mask & is_kind
         return mask
 
@@ -646,7 +644,7 @@ class MatchView:
             if kind is not None:
                 stream = self._line_column(self.lines.stream)
                 stream = stream if rows is None else stream[rows]
-                times = times[(stream == np.int8(STREAMS.index(Stream.TRACEBACK))) == (kind == "error")]
+                times = times[(stream == _TRACEBACK) == (kind == "error")]
             times = self._line_time_cache[key] = _distinct(times)
         return times
 
@@ -656,7 +654,7 @@ class MatchView:
             rows = self._zone_rows(zone) if zone is not None else None
             stream = self._line_column(self.lines.stream)
             stream = stream if rows is None else stream[rows]
-            self._traceback_cache[zone] = bool((stream == np.int8(STREAMS.index(Stream.TRACEBACK))).any())
+            self._traceback_cache[zone] = bool((stream == _TRACEBACK).any())
         return self._traceback_cache[zone]
 
     def next_mark(self, t_ns: int, zone: int | None = None, kind: str | None = None) -> int | None:
@@ -712,9 +710,8 @@ class MatchView:
         return rows if self._line_order is None else self._line_order[rows]
 
     def _line_kinds_at(self, rows: np.ndarray) -> np.ndarray:
-        traceback = np.int8(STREAMS.index(Stream.TRACEBACK))
         stream = self.lines.stream[self._line_column_at(rows)]
-        return np.where(stream == traceback, KINDS.index("error"), KINDS.index("print"))
+        return np.where(stream == _TRACEBACK, KINDS.index("error"), KINDS.index("print"))
 
     def marks(self) -> list[Mark]:
         """Every event on the timeline, described, in time order."""
