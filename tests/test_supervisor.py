@@ -129,44 +129,38 @@ def test_hard_crash_in_a_turn_names_the_robot(tmp_path, fault, reason):
     only_files(tmp_path, "m.mcap")
 
 
-def test_a_call_that_burns_cpu_ends_the_match_within_the_limit(tmp_path):
-    programs = fault_programs(tmp_path, "good", "burn")
-    done = robocon(["record", *programs, "-q", "-o", "m.mcap", "--wall-limit", "1.5"], tmp_path)
+def stuck_robot_1(tmp_path, fault, line, how, *options, timeout=300):
+    """Record good.py and tests/faults/FAULT.py with a 1.5 s limit, robot 1 stuck at FAULT.py:LINE:
+    exit 1 with the one line saying HOW, the file finished as aborted there naming robot 1's
+    file:line, and the good robot's lines up to then. Returns the file's summary."""
+    programs = fault_programs(tmp_path, "good", fault)
+    done = robocon(["record", *programs, *options, "-q", "-o", "m.mcap", "--wall-limit", "1.5"], tmp_path,
+                   timeout=timeout)
     assert done.returncode == 1, done.stderr
-    assert ("robot 1's turn ran over 1.5 s of CPU time at burn.py:7 in one call that never returned"
-            in done.stderr), done.stderr
+    assert f"robot 1's turn {how} at {fault}.py:{line} in one call that never returned" in done.stderr, done.stderr
     s = summary(tmp_path / "m.mcap")
-    assert s["abort"]["zone"] == 1 and (s["abort"]["file"], s["abort"]["line"]) == ("burn.py", 7)
-    assert s["recorded_until"] == 3.0
+    assert (s["abort"]["zone"], s["abort"]["file"], s["abort"]["line"]) == (1, f"{fault}.py", line)
     finished_whole(tmp_path / "m.mcap", "aborted")
-    the_good_robot_went_on(tmp_path / "m.mcap", 3)
+    the_good_robot_went_on(tmp_path / "m.mcap", s["recorded_until"])
+    return s
+
+
+def test_a_call_that_burns_cpu_ends_the_match_within_the_limit(tmp_path):
+    s = stuck_robot_1(tmp_path, "burn", 7, "ran over 1.5 s of CPU time")
+    assert s["recorded_until"] == 3.0
 
 
 def test_a_call_that_blocks_ends_the_match_within_the_limit(tmp_path):
-    programs = fault_programs(tmp_path, "good", "block")
     started = time.monotonic()
-    done = robocon(["record", *programs, "-q", "-o", "m.mcap", "--wall-limit", "1.5"], tmp_path)
-    assert done.returncode == 1, done.stderr
-    assert "robot 1's turn waited over 1.5 s at block.py:7 in one call that never returned" in done.stderr
-    assert time.monotonic() - started < 60
-    s = summary(tmp_path / "m.mcap")
-    assert (s["abort"]["zone"], s["abort"]["file"], s["abort"]["line"]) == (1, "block.py", 7)
-    finished_whole(tmp_path / "m.mcap", "aborted")
-    the_good_robot_went_on(tmp_path / "m.mcap", s["recorded_until"])
+    stuck_robot_1(tmp_path, "block", 7, "waited over 1.5 s")
+    assert time.monotonic() - started < 60   # the recording and the checks of its file
 
 
 def test_a_program_that_blocks_as_the_match_ends_is_named_and_the_file_finished(tmp_path):
     # The match over, each program still running is stopped and unwinds: a `finally:` that
     # blocks there is watched as a turn of that robot's (it hung the recording for good).
-    programs = fault_programs(tmp_path, "good", "lastword")
-    done = robocon(["record", *programs, "--duration", "2", "-q", "-o", "m.mcap", "--wall-limit", "1.5"],
-                   tmp_path, timeout=120)
-    assert done.returncode == 1, done.stderr
-    assert "robot 1's turn waited over 1.5 s at lastword.py:11 in one call that never returned" in done.stderr
-    s = summary(tmp_path / "m.mcap")
-    assert (s["abort"]["zone"], s["abort"]["file"], s["abort"]["line"]) == (1, "lastword.py", 11)
-    finished_whole(tmp_path / "m.mcap", "aborted")
-    the_good_robot_went_on(tmp_path / "m.mcap", 2)
+    s = stuck_robot_1(tmp_path, "lastword", 11, "waited over 1.5 s", "--duration", "2", timeout=120)
+    assert s["recorded_until"] == 2.0
 
 
 def test_a_suspended_recording_goes_on_and_blames_nobody(tmp_path):
@@ -569,14 +563,7 @@ def test_a_forged_heartbeat_does_not_get_another_robot_blamed(tmp_path):
     # The heartbeat is shared memory in the robots' own process: a program that finds it (gc)
     # can say robot 0's turn is running, then block. The stack dump names its own file, which
     # is robot 1's program and not robot 0's, so robot 1 is blamed (robocon.watchdog.blamed_zone).
-    programs = fault_programs(tmp_path, "good", "blamer")
-    done = robocon(["record", *programs, "-q", "-o", "m.mcap", "--wall-limit", "1.5"], tmp_path)
-    assert done.returncode == 1, done.stderr
-    assert "robot 1's turn waited over 1.5 s at blamer.py:8 in one call that never returned" in done.stderr
-    s = summary(tmp_path / "m.mcap")
-    assert (s["abort"]["zone"], s["abort"]["file"], s["abort"]["line"]) == (1, "blamer.py", 8)
-    finished_whole(tmp_path / "m.mcap", "aborted")
-    the_good_robot_went_on(tmp_path / "m.mcap", s["recorded_until"])
+    stuck_robot_1(tmp_path, "blamer", 8, "waited over 1.5 s")
 
 
 def test_with_untrusted_the_heartbeat_is_out_of_reach(tmp_path):
