@@ -2,9 +2,17 @@
 
 import json
 import os
+import signal
+import sys
 import tempfile
 import textwrap
 from pathlib import Path
+
+# Some machines turn Python's bytecode cache off (PYTHONDONTWRITEBYTECODE, as these build machines
+# do). The suite starts about a thousand Python processes, and each would then compile robocon's
+# modules again from source: the tests keep Python's default, a cache beside the sources.
+sys.dont_write_bytecode = False
+os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
 
 import pytest
 from mcap.reader import make_reader
@@ -16,6 +24,11 @@ from robocon.formats.reader import read_match
 # `robocon record` remembers the files it finished, so that `verify` runs them without asking
 # (robocon.consent): the tests keep their own list, never the user's.
 os.environ["ROBOCON_STATE_DIR"] = tempfile.mkdtemp(prefix="robocon-test-state-")
+
+# A shell starts a background job (`pytest &`) with Ctrl-C ignored, and every process it starts
+# inherits that: the tests that press Ctrl-C need it as a terminal delivers it.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 # The longest tests, whose code paths the rest of the suite also takes at any dependency version:
@@ -38,9 +51,15 @@ def pytest_configure(config):
 
 
 def pytest_collection_modifyitems(config, items):
+    heavy = []
     for item in items:
         if item.nodeid.removeprefix("tests/").startswith(HEAVY):
             item.add_marker(pytest.mark.heavy)
+            heavy.append(item)
+    # The longest tests first: with the tests spread over processes (pytest-xdist, `-n`), none of
+    # them then starts last and keeps one process busy after the others are done.
+    chosen = set(map(id, heavy))
+    items[:] = heavy + [item for item in items if id(item) not in chosen]
 
 
 # The standard layout of SPEC 2, transcribed by hand: token code -> (x, y).

@@ -16,9 +16,13 @@ def venv(tmp_path_factory):
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp / "dist"), str(ROOT)],
                    check=True, timeout=600)
     (wheel,) = (tmp / "dist").glob("robocon-*.whl")
-    subprocess.run([sys.executable, "-m", "venv", str(tmp / "venv")], check=True, timeout=600)
+    # The venv gets no pip of its own: this pip installs into it (--python). --no-compile: Python
+    # compiles what a command imports as it runs; compiling all of numpy, viser and the rest up
+    # front would be most of the install's time.
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(tmp / "venv")], check=True, timeout=600)
     python = tmp / "venv" / "bin" / "python"
-    subprocess.run([str(python), "-m", "pip", "install", "-q", str(wheel)], check=True, timeout=900)
+    subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install", "-q", "--no-compile", str(wheel)],
+                   check=True, timeout=900)
     return tmp, wheel, tmp / "venv" / "bin"
 
 
