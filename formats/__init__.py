@@ -6,6 +6,7 @@ errors    RoboconError, the base of robocon's errors, with its exit status
 schema    the file's layout: topics, JSON schemas, the binary pose records
 writer    MatchWriter: records a match into a crash-safe MCAP file
 partial   NAME.partial: created exclusively, published by rename when whole
+mcapwriter  McapWriter: mcap's Writer's bytes, for less work a message (and runs of them)
 stream    a writer's calls as bytes: the file written by a process that does not simulate
 foxglove  what the file adds for Foxglove Studio (/scene, /tf)
 reader    read_match: a match file, whole or damaged, up to its last whole second, within its budget

@@ -12,7 +12,7 @@ import os
 from pathlib import Path
 from typing import BinaryIO
 
-from mcap.writer import CompressionType, IndexType, Writer
+from .mcapwriter import McapWriter
 
 # Chunks end where flush() (every simulated second) or finish() ends them, or where a second's
 # records pass this many bytes (four robots flooding their prints): a reader then never holds
@@ -35,9 +35,10 @@ def create_partial(path: str | Path) -> BinaryIO:
     return os.fdopen(os.open(path, flags, 0o644), "wb")
 
 
-def mcap_writer(stream: BinaryIO) -> Writer:
-    """The MCAP writer of a match file on `stream`: chunking, compression and indexes."""
-    return Writer(stream, chunk_size=_CHUNK_SIZE, compression=CompressionType.ZSTD, index_types=IndexType.ALL)
+def mcap_writer(stream: BinaryIO) -> McapWriter:
+    """The MCAP writer of a match file on `stream`: chunks of _CHUNK_SIZE, zstd, every index
+    (mcap's Writer's bytes, formats.mcapwriter)."""
+    return McapWriter(stream, chunk_size=_CHUNK_SIZE)
 
 
 def publish(file: BinaryIO, partial: Path, path: Path) -> Path:

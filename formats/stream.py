@@ -1,22 +1,26 @@
 """An MCAP writer's calls as a byte stream: how a match file is written by a process that is not
 the one simulating it (SPEC 7; issue 16: the file out of the robots' reach).
 
-The simulation process hands `MatchWriter` a `StreamWriter` in place of `mcap.writer.Writer`: it
-has the same methods, but each call is encoded into bytes and handed to `send` in frames (at each
+The simulation process hands `MatchWriter` a `StreamWriter` in place of the MCAP writer: it has
+the same methods, but each call is encoded into bytes and handed to `send` in frames (at each
 flush(), at finish(), and whenever a frame grows past `frame_bytes`). The process that owns the
-file feeds those frames to a `StreamReplay`, which replays the calls on a real Writer. The calls
-are the same, in the same order, so the file is byte for byte what an in-process MatchWriter
-writes.
+file feeds those frames to a `StreamReplay`, which replays the calls on a real writer
+(formats.mcapwriter). The calls are the same, in the same order, so the file is byte for byte
+what an in-process MatchWriter writes.
 
 The encoding is plain struct and JSON, never pickle: the receiving side must not run anything the
 sending side (which runs robot programs) could have crafted. `StreamReplay` checks every call and
-raises StreamError for anything malformed.
+raises StreamError for anything malformed. Consecutive add_message calls travel as one run of
+MCAP message records, which the writer adds to its chunk in one step (checking each record).
 
-    M  channel u16, log_time u64, publish_time u64, sequence u32, length u32, data     add_message
+    R  length u32, MCAP message records                            add_message, ...
     S C H A T  length u32, JSON object, length u32, bytes        start, register_schema (data),
                                                                    register_channel, add_attachment
                                                                    (data), add_metadata
     F  flush        Z  finish
+
+Schema and channel ids are the writer's own (1, 2, ... in the order registered): a call that
+names another is refused.
 """
 
 from __future__ import annotations
@@ -25,10 +29,11 @@ import json
 import struct
 from typing import Any, Callable
 
-_MESSAGE = struct.Struct("<HQQII")
+from .mcapwriter import MESSAGE, MESSAGE_FIELDS, MESSAGE_HEAD
+
 _LENGTH = struct.Struct("<I")
 FRAME_BYTES = 1 << 20          # a frame is sent once it holds this much, even between flushes
-MAX_FIELD = 1 << 28            # no single message, schema or attachment is larger
+MAX_FIELD = 1 << 28            # no single schema or attachment is larger
 
 
 class StreamError(ValueError):
@@ -36,13 +41,15 @@ class StreamError(ValueError):
 
 
 class StreamWriter:
-    """The part of `mcap.writer.Writer` that MatchWriter uses, encoding its calls into frames."""
+    """The part of the MCAP writer that MatchWriter uses, encoding its calls into frames."""
 
     def __init__(self, send: Callable[[bytes], None], frame_bytes: int = FRAME_BYTES):
         self._send = send
         self._frame_bytes = frame_bytes
         self._parts: list[bytes] = []
         self._size = 0
+        self._run: list[bytes] = []             # message records since the last other call
+        self._run_size = 0
         self._schemas = 0
         self._channels = 0
 
@@ -63,9 +70,10 @@ class StreamWriter:
         return self._channels
 
     def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0) -> None:
-        self._parts += [b"M", _MESSAGE.pack(channel_id, log_time, publish_time, sequence, len(data)), data]
-        self._size += 1 + _MESSAGE.size + len(data)
-        if self._size >= self._frame_bytes:
+        head = MESSAGE_HEAD.pack(MESSAGE, MESSAGE_FIELDS + len(data), channel_id, sequence, log_time, publish_time)
+        self._run += (head, data)
+        self._run_size += len(head) + len(data)
+        if self._size + self._run_size >= self._frame_bytes:
             self._send_frame()
 
     def add_attachment(self, create_time: int, log_time: int, name: str, media_type: str, data: bytes) -> None:
@@ -76,39 +84,49 @@ class StreamWriter:
         self._op(b"T", {"name": name, "data": dict(data)})
 
     def flush(self) -> None:
+        self._end_run()
         self._parts.append(b"F")
         self._send_frame()
 
     def finish(self) -> None:
+        self._end_run()
         self._parts.append(b"Z")
         self._send_frame()
 
     # -- framing ----------------------------------------------------------------------------------
 
+    def _end_run(self) -> None:
+        if self._run:
+            self._parts += [b"R", _LENGTH.pack(self._run_size), *self._run]
+            self._size += 5 + self._run_size
+            self._run, self._run_size = [], 0
+
     def _op(self, code: bytes, fields: dict, blob: bytes = b"") -> None:
+        self._end_run()
         head = json.dumps(fields).encode()
         self._parts += [code, _LENGTH.pack(len(head)), head, _LENGTH.pack(len(blob)), bytes(blob)]
         self._size += 9 + len(head) + len(blob)
 
     def _send_frame(self) -> None:
+        self._end_run()
         frame = b"".join(self._parts)
         self._parts, self._size = [], 0
         self._send(frame)
 
 
 class StreamReplay:
-    """Replays frames from a StreamWriter on a real `mcap.writer.Writer`.
+    """Replays frames from a StreamWriter on a formats.mcapwriter.McapWriter.
 
     feed(frame) returns the writer's flush/finish calls it made ("flush", "finish"), so that the
-    owner of the file knows when the file on disk ends at a whole simulated second. Ids the sender
-    chose are mapped to the ids the real writer gives; a message on an unknown channel, a call
-    after finish, or bytes that do not decode raise StreamError.
+    owner of the file knows when the file on disk ends at a whole simulated second. A schema or
+    channel id out of order, a message on an unknown channel, a call after finish, or bytes that
+    do not decode raise StreamError.
     """
 
     def __init__(self, writer):
         self._writer = writer
-        self._schemas: dict[int, int] = {0: 0}
-        self._channels: dict[int, int] = {}
+        self._schemas = 0
+        self._channels = 0
         self.started = False
         self.finished = False
 
@@ -117,26 +135,25 @@ class StreamReplay:
         view = memoryview(frame)
         at, end = 0, len(frame)
         writer = self._writer
-        channels = self._channels
         while at < end:
             if self.finished:
                 raise StreamError("a writer call after finish")
             code = frame[at]
-            if code == 0x4D:                            # M: add_message, the one that is frequent
+            at += 1
+            if code == 0x52:                            # R: add_message calls, the frequent ones
                 self._require_started()
-                if at + 1 + _MESSAGE.size > end:
-                    raise StreamError("a message record is cut short")
-                channel, log_time, publish_time, sequence, size = _MESSAGE.unpack_from(frame, at + 1)
-                at += 1 + _MESSAGE.size
+                if at + 4 > end:
+                    raise StreamError("a run of messages is cut short")
+                (size,) = _LENGTH.unpack_from(frame, at)
+                at += 4
                 if at + size > end:
-                    raise StreamError("a message record is cut short")
-                real = channels.get(channel)
-                if real is None:
-                    raise StreamError(f"a message on channel {channel}, which was never registered")
-                writer.add_message(real, log_time, bytes(view[at:at + size]), publish_time, sequence)
+                    raise StreamError("a run of messages is cut short")
+                try:
+                    writer.add_message_records(view[at:at + size])
+                except ValueError as exc:
+                    raise StreamError(str(exc)) from None
                 at += size
                 continue
-            at += 1
             if code == 0x46:                            # F
                 self._require_started()
                 writer.flush()
@@ -188,21 +205,22 @@ class StreamReplay:
             self._require_started()
             if code == 0x43:                            # C
                 sid = _int(f, "id")
-                if sid in self._schemas:
-                    raise StreamError(f"schema {sid} registered twice")
-                self._schemas[sid] = w.register_schema(_str(f, "name"), _str(f, "encoding"), blob)
+                if sid != self._schemas + 1:
+                    raise StreamError(f"schema {sid} registered out of order (the next is {self._schemas + 1})")
+                w.register_schema(_str(f, "name"), _str(f, "encoding"), blob)
+                self._schemas = sid
             elif code == 0x48:                          # H
                 cid, schema = _int(f, "id"), _int(f, "schema_id")
-                if cid in self._channels:
-                    raise StreamError(f"channel {cid} registered twice")
-                if schema not in self._schemas:
+                if cid != self._channels + 1:
+                    raise StreamError(f"channel {cid} registered out of order (the next is {self._channels + 1})")
+                if schema > self._schemas:
                     raise StreamError(f"channel {cid} names schema {schema}, which was never registered")
                 metadata = f.get("metadata", {})
                 if not (isinstance(metadata, dict) and all(isinstance(k, str) and isinstance(v, str)
                                                            for k, v in metadata.items())):
                     raise StreamError("channel metadata is not a map of strings")
-                self._channels[cid] = w.register_channel(_str(f, "topic"), _str(f, "message_encoding"),
-                                                         self._schemas[schema], metadata)
+                w.register_channel(_str(f, "topic"), _str(f, "message_encoding"), schema, metadata)
+                self._channels = cid
             elif code == 0x41:                          # A
                 w.add_attachment(_int(f, "create_time"), _int(f, "log_time"), _str(f, "name"),
                                  _str(f, "media_type"), blob)

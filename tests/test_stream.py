@@ -2,12 +2,15 @@
 written in process, and frames that do not decode are refused with StreamError, never more."""
 
 import io
+import json
 
 from hypothesis import given, settings, strategies as st
 
 from robocon.engine.config import load_match
 from robocon.engine.match import run_match
 from robocon.formats.stream import StreamError, StreamReplay, StreamWriter
+from robocon.formats import schema as S
+from robocon.formats.mcapwriter import MESSAGE_HEAD
 from robocon.formats.partial import mcap_writer
 
 from conftest import write_match
@@ -100,11 +103,32 @@ def test_what_is_refused(tmp_path_factory):
             return str(exc)
         return None
 
-    assert refused(b"M" + bytes(28)) == "a writer call before start"
+    assert refused(b"R" + bytes(4)) == "a writer call before start"
     assert refused(b"F") == "a writer call before start"
-    assert "never registered" in refused(start, b"M" + (99).to_bytes(2, "little") + bytes(26))
+    message = MESSAGE_HEAD.pack(5, 22, 99, 0, 0, 0)
+    assert refused(start, b"R" + len(message).to_bytes(4, "little") + message) == (
+        "a message on channel 99, which was never registered")
+    assert refused(start, b"R" + (len(message) + 1).to_bytes(4, "little") + message) == (
+        "a run of messages is cut short")
+    assert refused(start, b"R" + (len(message) - 1).to_bytes(4, "little") + message) == (
+        "a message record is cut short")
     assert refused(start, b"Z", b"F") == "a writer call after finish"
+    # Ids are the writer's own, in the order registered.
+    channels = schemas = len(S.CHANNELS)       # MatchWriter registers a schema for each channel
+    assert refused(start, _op(b"C", {"id": 1, "name": "x", "encoding": "y"})) == (
+        f"schema 1 registered out of order (the next is {schemas + 1})")
+    channel = {"topic": "/x", "message_encoding": "json", "schema_id": 0}
+    assert refused(start, _op(b"H", {"id": channels + 2, **channel})) == (
+        f"channel {channels + 2} registered out of order (the next is {channels + 1})")
+    assert refused(start, _op(b"H", {"id": channels + 1, **channel, "schema_id": schemas + 1})) == (
+        f"channel {channels + 1} names schema {schemas + 1}, which was never registered")
+    assert refused(start, _op(b"H", {"id": channels + 1, **channel})) is None
     assert refused(start, b"Q") is not None
+
+
+def _op(code, fields, blob=b""):
+    head = json.dumps(fields).encode()
+    return code + len(head).to_bytes(4, "little") + head + len(blob).to_bytes(4, "little") + blob
 
 
 _CACHE = {}
