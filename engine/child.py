@@ -33,6 +33,7 @@ import os
 import signal
 import sys
 import traceback
+from time import monotonic as _wall    # the real clock: bound before robots' time is patched
 
 TURNS, ZONE, STOP = 0, 1, 2
 HEARTBEAT_SLOTS = 3
@@ -109,8 +110,18 @@ def _run(conn, heartbeat, dump, job: dict, from_dict, run_match, StreamWriter) -
         if timer:
             faulthandler.dump_traceback_later(job["dump_after"], repeat=True, file=dump)
 
+    # progress_every: wall seconds between two progress messages (a batch's bar needs a few a
+    # second, not one per simulated second: each wakes the recording process and the command
+    # line); None: every simulated second (record's line every 10 %).
+    every, sent = job.get("progress_every"), [float("-inf")]
+
     def on_progress(done, total):
         arm()
+        if every is not None:
+            now = _wall()
+            if now - sent[0] < every and done < total:
+                return
+            sent[0] = now
         send(b"G" + json.dumps([done, total]).encode())
 
     arm()

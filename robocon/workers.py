@@ -35,11 +35,17 @@ class Outcome(NamedTuple):
     result: Result | None = None
 
 
+# Wall seconds between two progress messages of a match (engine.child): the bar shows the sum
+# over the workers and refreshes some 10 times a second.
+PROGRESS_EVERY = 0.2
+
+
 def job_for(match, output: Path, wall_limit: float, memory_limit: int | None) -> dict:
-    """The recording job for `match`: what robocon.supervisor.record sends for `robocon record -q`."""
+    """The recording job for `match`: what robocon.supervisor.record sends for `robocon record -q`,
+    with progress a few times a second rather than every simulated second."""
     return {"config": to_dict(match), "base_dir": str(match.base_dir), "output": str(output),
             "wall_limit": float(wall_limit), "memory_limit": memory_limit, "prints": False,
-            "pace": None, "stop_after": None, "recorded_files": None}
+            "pace": None, "stop_after": None, "recorded_files": None, "progress_every": PROGRESS_EVERY}
 
 
 class _Worker:
@@ -61,15 +67,21 @@ class _Worker:
         self.conn.send(("job", job))
 
     def close(self) -> None:
+        self.hang_up()
+        self.process.join(10)
+        if self.process.is_alive():
+            self.process.kill()
+            self.process.join()
+
+    def hang_up(self) -> None:
+        """Tell the recording process there are no more jobs (it then ends its simulation and exits)."""
+        if self.conn.closed:
+            return
         try:
             self.conn.send(None)
         except OSError:
             pass
         self.conn.close()
-        self.process.join(10)
-        if self.process.is_alive():
-            self.process.kill()
-            self.process.join()
 
 
 def run_local(jobs: list[tuple[str, dict]], workers: int, on_outcome: Callable[[Outcome], None],
@@ -130,6 +142,8 @@ def run_local(jobs: list[tuple[str, dict]], workers: int, on_outcome: Callable[[
             if on_progress is not None:
                 on_progress(sum(w.progress for w in busy.values()))
     finally:
+        for worker in pool:     # all told first: they end their simulations side by side
+            worker.hang_up()
         for worker in pool:
             worker.close()
 

@@ -370,6 +370,37 @@ def test_untrusted_batch_is_record_untrusted(tmp_path):
     assert batch == (tmp_path / "u.mcap").read_bytes() != (tmp_path / "t.mcap").read_bytes()
 
 
+def test_a_batch_match_tells_its_progress_a_few_times_a_second(tmp_path, monkeypatch):
+    """Each progress message wakes the recording process and the command line: a batch's match
+    (whose bar refreshes some 10 times a second) sends one at most every PROGRESS_EVERY wall
+    seconds, and its last; a job without progress_every (record's) one every simulated second."""
+    from robocon.engine import child
+    from robocon.engine.config import from_dict
+    from robocon.engine.match import run_match
+    from robocon.formats.stream import StreamWriter
+    from robocon.workers import PROGRESS_EVERY, job_for
+
+    (tmp_path / "a.py").write_text(STAYER)
+    match = plan(BatchSpec((match_from_programs([str(tmp_path / "a.py")], tmp_path),), seeds=(0,),
+                           duration=10))[0].match
+    clock = []      # each look at the wall clock finds it a quarter of PROGRESS_EVERY later
+    monkeypatch.setattr(child, "_wall", lambda: (clock.append(None), len(clock) * PROGRESS_EVERY / 4)[1])
+
+    def progress(job):
+        sent = []
+        conn = type("Conn", (), {"send_bytes": staticmethod(sent.append)})
+        with open(tmp_path / "dumps", "wb") as dump:
+            child._run(conn, [0, 0, 0], dump, {**job, "output": "m.mcap", "dump_after": 20.0}, from_dict, run_match,
+                       StreamWriter)
+        assert sent[-1][:1] == b"D"
+        return [json.loads(frame[1:])[0] for frame in sent if frame[:1] == b"G"]
+
+    job = job_for(match, tmp_path / "m.mcap", 10.0, None)
+    assert job["progress_every"] == PROGRESS_EVERY
+    assert progress(job) == [1, 5, 9, 10]       # at 0, 1, 2 times PROGRESS_EVERY, then the last
+    assert progress({**job, "progress_every": None}) == list(range(1, 11))
+
+
 # -- progress (as record's: tests/test_cli_conventions.py) -------------------------------------------
 
 BATCH_LINE = r"robocon: (\d+)% \((\d+) of (\d+) matches, (\d+) failed, (\d+\.\d) matches/min, ETA (\d+:\d\d:\d\d)\)"
