@@ -6,9 +6,10 @@ dataclass, a BytesIO record builder, two seeks), which is most of what the recor
 formats.partial.mcap_writer (chunked, zstd, every index, statistics, summary offsets and CRC, no
 data-section CRC), but encodes a message record with one struct.pack, and it also takes a run of
 message records already encoded (add_message_records), as the simulation streams them
-(formats.stream), checking each. The rare records (header, schemas, channels, attachments,
-metadata, chunks and the summary) are encoded by mcap.records itself; tests/test_mcapwriter.py
-checks the bytes against mcap's Writer's for any sequence of calls.
+(formats.stream), checking each. It encodes the frequent records itself (messages, chunks,
+message indexes); the rare ones (header, schemas, channels, attachments, metadata and the
+summary) are encoded by mcap.records. tests/test_mcapwriter.py checks the bytes against mcap's
+Writer's for any sequence of calls.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from typing import BinaryIO
 import zstandard
 from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
-from mcap.records import (Attachment, AttachmentIndex, Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Metadata,
+from mcap.records import (Attachment, AttachmentIndex, Channel, ChunkIndex, DataEnd, Footer, Header, Metadata,
                           MetadataIndex, Schema, Statistics, SummaryOffset)
 from mcap.writer import LIBRARY_IDENTIFIER
 
@@ -32,6 +33,10 @@ MESSAGE_HEAD = struct.Struct("<BQHIQQ")
 MESSAGE_FIELDS = MESSAGE_HEAD.size - 9
 _PEEK = struct.Struct("<BQHIQ")                # a record's head up to its log time
 _INDEX_HEAD = struct.Struct("<BQHI")           # a message index: opcode, length, channel, entry bytes
+# A zstd chunk up to its data: opcode, length, start and end time, uncompressed size and CRC,
+# the compression's name (length-prefixed) and the data's length.
+_CHUNK_HEAD = struct.Struct("<BQQQQII4sQ")
+_CHUNK_FIELDS = _CHUNK_HEAD.size - 9
 
 
 def _record(record) -> bytes:
@@ -217,14 +222,13 @@ class McapWriter:
         start = min(min(entries[::2]) for entries in index.values())
         end = max(0, *(max(entries[::2]) for entries in index.values()))
         compressed = self._compress(data)
-        chunk = _record(Chunk(compression="zstd", data=compressed, message_start_time=start, message_end_time=end,
-                              uncompressed_crc=zlib.crc32(data), uncompressed_size=len(data)))
+        records = [_CHUNK_HEAD.pack(Opcode.CHUNK, _CHUNK_FIELDS + len(compressed), start, end, len(data),
+                                    zlib.crc32(data), 4, b"zstd", len(compressed)), compressed]
         stream = self._stream
         chunk_start = stream.tell()
-        stream.write(chunk)
-        indexes_start = chunk_start + len(chunk)
-        offsets, records, at = {}, [], indexes_start
-        for channel, entries in index.items():
+        indexes_start = chunk_start + _CHUNK_HEAD.size + len(compressed)
+        offsets, at = {}, indexes_start
+        for channel, entries in index.items():       # the chunk's message indexes follow it
             offsets[channel] = at
             records.append(_INDEX_HEAD.pack(Opcode.MESSAGE_INDEX, 6 + 8 * len(entries), channel, 8 * len(entries)))
             records.append(struct.pack(f"<{len(entries)}Q", *entries))
@@ -232,8 +236,9 @@ class McapWriter:
         stream.write(b"".join(records))
         self._chunk_indexes.append(ChunkIndex(
             message_start_time=start, message_end_time=end, chunk_start_offset=chunk_start,
-            chunk_length=len(chunk), message_index_offsets=offsets, message_index_length=at - indexes_start,
-            compression="zstd", compressed_size=len(compressed), uncompressed_size=len(data)))
+            chunk_length=indexes_start - chunk_start, message_index_offsets=offsets,
+            message_index_length=at - indexes_start, compression="zstd", compressed_size=len(compressed),
+            uncompressed_size=len(data)))
         counts = self._counts
         for channel, entries in index.items():
             counts[channel] = counts.get(channel, 0) + len(entries) // 2
