@@ -32,6 +32,7 @@ import errno
 import json
 import os
 import secrets
+import selectors
 import signal
 import tempfile
 import time
@@ -52,6 +53,7 @@ MAX_FRAME = 1 << 30         # bytes in one frame from the simulation (a frame is
 RESERVE_BYTES = 512 << 10  # disk kept free beside the file, to finish it should the disk fill up
 STOP_GRACE = 10.0           # seconds the simulation has to end the match after a stop, before it is killed
 _FRAME_SLICE = 0.05         # seconds of frames handled before the next look at the child and the command
+_SELECTABLE = os.name == "posix"    # connections and sentinels can be selected (not Windows' pipes)
 
 
 class SimProcess:
@@ -280,28 +282,32 @@ class Job:
         child = self.child
         watch = TurnWatch(self.limit)
         next_look = 0.0
-        while True:
-            waiting = [child.conn, child.process.sentinel] + ([self.cli] if self.cli is not None else [])
-            ready = wait(waiting, timeout=POLL)
-            if child.conn in ready:
-                if self._frames():
+        listening = self.cli
+        with _Waiting(child.conn, child.process.sentinel, listening) as waiting:
+            while True:
+                if listening is not None and self.cli is None:     # the command line is gone
+                    waiting.drop(listening)
+                    listening = None
+                ready = waiting.ready(POLL)
+                if child.conn in ready:
+                    if self._frames(waiting):
+                        return
+                elif child.process.sentinel in ready:
+                    self._frames(waiting)   # whatever it sent before it died
+                    child.healthy = False
                     return
-            elif child.process.sentinel in ready:
-                self._frames()          # whatever it sent before it died
-                child.healthy = False
-                return
-            if self.cli is not None and self.cli in ready:
-                self._control()
-            if self.stopping:
-                self._stop()
-            now = time.monotonic()
-            if now >= next_look:
-                next_look = now + POLL
-                if self._look(watch, now):
+                if self.cli is not None and self.cli in ready:
+                    self._control()
+                if self.stopping:
+                    self._stop()
+                now = time.monotonic()
+                if now >= next_look:
+                    next_look = now + POLL
+                    if self._look(watch, now):
+                        return
+                if self.stop_at is not None and now - self.stop_at > max(STOP_GRACE, self.limit + 2):
+                    child.kill()            # stuck past the grace: what it sent is all there is
                     return
-            if self.stop_at is not None and now - self.stop_at > max(STOP_GRACE, self.limit + 2):
-                child.kill()            # stuck past the grace: what it sent is all there is
-                return
 
     def _control(self) -> None:
         try:
@@ -362,7 +368,7 @@ class Job:
         programs = {robot["zone"]: robot["program"] for robot in config["robots"]}
         return blamed_zone(zone, file, programs, bool(config.get("untrusted")))
 
-    def _frames(self) -> bool:
+    def _frames(self, waiting: _Waiting) -> bool:
         """Handle the frames waiting on the child's connection; True once the child is done
         with this job (or gone)."""
         conn = self.child.conn
@@ -375,7 +381,7 @@ class Job:
                 return True
             if self._frame(frame):
                 return True
-            if time.monotonic() > until or not conn.poll():
+            if time.monotonic() > until or conn not in waiting.ready(0):
                 return False
 
     def _frame(self, frame: bytes) -> bool:
@@ -550,6 +556,39 @@ class Job:
                                 f"its last whole second, unfinished (no room to finish it)")
             return
         self.tell("done", str(done.path), done.result.to_json())
+
+
+class _Waiting:
+    """What a job waits on: the child's connection and sentinel, and the command line's
+    connection while there is one. On POSIX one selector serves the whole job (a
+    multiprocessing.connection.wait, or a Connection.poll, builds one each call: twice per
+    simulated second); where pipes cannot be selected (Windows) ready() is wait()."""
+
+    def __init__(self, *objects):
+        self._objects = [o for o in objects if o is not None]
+        self._selector = selectors.DefaultSelector() if _SELECTABLE else None
+        if self._selector is not None:
+            for o in self._objects:
+                self._selector.register(o, selectors.EVENT_READ)
+
+    def __enter__(self) -> _Waiting:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._selector is not None:
+            self._selector.close()
+
+    def drop(self, obj) -> None:
+        """Wait on `obj` no more."""
+        self._objects.remove(obj)
+        if self._selector is not None:
+            self._selector.unregister(obj)
+
+    def ready(self, timeout: float) -> list:
+        """Those ready to be read, waiting up to `timeout` seconds for one."""
+        if self._selector is None:
+            return wait(self._objects, timeout)
+        return [key.fileobj for key, _ in self._selector.select(timeout)]
 
 
 def refusal(output: Path, partial: Path, exc: OSError) -> str:

@@ -102,6 +102,27 @@ def test_record_writes_the_bytes_run_match_writes(tmp_path):
     assert (tmp_path / "cli.mcap").read_bytes() == (tmp_path / "direct.mcap").read_bytes()
 
 
+@pytest.mark.parametrize("selectable", [True, False])
+def test_what_a_recording_waits_on(monkeypatch, selectable):
+    """robocon.recorder's _Waiting: one selector for a whole job on POSIX, multiprocessing's
+    wait() where pipes cannot be selected; what is ready, and nothing once dropped."""
+    from multiprocessing import Pipe
+
+    from robocon import recorder
+
+    monkeypatch.setattr(recorder, "_SELECTABLE", selectable)
+    (child, there), (cli, far) = Pipe(), Pipe()
+    with recorder._Waiting(child, None, cli) as waiting:
+        assert waiting.ready(0) == []
+        there.send_bytes(b"W")
+        assert waiting.ready(5) == [child]
+        far.send(("stop",))
+        assert sorted(waiting.ready(0), key=id) == sorted([child, cli], key=id)
+        waiting.drop(cli)
+        assert waiting.ready(0) == [child]
+        assert child.recv_bytes() == b"W" and waiting.ready(0) == []
+
+
 def test_demo_record_writes_the_bytes_run_match_writes(tmp_path):
     from robocon import examples
 
