@@ -23,7 +23,6 @@ from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
 from mcap.records import (Attachment, AttachmentIndex, Channel, ChunkIndex, DataEnd, Footer, Header, Metadata,
                           MetadataIndex, Schema, Statistics, SummaryOffset)
-from mcap.writer import LIBRARY_IDENTIFIER
 
 MAGIC = b"\x89MCAP0\r\n"                # the first and last bytes of an MCAP file
 # A message record: opcode, length, then channel, sequence, log time, publish time and the data
@@ -75,7 +74,9 @@ class McapWriter:
 
     # -- the Writer interface ---------------------------------------------------------------------
 
-    def start(self, profile: str = "", library: str = LIBRARY_IDENTIFIER) -> None:
+    def start(self, profile: str = "", library: str = "") -> None:
+        """The magic and the header (mcap's Writer names itself as the library by default; the
+        match file names robocon: formats.schema.LIBRARY)."""
         self._stream.write(MAGIC)
         self._stream.write(_record(Header(profile, library)))
 
