@@ -38,6 +38,12 @@ _CHUNK_HEAD = struct.Struct("<BQQQQII4sQ")
 _CHUNK_FIELDS = _CHUNK_HEAD.size - 9
 
 
+def message_head(channel_id: int, log_time: int, size: int, publish_time: int, sequence: int) -> bytes:
+    """The head of the MCAP message record of `size` bytes of data: the writer's (add_message)
+    and the stream's (formats.stream), which sends them ready to be added."""
+    return MESSAGE_HEAD.pack(MESSAGE, MESSAGE_FIELDS + size, channel_id, sequence, log_time, publish_time)
+
+
 def _record(record) -> bytes:
     builder = RecordBuilder()
     record.write(builder)
@@ -96,8 +102,7 @@ class McapWriter:
         return channel.id
 
     def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0) -> None:
-        head = MESSAGE_HEAD.pack(MESSAGE, MESSAGE_FIELDS + len(data), channel_id, sequence, log_time,
-                                 publish_time)
+        head = message_head(channel_id, log_time, len(data), publish_time, sequence)
         entries = self._index.get(channel_id)
         if entries is None:
             entries = self._index[channel_id] = []

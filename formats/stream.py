@@ -29,7 +29,7 @@ import json
 import struct
 from typing import Any, Callable
 
-from .mcapwriter import MESSAGE, MESSAGE_FIELDS, MESSAGE_HEAD
+from .mcapwriter import message_head
 
 _LENGTH = struct.Struct("<I")
 FRAME_BYTES = 1 << 20          # a frame is sent once it holds this much, even between flushes
@@ -70,7 +70,7 @@ class StreamWriter:
         return self._channels
 
     def add_message(self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0) -> None:
-        head = MESSAGE_HEAD.pack(MESSAGE, MESSAGE_FIELDS + len(data), channel_id, sequence, log_time, publish_time)
+        head = message_head(channel_id, log_time, len(data), publish_time, sequence)
         self._run += (head, data)
         self._run_size += len(head) + len(data)
         if self._size + self._run_size >= self._frame_bytes:
