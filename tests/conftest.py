@@ -51,15 +51,13 @@ def pytest_configure(config):
 
 
 def pytest_collection_modifyitems(config, items):
-    heavy = []
     for item in items:
         if item.nodeid.removeprefix("tests/").startswith(HEAVY):
             item.add_marker(pytest.mark.heavy)
-            heavy.append(item)
-    # The longest tests first: with the tests spread over processes (pytest-xdist, `-n`), none of
-    # them then starts last and keeps one process busy after the others are done.
-    chosen = set(map(id, heavy))
-    items[:] = heavy + [item for item in items if id(item) not in chosen]
+    # The longest tests first (a stable sort keeps the order otherwise): with the tests spread
+    # over processes (pytest-xdist, `-n`), none of them then starts last and keeps one process
+    # busy after the others are done.
+    items.sort(key=lambda item: item.get_closest_marker("heavy") is None)
 
 
 # The standard layout of SPEC 2, transcribed by hand: token code -> (x, y).
